@@ -1,0 +1,23 @@
+# The project's commands. `make demo` and `make test` set everything up on their own.
+SHELL := /bin/bash
+.PHONY: setup build demo test bench robustness clean
+
+setup:
+	@bash scripts/bootstrap.sh
+
+build: setup
+
+demo: setup
+	@source scripts/env.sh && python -m quad_tuning.demo
+
+test: setup
+	@bash scripts/run_tests.sh
+
+bench: setup
+	@source scripts/env.sh && python benchmarks/run_all.py
+
+robustness: setup
+	@source scripts/env.sh && python -m quad_tuning.robustness
+
+clean:
+	rm -rf build install log results

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Set up everything `make demo` and `make test` need, reusing what is already there:
+# Debian packages, the project's Python virtual environment (.venv) from requirements.txt,
+# the `ros2` command where ros2cli is missing, and the colcon build of src/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+VENV="$ROOT/.venv"
+PY=${PYTHON:-python3}
+
+say() { printf '[bootstrap] %s\n' "$*"; }
+
+# 1. Debian packages
+missing=()
+while read -r pkg; do
+  [[ -z "$pkg" || "$pkg" == \#* ]] && continue
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
+done < scripts/apt-packages.txt
+if ((${#missing[@]})); then
+  say "installing Debian packages: ${missing[*]}"
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# 2. Python environment
+if ! "$PY" -c 'import sys; sys.exit(not ((3, 10) <= sys.version_info[:2] <= (3, 13)))'; then
+  echo "The ROS 2 Jazzy wheels need Python 3.10-3.13; set PYTHON=python3.X and run again." >&2
+  exit 1
+fi
+[[ -x "$VENV/bin/python" ]] || { say "creating $VENV"; "$PY" -m venv "$VENV"; }
+want=$(sha256sum requirements.txt | cut -d' ' -f1)
+have=$(cat "$VENV/.requirements.sha256" 2>/dev/null || true)
+if [[ "$want" != "$have" ]]; then
+  say "installing Python packages (requirements.txt)"
+  "$VENV/bin/python" -m pip install -q --upgrade pip 2>&1 | grep -v '^WARNING: Location' || true
+  "$VENV/bin/python" -m pip install -q -r requirements.txt 2>&1 | grep -v '^WARNING: Location' || true
+  "$VENV/bin/python" -c 'import rclpy, numba, scipy, serial, yaml, colcon_core' \
+    || { echo "The Python environment is incomplete; see the pip output above." >&2; exit 1; }
+  echo "$want" > "$VENV/.requirements.sha256"
+fi
+
+# 3. colcon build (symlinked, so a second run only refreshes what changed)
+say "colcon build"
+(
+  # shellcheck disable=SC1091
+  source "$VENV/bin/activate"
+  colcon build --symlink-install --event-handlers console_cohesion- summary- \
+    > "$ROOT/log/bootstrap-build.log" 2>&1 \
+    || { tail -40 "$ROOT/log/bootstrap-build.log" >&2; echo "colcon build failed (log/bootstrap-build.log)." >&2; exit 1; }
+)
+
+# 4. the ros2 command, only where ros2cli is not importable
+if ! "$VENV/bin/python" -c 'import ros2cli' 2>/dev/null; then
+  cat > "$VENV/bin/ros2" <<WRAP
+#!/usr/bin/env bash
+# ros2 command of the ros2cli_lite package (installed because ros2cli is not available here).
+source "$ROOT/scripts/env.sh"
+exec python -m ros2cli_lite "\$@"
+WRAP
+  chmod +x "$VENV/bin/ros2"
+fi
+say "ready"

@@ -1,0 +1,1 @@
+"""IT2 fuzzy + FOPID attitude control law and the controller node."""

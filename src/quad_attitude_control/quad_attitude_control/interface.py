@@ -1,0 +1,72 @@
+"""The graph's topic contract: names, standard message types, QoS and conversions.
+
+One place for what `plant_sim`, `serial_bridge`, the controller, the tuner and the report
+exchange, so the controller cannot tell the simulator from the stand. Pure: no rclpy import,
+so message classes and QoS profiles are built by the callers from the names below.
+
+Topics (QoS in brackets):
+- /attitude: sensor_msgs/msg/Imu [sensor data: best effort, keep last 5]. orientation = the
+  quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = rates (p, q, r) [rad/s],
+  equal to the Euler rates in the stand model of Eq. (15); linear_acceleration_covariance[0] = -1
+  (not provided); header.stamp = sample time t_k.
+- /attitude_setpoint: geometry_msgs/msg/Vector3Stamped [reliable, keep last 100]. vector.x, .y,
+  .z = roll, pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now).
+- /esc_command: sensor_msgs/msg/JointState [reliable, keep last 1]. name = esc1..esc4 (motor
+  order of Eqs. 3-6), effort = pulse widths [us]; header.stamp = the /attitude stamp it answers.
+- /controller/state: sensor_msgs/msg/JointState [reliable, keep last 10]. name = signal names
+  (e.g. roll.kp), position = values; header.stamp = the /attitude stamp.
+- /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
+- /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
+
+When a command takes effect: the plant applies an /esc_command as soon as it arrives.
+In lockstep
+that is at the sample time t_k it answers (zero latency, as the batch evaluator); in real time it is
+t_k plus the measured link latency. That latency is the only difference between the two modes.
+"""
+import math
+
+ATTITUDE_TOPIC = '/attitude'
+SETPOINT_TOPIC = '/attitude_setpoint'
+ESC_TOPIC = '/esc_command'
+STATE_TOPIC = '/controller/state'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+CLOCK_TOPIC = '/clock'
+
+ATTITUDE_TYPE = 'sensor_msgs/msg/Imu'
+SETPOINT_TYPE = 'geometry_msgs/msg/Vector3Stamped'
+ESC_TYPE = 'sensor_msgs/msg/JointState'
+STATE_TYPE = 'sensor_msgs/msg/JointState'
+
+ESC_NAMES = ('esc1', 'esc2', 'esc3', 'esc4')
+AXES = ('roll', 'pitch', 'yaw')
+FRAME_ID = 'stand'
+
+# Depths: sensor data keeps the newest few; setpoints keep a schedule sent ahead of time.
+ATTITUDE_QOS_DEPTH = 5
+SETPOINT_QOS_DEPTH = 100
+ESC_QOS_DEPTH = 1
+
+
+def euler_to_quaternion(roll, pitch, yaw):
+    """Return (x, y, z, w) of the ZYX (yaw-pitch-roll, REP 103) rotation; angles in rad."""
+    cr, sr = math.cos(roll / 2.0), math.sin(roll / 2.0)
+    cp, sp = math.cos(pitch / 2.0), math.sin(pitch / 2.0)
+    cy, sy = math.cos(yaw / 2.0), math.sin(yaw / 2.0)
+    return (sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def quaternion_to_euler(x, y, z, w):
+    """Return (roll, pitch, yaw) [rad] of a quaternion, ZYX convention, yaw in (-pi, pi]."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    pitch = math.asin(s)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def stamp_to_ns(stamp):
+    """Return a builtin_interfaces/Time (or anything with sec, nanosec) as integer ns."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)

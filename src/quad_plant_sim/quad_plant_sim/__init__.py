@@ -1,0 +1,1 @@
+"""3-DoF quadrotor stand model and the plant_sim node."""

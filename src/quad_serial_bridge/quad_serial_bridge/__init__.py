@@ -1,0 +1,1 @@
+"""Serial protocol, Arduino firmware, virtual Arduino and bridge node."""

@@ -1,0 +1,1 @@
+"""Grey Wolf Optimizer tuning, scenarios, metrics and reports."""

@@ -1,0 +1,1 @@
+"""A ros2 command on plain rclpy for machines without ros2cli."""
