@@ -20,7 +20,8 @@ Topics (QoS in brackets):
 
 When a command takes effect: the plant applies an /esc_command as soon as it arrives.
 In lockstep
-that is at the sample time t_k it answers (zero latency, as the batch evaluator); in real time it is
+that is at the sample time t_k it answers (zero latency, as the batch evaluator); in real time
+it is
 t_k plus the measured link latency. That latency is the only difference between the two modes.
 """
 import math
