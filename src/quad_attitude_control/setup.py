@@ -24,7 +24,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'controller = quad_attitude_control.controller_node:main'
+            'controller = quad_attitude_control.controller_node:main',
         ],
     },
 )

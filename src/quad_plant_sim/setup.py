@@ -24,7 +24,8 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'plant_sim = quad_plant_sim.plant_sim_node:main'
+            'plant_sim = quad_plant_sim.plant_sim_node:main',
+            'sim_graph = quad_plant_sim.sim_graph:main',
         ],
     },
 )

@@ -24,7 +24,8 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'serial_bridge = quad_serial_bridge.bridge_node:main'
+            'serial_bridge = quad_serial_bridge.bridge_node:main',
+            'virtual_arduino = quad_serial_bridge.virtual_arduino:main',
         ],
     },
 )

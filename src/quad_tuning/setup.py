@@ -24,7 +24,8 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'gwo_tuner = quad_tuning.tuner_node:main'
+            'gwo_tuner = quad_tuning.tuner_node:main',
+            'setpoint_player = quad_tuning.setpoint_player:main',
         ],
     },
 )
