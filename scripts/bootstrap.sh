@@ -41,6 +41,7 @@ if [[ "$want" != "$have" ]]; then
 fi
 
 # 3. colcon build (symlinked, so a second run only refreshes what changed)
+mkdir -p "$ROOT/log"
 say "colcon build"
 (
   # shellcheck disable=SC1091
