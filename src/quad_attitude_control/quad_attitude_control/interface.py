@@ -18,11 +18,10 @@ Topics (QoS in brackets):
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
 - /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
 
-When a command takes effect: the plant applies an /esc_command as soon as it arrives.
-In lockstep
-that is at the sample time t_k it answers (zero latency, as the batch evaluator); in real time
-it is
-t_k plus the measured link latency. That latency is the only difference between the two modes.
+When a command takes effect: the plant applies an /esc_command as soon as it arrives. In
+lockstep that is the sample time t_k it answers (zero latency, as the batch evaluator); in real
+time it is t_k plus the measured link latency. That latency is the only difference between the
+two modes.
 """
 import math
 
