@@ -1,0 +1,88 @@
+"""The Python codec against the shared test vectors, and its edge cases."""
+import json
+from pathlib import Path
+
+import pytest
+
+from quad_serial_bridge import protocol as P
+
+VECTORS = json.loads(
+    (Path(P.__file__).resolve().parent / 'test_vectors.json').read_text())
+BY_NAME = {f['name']: f for f in VECTORS['frames']}
+
+
+def _message(vector):
+    v = vector['values']
+    if vector['type'] == 'telemetry':
+        return P.Telemetry(v['t_us'], v['roll'], v['pitch'], v['yaw'], v['p'], v['q'], v['r'],
+                           v['flags'], v['cmd_seq'], tuple(v['esc_us']))
+    if vector['type'] == 'command':
+        return P.Command(tuple(v['esc_us']), v['arm'])
+    return P.Hello(**v)
+
+
+@pytest.mark.parametrize('case', VECTORS['crc'], ids=lambda c: c['ascii'] or 'empty')
+def test_crc_matches_the_catalogue(case):
+    assert P.crc16(case['ascii'].encode()) == int(case['crc16'], 16)
+
+
+@pytest.mark.parametrize('vector', VECTORS['frames'], ids=lambda v: v['name'])
+def test_encode_gives_the_vector_bytes(vector):
+    assert P.encode(_message(vector), vector['seq']).hex().upper() == vector['hex']
+
+
+@pytest.mark.parametrize('vector', VECTORS['frames'], ids=lambda v: v['name'])
+def test_decode_gives_the_vector_values(vector):
+    frames = P.Parser().feed(bytes.fromhex(vector['hex']))
+    assert len(frames) == 1 and frames[0].seq == vector['seq']
+    msg = P.decode(frames[0])
+    for key, want in vector['values'].items():
+        got = getattr(msg, key)
+        if isinstance(want, float):
+            assert got == pytest.approx(want, abs=1e-9)
+        else:
+            assert (list(got) if isinstance(got, tuple) else got) == want
+
+
+@pytest.mark.parametrize('stream', VECTORS['streams'], ids=lambda s: s['name'])
+def test_parser_finds_the_stream_frames(stream):
+    frames = P.Parser().feed(bytes.fromhex(stream['hex']))
+    want = [bytes.fromhex(BY_NAME[n]['hex']) for n in stream['expect']]
+    assert [P.encode_frame(f.type, f.seq, f.payload) for f in frames] == want
+
+
+def test_frames_split_at_every_byte_are_reassembled():
+    data = b''.join(bytes.fromhex(f['hex']) for f in VECTORS['frames'])
+    parser = P.Parser()
+    frames = [f for b in data for f in parser.feed(bytes([b]))]
+    assert len(frames) == len(VECTORS['frames']) and parser.crc_errors == 0
+
+
+def test_quantisation_saturates_and_maps_nan_to_zero():
+    msg = P.Telemetry(0, 10.0, -10.0, float('nan'), float('inf'), -float('inf'), 0.0, 0, 0,
+                      (0, 0, 0, 70000))
+    got = P.decode(P.Parser().feed(P.encode(msg, 0))[0])
+    assert got.roll == pytest.approx(3.2767) and got.pitch == pytest.approx(-3.2768)
+    assert got.yaw == 0.0 and got.p == pytest.approx(32.767) and got.esc_us[3] == 0xFFFF
+
+
+def test_wrong_length_for_its_type_decodes_to_none():
+    assert P.decode(P.Frame(P.TYPE_COMMAND, 0, b'\x00' * 8)) is None
+    assert P.decode(P.Frame(0x7F, 0, b'')) is None
+
+
+def test_oversized_payload_is_refused_with_a_reason():
+    with pytest.raises(ValueError, match='exceeds'):
+        P.encode_frame(P.TYPE_COMMAND, 0, bytes(P.MAX_PAYLOAD + 1))
+
+
+def test_sequence_counter_counts_wrapping_gaps():
+    seq = P.SequenceCounter()
+    assert [seq.update(s) for s in (254, 255, 0, 3, 4)] == [0, 0, 0, 2, 0]
+    assert seq.gaps == 1 and seq.lost == 2
+
+
+def test_link_budget_is_under_30_percent_at_50_hz():
+    assert P.frame_len(P.TYPE_TELEMETRY) == 33 and P.frame_len(P.TYPE_COMMAND) == 16
+    assert P.link_utilisation(50.0) == pytest.approx(49 * 10 * 50 / 115200)
+    assert P.link_utilisation(50.0) < 0.30
