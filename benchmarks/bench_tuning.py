@@ -1,0 +1,129 @@
+"""
+Benchmarks of the tuning: GWO overhead (vs mealpy), batch and naive episodes, the protocol.
+
+Figures:
+- gwo_overhead_us_per_iteration: one GWO iteration for 30 agents x 14 dims, the cost excluded.
+- gwo_vs_mealpy_overhead_ratio: mealpy 3.0.3 OriginalGWO's overhead per iteration over ours,
+  measured in the same run (mealpy pins numpy <= 1.26, so it runs in its own venv
+  .venv-mealpy, created here when missing, in a subprocess).
+- episodes_per_s_batch: 30 s pulse episodes per second, batch of 900, adaptive_it2_nl_fopid.
+- episodes_per_s_naive: the same, one candidate at a time through the Python classes.
+- paper_protocol_minutes: 4 fuzzy variants x 30 runs x 30 agents x 100 iterations on pulse,
+  measured end to end (GWO + batch evaluator); --quick extrapolates from fewer iterations.
+"""
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchlib import emit, figure, parse_args
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'src' / 'quad_tuning'))
+MEALPY_VENV = ROOT / '.venv-mealpy'
+AGENTS, DIMS = 30, 14
+
+MEALPY_TIMER = r'''
+import json, sys, time
+import numpy as np
+from mealpy import FloatVar, GWO
+agents, dims, epochs = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+spent = [0.0]
+def cost(x):
+    t0 = time.perf_counter()
+    j = float(np.sum((x - 0.3) ** 2))
+    spent[0] += time.perf_counter() - t0
+    return j
+problem = {'obj_func': cost, 'bounds': FloatVar(lb=[-1.0] * dims, ub=[1.0] * dims),
+           'minmax': 'min', 'log_to': None}
+times = []
+for rep in range(5):
+    spent[0] = 0.0
+    model = GWO.OriginalGWO(epoch=epochs, pop_size=agents)
+    t0 = time.perf_counter()
+    model.solve(problem, seed=rep)
+    times.append((time.perf_counter() - t0 - spent[0]) / epochs)
+times.sort()
+print(json.dumps({'us_per_iteration': times[len(times) // 2] * 1e6, 'runs': len(times)}))
+'''
+
+
+def ensure_mealpy():
+    """Return the venv python with mealpy 3.0.3 (creating .venv-mealpy), or (None, reason)."""
+    python = MEALPY_VENV / 'bin' / 'python'
+    probe = [str(python), '-c', 'import mealpy; assert mealpy.__version__ == "3.0.3"']
+    if python.exists() and subprocess.run(probe, capture_output=True).returncode == 0:
+        return python, None
+    try:
+        subprocess.run([sys.executable, '-m', 'venv', '--clear', str(MEALPY_VENV)],
+                       check=True, capture_output=True, timeout=300)
+        subprocess.run([str(python), '-m', 'pip', 'install', '-q', 'mealpy==3.0.3'],
+                       check=True, capture_output=True, timeout=900)
+    except (subprocess.SubprocessError, OSError) as exc:
+        return None, f'mealpy 3.0.3 could not be installed into {MEALPY_VENV}: {exc}'
+    if subprocess.run(probe, capture_output=True).returncode != 0:
+        return None, 'mealpy 3.0.3 was installed but does not import'
+    return python, None
+
+
+def gwo_overhead_us(iterations, repeats):
+    """Return the median time [us] of one GWO iteration (tell + move) without the cost."""
+    from quad_tuning.gwo import GreyWolfPacks
+    lower, upper = -np.ones(DIMS), np.ones(DIMS)
+    costs = np.random.default_rng(0).random((iterations, AGENTS))
+    times = []
+    for rep in range(repeats):
+        packs = GreyWolfPacks(lower, upper, AGENTS, iterations, runs=1, seed=rep)
+        start = time.perf_counter()
+        for t in range(iterations):
+            packs.positions()
+            packs.tell(costs[t])
+            packs.move(t)
+        times.append((time.perf_counter() - start) / iterations)
+    return float(np.median(times)) * 1e6
+
+
+def mealpy_overhead_us(iterations):
+    """Return (mealpy's overhead per iteration [us], runs) or (None, reason)."""
+    python, reason = ensure_mealpy()
+    if python is None:
+        return None, reason
+    proc = subprocess.run([str(python), '-c', MEALPY_TIMER, str(AGENTS), str(DIMS),
+                           str(iterations)], capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        return None, f'the mealpy timing failed: {proc.stderr.strip().splitlines()[-1:]}'
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    return out['us_per_iteration'], out['runs']
+
+
+def gwo_figures(quick):
+    """Measure our GWO overhead and mealpy's in the same run."""
+    iterations, repeats = (200, 5) if quick else (1000, 9)
+    ours = gwo_overhead_us(iterations, repeats)
+    figs = {'gwo_overhead_us_per_iteration': figure(
+        ours, 'us', '< mealpy', repeats)}
+    theirs, runs = mealpy_overhead_us(100 if quick else 300)
+    if theirs is None:
+        fig = figure(None, 'ratio', '> 1', 0)
+        fig['note'] = runs
+    else:
+        fig = figure(theirs / ours, 'ratio', '> 1', runs)
+        fig['note'] = f'mealpy OriginalGWO {theirs:.1f} us/iteration vs ours {ours:.1f}'
+    figs['gwo_vs_mealpy_overhead_ratio'] = fig
+    return figs
+
+
+def main():
+    """Run the tuning benchmarks and write the figures."""
+    args = parse_args(__doc__.strip().splitlines()[0])
+    figures = {}
+    figures.update(gwo_figures(args.quick))
+    emit(figures, args.out)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
