@@ -1,0 +1,209 @@
+"""Fly one scenario episode through the running graph, as a user's stand would be flown.
+
+Only standard interfaces: the candidate's parameters go to `/attitude_controller` through the
+rcl_interfaces SetParameters service, `~/reset` (std_srvs/Trigger) clears controller and plant,
+`/plant_sim/pause` (std_srvs/SetBool) holds the simulation between episodes, the scenario's
+setpoint schedule is published on /attitude_setpoint (stamped: each breakpoint takes effect at
+episode start + t), and the episode is read back from /attitude, /esc_command and
+/controller/state. The same code flies the lockstep simulator and the real stand (no pause
+service there: the episode starts at the next sample).
+"""
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import SetBool, Trigger
+
+from quad_attitude_control import interface as itf
+from quad_tuning.bag import BagBuffer
+
+
+class GraphError(RuntimeError):
+    """A graph step failed (service missing, parameter rejected, no data): one sentence."""
+
+
+def to_parameter(name, value):
+    """Return an rcl_interfaces/Parameter for a Python bool, int, float, str or list of floats."""
+    pv = ParameterValue()
+    if isinstance(value, bool):
+        pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, value
+    elif isinstance(value, int):
+        pv.type, pv.integer_value = ParameterType.PARAMETER_INTEGER, value
+    elif isinstance(value, float):
+        pv.type, pv.double_value = ParameterType.PARAMETER_DOUBLE, value
+    elif isinstance(value, str):
+        pv.type, pv.string_value = ParameterType.PARAMETER_STRING, value
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        pv.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+        pv.double_array_value = [float(v) for v in value]
+    else:
+        raise TypeError(f'parameter {name}: unsupported value {value!r}')
+    return Parameter(name=name, value=pv)
+
+
+class GraphSession:
+    """Drive episodes on a running graph from one rclpy node (spun by this class)."""
+
+    def __init__(self, node, executor, controller='/attitude_controller', plant='/plant_sim'):
+        self.node = node
+        self.executor = executor
+        self.controller = controller
+        self.plant = plant
+        reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST, depth=itf.SETPOINT_QOS_DEPTH)
+        self.setpoint_pub = node.create_publisher(Vector3Stamped, itf.SETPOINT_TOPIC, reliable)
+        self._recording = None
+        self._last_stamp_ns = None
+        node.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude,
+                                 qos_profile_sensor_data)
+        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, 10)
+        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, 10)
+        self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
+        self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
+        self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
+        self._pause = node.create_client(SetBool, f'{plant}/pause')
+
+    # -- plumbing ---------------------------------------------------------------------------
+    def _spin_until(self, predicate, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while not predicate():
+            if time.monotonic() > deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.005)
+        return True
+
+    def _call(self, client, request, what, timeout_s=5.0):
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            raise GraphError(f'{client.srv_name} is not available: is the graph running?')
+        future = client.call_async(request)
+        if not self._spin_until(future.done, timeout_s):
+            raise GraphError(f'{what} ({client.srv_name}) did not answer in {timeout_s} s.')
+        return future.result()
+
+    def wait_for_graph(self, timeout_s=20.0):
+        """Wait until the controller's parameter service and the plant's reset exist."""
+        for client in (self._set_params, self._reset_ctrl, self._reset_plant):
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                raise GraphError(f'{client.srv_name} did not appear within {timeout_s} s.')
+
+    def set_parameters(self, params):
+        """Set a whole parameter set on the controller; raise GraphError with its reasons."""
+        request = SetParameters.Request(
+            parameters=[to_parameter(k, v) for k, v in params.items()])
+        result = self._call(self._set_params, request, 'setting parameters')
+        failed = [f'{p.name}: {r.reason}' for p, r in zip(request.parameters, result.results)
+                  if not r.successful]
+        if failed:
+            raise GraphError('the controller rejected ' + '; '.join(failed))
+
+    def reset(self):
+        """Reset controller and plant (integrators, fractional memories, adaptive gains, state)."""
+        for client in (self._reset_ctrl, self._reset_plant):
+            response = self._call(client, Trigger.Request(), 'reset')
+            if not response.success:
+                raise GraphError(f'{client.srv_name} refused: {response.message}')
+
+    def pause(self, paused):
+        """Hold or release the simulation (no-op on a stand, which has no pause service)."""
+        if self._pause.service_is_ready() or self._pause.wait_for_service(timeout_sec=1.0):
+            self._call(self._pause, SetBool.Request(data=paused), 'pause')
+
+    # -- recording -------------------------------------------------------------------------
+    def _record(self, topic, msgtype, msg):
+        if self._recording is not None:
+            stamp = itf.stamp_to_ns(msg.header.stamp)
+            self._recording['bag'].add(topic, msgtype, stamp, serialize_message(msg))
+        return self._recording
+
+    def _on_attitude(self, msg):
+        self._last_stamp_ns = itf.stamp_to_ns(msg.header.stamp)
+        rec = self._record(itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, msg)
+        if rec is None:
+            return
+        q = msg.orientation
+        rec['attitude'][self._last_stamp_ns] = (
+            itf.quaternion_to_euler(q.x, q.y, q.z, q.w),
+            (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z))
+
+    def _on_esc(self, msg):
+        rec = self._record(itf.ESC_TOPIC, itf.ESC_TYPE, msg)
+        if rec is not None:
+            rec['esc'][itf.stamp_to_ns(msg.header.stamp)] = tuple(msg.effort)
+
+    def _on_state(self, msg):
+        rec = self._record(itf.STATE_TOPIC, itf.STATE_TYPE, msg)
+        if rec is not None:
+            rec['signals'][itf.stamp_to_ns(msg.header.stamp)] = dict(zip(msg.name, msg.position))
+
+    def _publish_setpoint(self, stamp_ns, r):
+        msg = Vector3Stamped()
+        msg.header.frame_id = itf.FRAME_ID
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in r)
+        self.setpoint_pub.publish(msg)
+        self._record(itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE, msg)
+
+    # -- the episode -----------------------------------------------------------------------
+    def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None):
+        """Fly `scenario` once (optionally with `params` first); return the recorded episode.
+
+        Returns a dict: t [K] s from the episode start, r [K,3] rad (the setpoint in effect at
+        each sample), y [K,3] rad and rates [K,3] rad/s (as published on /attitude),
+        esc [K,4] us, signals {name: [K]}, bag (a BagBuffer of every message).
+        """
+        self.pause(True)
+        if params:
+            self.set_parameters(params)
+        self.reset()
+        changes = scenario.setpoint_changes()
+        self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {}}
+        self._publish_setpoint(0, changes[0][1])      # zero stamp: in effect now
+        self._spin_until(lambda: False, 0.05)          # let the reliable setpoint arrive
+        self._last_stamp_ns = None
+        self._recording['attitude'].clear()
+        self.pause(False)
+        if not self._spin_until(lambda: self._last_stamp_ns is not None, 10.0):
+            raise GraphError('no /attitude arrived after the plant was released.')
+        t0 = min(self._recording['attitude']) if self._recording['attitude'] \
+            else self._last_stamp_ns
+        for t, r in changes[1:]:
+            self._publish_setpoint(t0 + round(t * 1e9), r)
+        period_ns = round(1e9 / scenario.rate_hz)
+        end_ns = t0 + round(scenario.duration * 1e9) - period_ns // 2
+        last_report = [0.0]
+
+        def done():
+            if progress and self._last_stamp_ns is not None:
+                now = (self._last_stamp_ns - t0) / 1e9
+                if now - last_report[0] >= 1.0:
+                    last_report[0] = now
+                    progress(now)
+            return self._last_stamp_ns is not None and self._last_stamp_ns >= end_ns
+
+        if not self._spin_until(done, timeout_s):
+            self.pause(True)
+            raise GraphError(f'the episode did not finish within {timeout_s} s of wall time.')
+        self.pause(True)
+        self._spin_until(lambda: False, 0.05)          # the last commands and states
+        rec, self._recording = self._recording, None
+        return self._assemble(rec, scenario, t0, end_ns)
+
+    @staticmethod
+    def _assemble(rec, scenario, t0, end_ns):
+        stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
+        t = (np.array(stamps, dtype=np.int64) - t0) / 1e9
+        y = np.array([rec['attitude'][s][0] for s in stamps])
+        rates = np.array([rec['attitude'][s][1] for s in stamps])
+        nan4 = (math.nan,) * 4
+        esc = np.array([rec['esc'].get(s, nan4) for s in stamps])
+        names = sorted({n for sig in rec['signals'].values() for n in sig})
+        signals = {n: np.array([rec['signals'].get(s, {}).get(n, math.nan) for s in stamps])
+                   for n in names}
+        return {'t': t, 'r': scenario.setpoints(t), 'y': y, 'rates': rates, 'esc': esc,
+                'signals': signals, 'bag': rec['bag'], 't0_ns': t0}
