@@ -8,7 +8,8 @@ import sys
 NEEDED = {
     'quad_plant_sim.plant_sim_node': 'the stand simulator (plant_sim)',
     'quad_attitude_control.controller_node': 'the controller node',
-    'quad_tuning.graph_eval': 'the graph evaluator',
+    'quad_tuning.scenario': 'the scenarios',
+    'quad_tuning.metrics': 'the metrics',
 }
 
 

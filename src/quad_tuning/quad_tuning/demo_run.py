@@ -1,0 +1,212 @@
+"""The main job: fly every variant through the simulated graph and write results/demo/.
+
+plant_sim (lockstep) and attitude_controller run as separate processes over DDS; this process
+sets each variant's tuned gains through the parameter services, plays the scenario on
+/attitude_setpoint, records /attitude, /attitude_setpoint, /esc_command, /controller/state into
+one MCAP rosbag2 per variant, and writes the Table 5 analog, the figures and the report.
+"""
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from quad_attitude_control.paths import config_dir, results_dir
+from quad_tuning import figures, report
+from quad_tuning.metrics import axis_metrics
+from quad_tuning.scenario import load_scenario
+
+CONTROLLER_NODE = 'attitude_controller'
+
+
+def flatten(tree, prefix=''):
+    """Return a nested parameter dict as flat dotted names (ROS parameter file semantics)."""
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_parameter_file(path, node=CONTROLLER_NODE):
+    """Return the flat parameters of `node` in a ROS parameter file (`node: ros__parameters:`)."""
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    for key in (node, '/' + node, '/**'):
+        if key in doc and 'ros__parameters' in doc[key]:
+            return flatten(doc[key]['ros__parameters'])
+    raise ValueError(f'{path} has no `{node}: ros__parameters:` section.')
+
+
+def gains_file(variant):
+    """Return (path, tuned?) of a variant's gains: config/tuned/ if present, else the preset."""
+    tuned = config_dir() / 'tuned' / f'{variant}.yaml'
+    if tuned.exists():
+        return tuned, True
+    preset = config_dir() / 'controller' / f'{variant}.yaml'
+    if preset.exists():
+        return preset, False
+    raise FileNotFoundError(f'Neither {tuned} nor {preset} exists.')
+
+
+def run_metrics(run):
+    """Return {axis: {iae, mae, rmse}} of one recorded run (Eqs. 40-42, from /attitude)."""
+    err = np.angle(np.exp(1j * (run['r'] - run['y'])))
+    dt = float(np.median(np.diff(run['t'])))
+    return axis_metrics(err, dt)
+
+
+def versions():
+    """Return the versions of the packages the numbers depend on."""
+    out = {'python': platform.python_version()}
+    for dist in ('numpy', 'numba', 'scipy', 'rosbags', 'ros-jazzy-rclpy'):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def start_graph(procs, plant_file, mode='lockstep'):
+    """Start plant_sim (lockstep) and attitude_controller with sim time."""
+    sim = ['-p', 'use_sim_time:=true']
+    procs.start('quad_plant_sim', 'plant_sim',
+                ['--params-file', str(plant_file), '-p', f'mode:={mode}'])
+    procs.start('quad_attitude_control', 'controller', sim)
+
+
+def fly_all(session, scenario, variants, progress_out=sys.stderr):
+    """Fly each variant once; return ({variant: run}, {variant: (file, tuned?)})."""
+    runs, sources = {}, {}
+    for i, variant in enumerate(variants, 1):
+        path, tuned = gains_file(variant)
+        params = load_parameter_file(path)
+        params['variant'] = variant
+        sources[variant] = (path, tuned)
+        start = time.monotonic()
+
+        def progress(t_sim, variant=variant, i=i):
+            progress_out.write(f'\r[{i}/{len(variants)}] {variant:<24} t = {t_sim:5.1f} / '
+                               f'{scenario.duration:.0f} s simulated')
+            progress_out.flush()
+
+        runs[variant] = session.run_episode(scenario, params=params, progress=progress)
+        progress_out.write(f'\r[{i}/{len(variants)}] {variant:<24} done in '
+                           f'{time.monotonic() - start:5.1f} s wall'
+                           f'{"" if tuned else " (untuned preset: no config/tuned file)"}\n')
+    return runs, sources
+
+
+def write_outputs(out, runs, sources, scenario_name, settings):
+    """Write bags, figures, report.json and report.md into `out`; return the metrics."""
+    results = {v: run_metrics(run) for v, run in runs.items()}
+    for variant, run in runs.items():
+        run['bag'].write(out / 'bags' / variant)
+    figs = {
+        'Attitude tracking (Fig. 7)': figures.attitude_tracking(runs, out / 'fig7_attitude.png'),
+        'Adaptive gains Kp(t), Kd(t) (Fig. 8)': figures.adaptive_gains(
+            runs, out / 'fig8_adaptive_gains.png'),
+        'ESC commands (Fig. 10)': figures.esc_commands(runs, out / 'fig10_esc.png'),
+        'Tracking errors (Fig. 11)': figures.tracking_errors(runs, out / 'fig11_errors.png'),
+    }
+    curves = load_convergence(list(runs))
+    if curves:
+        figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png')
+    settings['gains'] = {v: {'file': str(p), 'tuned': t} for v, (p, t) in sources.items()}
+    report.write_json(out / 'report.json', results, settings)
+    text = report.table_text(results)
+    findings = report.ordering_findings(results)
+    md = [f'# Demo report: {scenario_name}', '', '```', text, '```', '', '## Findings', '']
+    md += [f'- {f}' for f in findings] + ['', '## Figures', '']
+    md += [f'### {title}\n\n![{title}]({Path(p).name})\n' for title, p in figs.items()]
+    md += ['## Settings', '', '```json', json.dumps(settings, indent=2, default=str), '```']
+    (out / 'report.md').write_text('\n'.join(md) + '\n')
+    return results, text, findings
+
+
+def load_convergence(variants):
+    """Return {variant: (it, median, q25, q75)} from config/tuned/<v>_convergence.csv, if any."""
+    curves = {}
+    for variant in variants:
+        path = config_dir() / 'tuned' / f'{variant}_convergence.csv'
+        if not path.exists():
+            continue
+        data = np.genfromtxt(path, delimiter=',', names=True)
+        cols = data.dtype.names
+        try:
+            curves[variant] = tuple(data[c] for c in ('iteration', 'median', 'q25', 'q75'))
+        except ValueError:
+            print(f'{path}: unexpected columns {cols}; convergence curve skipped.',
+                  file=sys.stderr)
+    return curves
+
+
+def parse_args(argv):
+    """Parse the demo's options."""
+    parser = argparse.ArgumentParser(prog='make demo', description=__doc__.splitlines()[0])
+    parser.add_argument('--scenario', default='pulse')
+    parser.add_argument('--variants', default=','.join(report.ALL_VARIANTS))
+    parser.add_argument('--out', type=Path, default=None, help='default: results/demo')
+    parser.add_argument('--plant-params', type=Path, default=None,
+                        help='default: config/plant_sim.yaml')
+    return parser.parse_args(argv)
+
+
+def run_demo(argv):
+    """Run the demo end to end; return the exit status."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from quad_tuning.graph_processes import GraphProcesses
+    from quad_tuning.graph_session import GraphError, GraphSession
+
+    args = parse_args(argv)
+    out = args.out or results_dir() / 'demo'
+    out.mkdir(parents=True, exist_ok=True)
+    variants = [v for v in args.variants.split(',') if v]
+    scenario = load_scenario(args.scenario)
+    plant_file = args.plant_params or config_dir() / 'plant_sim.yaml'
+    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    started = time.monotonic()
+    procs = GraphProcesses(out / 'logs')
+    rclpy.init()
+    node = rclpy.create_node('demo_report')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        print(f'Starting plant_sim (lockstep) + attitude_controller; scenario {args.scenario}, '
+              f'{scenario.duration:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
+        start_graph(procs, plant_file)
+        session = GraphSession(node, executor)
+        session.wait_for_graph()
+        runs, sources = fly_all(session, scenario, variants)
+        procs.check_alive()
+    except (GraphError, RuntimeError, FileNotFoundError, ValueError) as exc:
+        print(f'make demo failed: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        procs.stop()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    settings = {'scenario': args.scenario, 'duration_s': scenario.duration,
+                'rate_hz': scenario.rate_hz, 'plant_params': str(plant_file),
+                'mode': 'lockstep', 'domain_id': os.environ['ROS_DOMAIN_ID'],
+                'versions': versions(), 'machine': platform.platform()}
+    results, text, findings = write_outputs(out, runs, sources, args.scenario, settings)
+    print(text)
+    print()
+    for finding in findings:
+        print(finding)
+    print(f'\nWrote {out}/report.md, report.json, figures and bags/ '
+          f'in {time.monotonic() - started:.0f} s.')
+    return 0
