@@ -1,0 +1,35 @@
+"""Nonlinear gain of the nonlinear FOPID, Eq. (23).
+
+F(x) = kappa(x) |x|^beta sign(x), kappa(x) = K1 + K2 / (1 + exp(alpha x^2)), so kappa lies in
+[K1, K1 + K2/2]: K1 + K2/2 at x = 0, towards K1 for large |x|. The logistic is computed as
+exp(-z) / (1 + exp(-z)) with z = alpha x^2 >= 0, which never overflows. For beta < 1 the slope of
+|x|^beta is infinite at 0 (chattering around the set point), so inside |x| < zone (parameter
+nl_linear_zone, default 1e-3) |x|^beta is replaced by the chord zone^beta |x| / zone, which is
+continuous at the zone's edge.
+"""
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline='always')
+def kappa(x, k1, k2, alpha):
+    """Return the nonlinear gain K1 + K2/(1 + exp(alpha x^2)) of Eq. (23), overflow-free."""
+    z = alpha * x * x
+    ez = math.exp(-z)
+    return k1 + k2 * ez / (1.0 + ez)
+
+
+@njit(cache=True, inline='always')
+def nonlinear_term(x, k1, k2, alpha, beta, zone):
+    """Return F(x) = kappa(x) |x|^beta sign(x) of Eq. (23) with the linear zone for beta < 1."""
+    ax = abs(x)
+    if beta < 1.0 and ax < zone:
+        mag = zone ** beta * ax / zone
+    elif ax == 0.0:
+        mag = 0.0
+    else:
+        mag = ax ** beta
+    if x < 0.0:
+        mag = -mag
+    return kappa(x, k1, k2, alpha) * mag
