@@ -1,0 +1,68 @@
+"""
+Entry point of the `ros2` command: the command/verb parser and ros2cli's exit-code rules.
+
+A verb returns None or 0 (success), an int (exit code), or a string (an error: printed on
+stderr, exit code 1). Argument errors are argparse's (exit code 2); Ctrl-C exits with 2 (SIGINT),
+as ros2cli does.
+"""
+import argparse
+import signal
+import sys
+
+from ros2cli_lite import node as node_command
+from ros2cli_lite import param as param_command
+from ros2cli_lite import run as run_command
+from ros2cli_lite import service as service_command
+from ros2cli_lite import topic as topic_command
+from ros2cli_lite.interfaces import CliError
+
+COMMANDS = {
+    'node': node_command,
+    'param': param_command,
+    'run': run_command,
+    'service': service_command,
+    'topic': topic_command,
+}
+
+
+def build_parser():
+    """Return the `ros2` parser with one sub-parser per command (each with its verbs)."""
+    parser = argparse.ArgumentParser(
+        prog='ros2', description='ros2 is an extensible command-line tool for ROS 2.',
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(
+        title='Commands', metavar='Call `ros2 <command> -h` for more detailed usage.',
+        dest='_command')
+    for name, module in COMMANDS.items():
+        sub = commands.add_parser(
+            name, help=module.__doc__.splitlines()[0].rstrip('.'),
+            description=module.__doc__.splitlines()[0],
+            formatter_class=argparse.RawDescriptionHelpFormatter)
+        sub.set_defaults(_parser=sub)
+        module.add_arguments(sub)
+    return parser
+
+
+def main(argv=None):
+    """Run `ros2 <command> [<verb>] ...` with `argv` (default: sys.argv[1:]); return the code."""
+    # ros2cli's default: line-buffered stdout, so piped output arrives line by line.
+    sys.stdout.reconfigure(line_buffering=True)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args._command is None:
+        parser.print_help()
+        return 0
+    handler = getattr(args, '_main', None)
+    if handler is None:
+        args._parser.print_help()
+        return 0
+    try:
+        rc = handler(args)
+    except KeyboardInterrupt:
+        rc = int(signal.SIGINT)
+    except CliError as e:
+        rc = str(e)
+    if isinstance(rc, str):
+        print(rc, file=sys.stderr)
+        return 1
+    return rc or 0
