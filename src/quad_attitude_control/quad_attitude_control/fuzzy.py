@@ -9,7 +9,7 @@
   (w_l + w_r)/2 (Eq. 28). Exact without iteration: the consequents are sorted by construction,
   and the 49 rules share 7 consequents, so the firing intervals of rules with the same output
   set are added first (exact: an optimal switch point never separates equal consequents) and
-  the minimum / maximum over all 8 switch points is taken by one running-sum pass.
+  the minimum / maximum over all 8 switch points is taken directly.
 Zero total firing (possible only far outside the sets) gives w_l = w_r = 0.
 """
 import numpy as np
@@ -66,28 +66,30 @@ def merged_firing(p, o, v1, v2, fu, fl, scratch):
 
 @njit(cache=True, inline='always')
 def km_exact(fu, fl, yl, yr):
-    """Return (w_l, w_r) of Eq. (29) over sorted consequents yl, yr: min/max over switch points."""
-    num_l = 0.0
-    den_l = 0.0
-    num_r = 0.0
-    den_r = 0.0
-    for k in range(len(fu)):
-        num_l += fl[k] * yl[k]
-        den_l += fl[k]
-        num_r += fu[k] * yr[k]
-        den_r += fu[k]
+    """Return (w_l, w_r) of Eq. (29) over sorted consequents yl, yr: min/max over switch points.
+
+    Every switch point's sums are formed afresh (no running differences, which would cancel
+    when the upper firing dominates), so the result matches the oracle to rounding.
+    """
+    n = len(fu)
     wl = np.inf
     wr = -np.inf
-    if den_l > 0.0:
-        wl = num_l / den_l
-    if den_r > 0.0:
-        wr = num_r / den_r
-    for k in range(len(fu)):
-        d = fu[k] - fl[k]
-        num_l += d * yl[k]
-        den_l += d
-        num_r -= d * yr[k]
-        den_r -= d
+    for cut in range(n + 1):
+        num_l = 0.0
+        den_l = 0.0
+        num_r = 0.0
+        den_r = 0.0
+        for k in range(n):
+            if k < cut:
+                a = fu[k]
+                b = fl[k]
+            else:
+                a = fl[k]
+                b = fu[k]
+            num_l += a * yl[k]
+            den_l += a
+            num_r += b * yr[k]
+            den_r += b
         if den_l > 0.0:
             wl = min(wl, num_l / den_l)
         if den_r > 0.0:

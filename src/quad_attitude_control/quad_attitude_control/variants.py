@@ -146,7 +146,7 @@ def _safe(p, esc, g):
     g[SIG_FAILSAFE] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def law_step(variant, P, M, r, y, ydot, esc_us, sig):
     """Advance N candidates by one sample in place (see the module docstring for the arrays)."""
     buf = np.empty(56)
