@@ -1,0 +1,168 @@
+"""
+Scenarios: a duration, piecewise-constant setpoints per axis and plant options (DESIGN §6).
+
+A scenario is a YAML file in config/scenarios (degrees in the file, radians in the API):
+
+    duration_s: 30.0
+    rate_hz: 50
+    setpoints_deg: {roll: [[t_s, deg], ...], pitch: [...], yaw: [...]}
+    plant: {noise: bool, initial_attitude_deg: [r, p, y], uncertainty: frac,
+            disturbance: {step_time_s: .., step_torque_roll: .. (keys of disturbance.*)}}
+
+Each axis value holds from its breakpoint time to the next one. Pure: no rclpy.
+"""
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from quad_attitude_control.interface import AXES
+from quad_attitude_control.paths import config_dir
+from quad_plant_sim.params import resolve
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used (the message names the file and the fix)."""
+
+
+@dataclass
+class Scenario:
+    """A loaded scenario; breakpoints in rad, times in s."""
+
+    name: str
+    duration_s: float
+    rate_hz: float
+    breakpoints: dict                      # axis -> (times[M] [s], values[M] [rad])
+    plant: dict = field(default_factory=dict)   # flat config/plant_sim.yaml keys
+
+    @property
+    def dt(self):
+        """Return the sample period [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def n_samples(self):
+        """Return K, the number of control steps (duration × rate)."""
+        return int(round(self.duration_s * self.rate_hz))
+
+    def sample_times(self):
+        """Return t_k = k / rate_hz [s] for k = 0..K−1, float64[K]."""
+        return np.arange(self.n_samples) / self.rate_hz
+
+    def setpoints(self, t):
+        """Return r[K, 3] (roll, pitch, yaw) [rad] at times t[K] [s] (piecewise constant)."""
+        t = np.asarray(t, dtype=np.float64)
+        r = np.empty(t.shape + (3,))
+        for j, axis in enumerate(AXES):
+            times, values = self.breakpoints[axis]
+            idx = np.searchsorted(times, t + 1e-9, side='right') - 1
+            r[..., j] = values[np.clip(idx, 0, len(values) - 1)]
+        return r
+
+    def setpoint_changes(self):
+        """Return [(t_s, r[3] rad)] at every time any axis changes, sorted, starting at t = 0."""
+        times = sorted({0.0} | {float(t) for a in AXES for t in self.breakpoints[a][0]})
+        times = [t for t in times if t < self.duration_s]
+        values = self.setpoints(np.array(times))
+        return [(t, values[i]) for i, t in enumerate(times)]
+
+    def plant_params(self, base=None):
+        """Return `base` (flat plant parameters) updated with this scenario's plant options."""
+        merged = dict(base or {})
+        merged.update(self.plant)
+        return merged
+
+
+def scenario_path(name_or_path):
+    """Return the file of a scenario name (config/scenarios/<name>.yaml) or a path."""
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml') or p.exists():
+        return p
+    return config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+
+
+def load_scenario(name_or_path='pulse'):
+    """Load a scenario by name or path; raise ScenarioError (one sentence) for a bad file."""
+    path = scenario_path(name_or_path)
+    if not path.is_file():
+        available = sorted(q.stem for q in (config_dir() / 'scenarios').glob('*.yaml'))
+        raise ScenarioError(f"Scenario '{name_or_path}' not found at {path}; "
+                            f"use one of {available} or a path to a YAML file.")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'{path} is not valid YAML ({exc.__class__.__name__}); fix it.')
+    if not isinstance(doc, dict):
+        raise ScenarioError(f'{path} must be a mapping with duration_s, rate_hz, setpoints_deg.')
+    return _parse(path.stem, path, doc)
+
+
+def _number(doc, key, path, default=None, positive=True):
+    value = doc.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ScenarioError(f'{path}: {key} must be a finite number, got {value!r}.')
+    if positive and value <= 0:
+        raise ScenarioError(f'{path}: {key} must be positive, got {value}.')
+    return float(value)
+
+
+def _parse(name, path, doc):
+    unknown = set(doc) - {'duration_s', 'rate_hz', 'setpoints_deg', 'plant', 'description'}
+    if unknown:
+        raise ScenarioError(f'{path}: unknown key(s) {sorted(unknown)}; '
+                            'allowed: duration_s, rate_hz, setpoints_deg, plant, description.')
+    duration = _number(doc, 'duration_s', path)
+    rate = _number(doc, 'rate_hz', path, default=50.0)
+    sp = doc.get('setpoints_deg') or {}
+    if not isinstance(sp, dict):
+        raise ScenarioError(f'{path}: setpoints_deg must map roll/pitch/yaw to [[t_s, deg], ...].')
+    breakpoints = {axis: _axis(sp.get(axis, [[0, 0]]), axis, path) for axis in AXES}
+    extra = set(sp) - set(AXES)
+    if extra:
+        raise ScenarioError(f'{path}: setpoints_deg has unknown axes {sorted(extra)}.')
+    return Scenario(name, duration, rate, breakpoints, _plant(doc.get('plant') or {}, path))
+
+
+def _axis(points, axis, path):
+    try:
+        arr = np.array(points, dtype=np.float64).reshape(-1, 2)
+    except (TypeError, ValueError):
+        raise ScenarioError(f'{path}: setpoints_deg.{axis} must be a list of [t_s, deg] pairs.')
+    if len(arr) == 0 or not np.all(np.isfinite(arr)):
+        raise ScenarioError(f'{path}: setpoints_deg.{axis} needs finite [t_s, deg] pairs.')
+    if np.any(np.diff(arr[:, 0]) <= 0) or arr[0, 0] < 0:
+        raise ScenarioError(f'{path}: setpoints_deg.{axis} times must start >= 0 and increase.')
+    if axis != 'yaw' and np.any(np.abs(arr[:, 1]) > 35.0):
+        raise ScenarioError(f'{path}: setpoints_deg.{axis} exceeds the stand limit of 35 deg.')
+    return arr[:, 0].copy(), np.radians(arr[:, 1])
+
+
+def _plant(plant, path):
+    if not isinstance(plant, dict):
+        raise ScenarioError(f'{path}: plant must be a mapping (noise, initial_attitude_deg, ...).')
+    unknown = set(plant) - {'noise', 'initial_attitude_deg', 'uncertainty', 'disturbance'}
+    if unknown:
+        raise ScenarioError(f'{path}: plant has unknown key(s) {sorted(unknown)}; allowed: '
+                            'noise, initial_attitude_deg, uncertainty, disturbance.')
+    out = {}
+    if 'noise' in plant:
+        if not isinstance(plant['noise'], bool):
+            raise ScenarioError(f'{path}: plant.noise must be true or false.')
+        out['sensor.noise'] = plant['noise']
+    if 'initial_attitude_deg' in plant:
+        att = plant['initial_attitude_deg']
+        if not (isinstance(att, list) and len(att) == 3):
+            raise ScenarioError(f'{path}: plant.initial_attitude_deg must be [roll, pitch, yaw].')
+        for axis, value in zip(AXES, att):
+            out[f'initial.{axis}'] = math.radians(_number({'v': value}, 'v', path, positive=False))
+    if 'uncertainty' in plant:
+        out['uncertainty.relative'] = _number(plant, 'uncertainty', path, positive=False)
+    for key, value in (plant.get('disturbance') or {}).items():
+        out[f'disturbance.{key}'] = value
+    try:
+        resolve(out)
+    except ValueError as exc:
+        raise ScenarioError(f'{path}: {exc}')
+    return out
