@@ -2,8 +2,10 @@
 The hidden node every verb uses, with the discovery waits that replace the ros2 daemon.
 
 ros2cli asks its daemon, which already knows the graph; without a daemon a fresh node has to
-discover it. Verbs that need one thing (a node, a topic, a service) wait until it appears;
-verbs that list the graph wait until what they see stops changing.
+discover it. Verbs that need one thing (a node, a topic, a service) wait until it appears.
+Verbs that list the graph spin for --spin-time: with Fast DDS here a new participant sees an
+existing one after 0.02 s in most runs but after up to ~3 s (one announcement period) in the
+others, so an early stop on a quiet graph would miss nodes.
 """
 from collections import namedtuple
 import os
@@ -15,7 +17,7 @@ from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 
 NodeName = namedtuple('NodeName', ('name', 'namespace', 'full_name'))
 
-DEFAULT_SPIN_TIME_S = 4.0
+DEFAULT_SPIN_TIME_S = 3.5
 DEFAULT_WAIT_S = 8.0
 QUIET_S = 0.3
 POLL_S = 0.05
@@ -90,6 +92,12 @@ class CliNode:
                 return bool(predicate())
             self.spin_once()
         return False
+
+    def spin_for(self, duration_s):
+        """Spin for `duration_s` [s] (discovery goes on meanwhile)."""
+        deadline = time.monotonic() + duration_s
+        while self.ok() and time.monotonic() < deadline:
+            self.spin_once()
 
     def settle(self, spin_time_s, signature=None):
         """

@@ -39,7 +39,7 @@ def add_arguments(parser):
 def list_main(args):
     """Print the full name of every node, sorted, one per line."""
     with CliNode() as cli:
-        cli.settle(args.spin_time)
+        cli.spin_for(args.spin_time)
         names = sorted(n.full_name for n in cli.node_names(include_hidden=args.all))
     if args.count_nodes:
         print(len(names))

@@ -161,7 +161,7 @@ def list_main(args):
             for line in _list_one(cli, absolute_node_name(args.node_name), args):
                 print(line)
             return 0
-        cli.settle(args.spin_time)
+        cli.spin_for(args.spin_time)
         services = {n for n, _ in cli.service_names_and_types(include_hidden=True)}
         for node in sorted(cli.node_names(args.include_hidden_nodes), key=lambda n: n.full_name):
             if f'{node.full_name}/list_parameters' in services:

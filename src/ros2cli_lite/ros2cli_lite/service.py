@@ -42,7 +42,7 @@ def add_arguments(parser):
 def list_main(args):
     """Print every service name (and its types with -t), sorted, one per line."""
     with CliNode() as cli:
-        cli.settle(args.spin_time)
+        cli.spin_for(args.spin_time)
         services = cli.service_names_and_types(args.include_hidden_services)
     if args.count_services:
         print(len(services))

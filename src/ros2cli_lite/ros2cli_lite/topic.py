@@ -32,7 +32,7 @@ def add_arguments(parser):
 def list_main(args):
     """Print every topic name (and its types with -t), sorted, one per line."""
     with CliNode() as cli:
-        cli.settle(args.spin_time)
+        cli.spin_for(args.spin_time)
         topics = cli.topic_names_and_types(args.include_hidden_topics)
     if args.count_topics:
         print(len(topics))
