@@ -61,7 +61,9 @@ def run_metrics(run):
     """Return {axis: {iae, mae, rmse}} of one recorded run (Eqs. 40-42, from /attitude)."""
     err = np.angle(np.exp(1j * (run['r'] - run['y'])))
     dt = float(np.median(np.diff(run['t'])))
-    return axis_metrics(err, dt)
+    m = axis_metrics(err, dt)
+    return {axis: {'iae': float(m['iae_deg_s'][i]), 'mae': float(m['mae_deg'][i]),
+                   'rmse': float(m['rmse_deg'][i])} for i, axis in enumerate(report.AXES)}
 
 
 def versions():
@@ -75,11 +77,17 @@ def versions():
     return out
 
 
-def start_graph(procs, plant_file, mode='lockstep'):
-    """Start plant_sim (lockstep) and attitude_controller with sim time."""
+def ros_value(value):
+    """Return a value as a `-p name:=value` literal (YAML: true/false, numbers, strings)."""
+    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()
+
+
+def start_graph(procs, plant_file, scenario, mode='lockstep'):
+    """Start plant_sim (with the scenario's plant options) and attitude_controller, sim time."""
     sim = ['-p', 'use_sim_time:=true']
+    overrides = [a for k, v in scenario.plant.items() for a in ('-p', f'{k}:={ros_value(v)}')]
     procs.start('quad_plant_sim', 'plant_sim',
-                ['--params-file', str(plant_file), '-p', f'mode:={mode}'])
+                ['--params-file', str(plant_file), '-p', f'mode:={mode}', *overrides])
     procs.start('quad_attitude_control', 'controller', sim)
 
 
@@ -95,7 +103,7 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
 
         def progress(t_sim, variant=variant, i=i):
             progress_out.write(f'\r[{i}/{len(variants)}] {variant:<24} t = {t_sim:5.1f} / '
-                               f'{scenario.duration:.0f} s simulated')
+                               f'{scenario.duration_s:.0f} s simulated')
             progress_out.flush()
 
         runs[variant] = session.run_episode(scenario, params=params, progress=progress)
@@ -184,8 +192,8 @@ def run_demo(argv):
     executor.add_node(node)
     try:
         print(f'Starting plant_sim (lockstep) + attitude_controller; scenario {args.scenario}, '
-              f'{scenario.duration:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
-        start_graph(procs, plant_file)
+              f'{scenario.duration_s:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
+        start_graph(procs, plant_file, scenario)
         session = GraphSession(node, executor)
         session.wait_for_graph()
         runs, sources = fly_all(session, scenario, variants)
@@ -198,7 +206,7 @@ def run_demo(argv):
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    settings = {'scenario': args.scenario, 'duration_s': scenario.duration,
+    settings = {'scenario': args.scenario, 'duration_s': scenario.duration_s,
                 'rate_hz': scenario.rate_hz, 'plant_params': str(plant_file),
                 'mode': 'lockstep', 'domain_id': os.environ['ROS_DOMAIN_ID'],
                 'versions': versions(), 'machine': platform.platform()}

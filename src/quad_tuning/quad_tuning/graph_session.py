@@ -175,7 +175,7 @@ class GraphSession:
         for t, r in changes[1:]:
             self._publish_setpoint(t0 + round(t * 1e9), r)
         period_ns = round(1e9 / scenario.rate_hz)
-        end_ns = t0 + round(scenario.duration * 1e9) - period_ns // 2
+        end_ns = t0 + round(scenario.duration_s * 1e9) - period_ns // 2
         last_report = [0.0]
 
         def done():
