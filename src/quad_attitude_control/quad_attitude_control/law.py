@@ -83,6 +83,10 @@ class AttitudeLaw:
         """Return the safe command [us] (esc_stop_us on all four ESCs) of candidate 0."""
         return np.full(4, self._P[0, v.G_USSTOP])
 
+    def signal_row(self, n=0):
+        """Return the last step's signals of candidate n as an array (order: SIGNAL_NAMES)."""
+        return self._sig[n]
+
     def signals(self):
         """Return the last step's signals as {name: ndarray[N]} (names: SIGNAL_NAMES)."""
         return {name: self._sig[:, i].copy() for i, name in enumerate(v.SIGNAL_NAMES)}

@@ -106,7 +106,9 @@ def derive(P):
     ts = 1.0 / P[:, v.G_RATE]
     P[:, v.G_TS] = ts
     tau = P[:, v.G_TAU]
-    P[:, v.G_BUMP] = np.where(tau > 0.0, np.exp(-ts / np.where(tau > 0.0, tau, 1.0)), 0.0)
+    safe_tau = np.where(tau > 0.0, tau, 1.0)
+    P[:, v.G_BUMP] = np.where(tau > 0.0, np.exp(-ts / safe_tau), 0.0)
+    P[:, v.G_BUMPT] = np.where(tau > 0.0, ts / safe_tau, 0.0)
     for ax in range(3):
         o = v.NG + ax * v.NA
         raw = P[:, o + v.A_MF_RAW:o + v.A_MF_RAW + MF_SIZE]

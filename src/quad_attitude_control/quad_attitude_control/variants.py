@@ -42,8 +42,8 @@ V_PID = 4
 # derived values. Literal here so the cached kernel can never see a stale layout.
 G_RATE, G_U1, G_ARM, G_B, G_D, G_KTM, G_KEM, G_RM, G_VBAT = 0, 1, 2, 3, 4, 5, 6, 7, 8
 G_US0, G_US1, G_USMIN, G_USMAX, G_USSTOP, G_TAU, G_ZONE, G_WATCHDOG = 9, 10, 11, 12, 13, 14, 15, 16
-G_TS, G_BUMP = 17, 18
-NG = 19
+G_TS, G_BUMP, G_BUMPT = 17, 18, 19
+NG = 20
 # Per-axis columns (offset NG + axis * NA): raw fields in params.py order, then derived ones.
 A_KP, A_KD, A_K1, A_K2, A_K3, A_MU, A_LAM, A_NL = 0, 1, 2, 3, 4, 5, 6, 7
 A_GP, A_GD, A_LS, A_ASIGN, A_KPMIN, A_KPMAX, A_KDMIN, A_KDMAX = 19, 20, 21, 22, 23, 24, 25, 26
@@ -59,7 +59,8 @@ NP = NG + 3 * NA
 M_FIRST, M_SWITCH = 0, 1
 MG = 2
 S_PREV_R, S_KP, S_KD, S_DLP, S_PINT, S_PDLP, S_UPREV, S_UOFF = 0, 1, 2, 3, 4, 5, 6, 7
-S_OPD = 8
+S_UE, S_UT = 8, 9
+S_OPD = 10
 S_OPI = S_OPD + MS_SIZE
 MA = S_OPI + MS_SIZE
 NM = MG + 3 * MA
@@ -75,7 +76,7 @@ SIGNAL_NAMES = tuple(f'{a}.{f}' for a in ('roll', 'pitch', 'yaw') for f in SIGNA
 @njit(cache=True)
 def _restart_axis(p, o, m, s):
     for k in range(S_DLP, MA):
-        if k != S_UPREV and k != S_UOFF:
+        if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
             m[s + k] = 0.0
     m[s + S_KP] = p[o + A_KP]
     m[s + S_KD] = p[o + A_KD]
@@ -140,6 +141,24 @@ def _fuzzy_torque(variant, p, o, m, s, e, edot, first, ts, zone, g, buf):
 
 
 @njit(cache=True, inline='always')
+def _offset(p, m, s, u, first, switch):
+    """Return the bumpless-transfer offset u0 (1 + t/tau) exp(-t/tau): zero slope at the switch."""
+    if first or p[G_BUMPT] <= 0.0:
+        m[s + S_UOFF] = 0.0
+        return 0.0
+    if switch:
+        m[s + S_UOFF] = m[s + S_UPREV] - u
+        m[s + S_UE] = 1.0
+        m[s + S_UT] = 0.0
+    elif m[s + S_UOFF] != 0.0:
+        m[s + S_UE] *= p[G_BUMP]
+        m[s + S_UT] += p[G_BUMPT]
+        if m[s + S_UT] > 40.0:
+            m[s + S_UOFF] = 0.0
+    return m[s + S_UOFF] * (1.0 + m[s + S_UT]) * m[s + S_UE]
+
+
+@njit(cache=True, inline='always')
 def _safe(p, esc, g):
     for i in range(4):
         esc[i] = p[G_USSTOP]
@@ -194,13 +213,7 @@ def law_step(variant, P, M, r, y, ydot, esc_us, sig):
                 u = _fuzzy_torque(variant, p, o, m, s, e, edot, first or switch, ts,
                                   p[G_ZONE], ga, buf)
             u = min(max(u, -lim), lim)
-            if first:
-                m[s + S_UOFF] = 0.0
-            elif switch:
-                m[s + S_UOFF] = m[s + S_UPREV] - u
-            else:
-                m[s + S_UOFF] *= p[G_BUMP]
-            u = min(max(u + m[s + S_UOFF], -lim), lim)
+            u = min(max(u + _offset(p, m, s, u, first, switch), -lim), lim)
             m[s + S_UPREV] = u
             tq[ax] = u
             ga[0] = e

@@ -113,24 +113,25 @@ def test_non_finite_input_gives_the_stop_command(variant):
     assert law.signals()['failsafe'][0] == 0.0 and np.all(esc > 1400)
 
 
-def test_variant_switch_is_bumpless():
-    law = AttitudeLaw('pid', tuned())
-    r = np.array([0.2, 0.0, 0.0])
-    th, om = np.zeros(3), np.zeros(3)
-    prev = None
-    steps = []
-    for k in range(200):
-        if k == 100:
-            law.set_variant('adaptive_it2_nl_fopid')
-        esc = law.step(r, th, om).copy()
-        u = np.array([law.signals()[f'{a}.u'][0] for a in ('roll', 'pitch', 'yaw')])
-        acc = u / INERTIA
-        th, om = th + 0.02 * om + 2e-4 * acc, om + 0.02 * acc
-        if prev is not None:
-            steps.append(np.max(np.abs(esc - prev)))
-        prev = esc
-    steps = np.array(steps)
-    assert steps[99] <= 2.0 * max(steps[95:99].max(), steps[100:104].max()) + 1.0
+@pytest.mark.parametrize('new', ['adaptive_it2_nl_fopid', 'it2_fopid'])
+def test_variant_switch_is_bumpless(new):
+    def run(tau):
+        law = AttitudeLaw('pid', tuned(bumpless_tau_s=tau))
+        th, om = np.zeros(3), np.zeros(3)
+        out = []
+        for k in range(200):
+            if k == 100:
+                law.set_variant(new)
+            out.append(law.step([0.2, -0.1, 0.05], th, om).copy()[0])
+            u = np.array([law.signals()[f'{a}.u'][0] for a in ('roll', 'pitch', 'yaw')])
+            acc = u / INERTIA
+            th, om = th + 0.02 * om + 2e-4 * acc, om + 0.02 * acc
+        return np.max(np.abs(np.diff(out, axis=0)), axis=1)
+    steps, abrupt = run(0.3), run(0.0)
+    # steps[99] is the step into the first sample of the new variant.
+    assert steps[99] <= steps[100] + 1e-9
+    assert steps[99] < 0.1 * abrupt[99]
+    assert np.max(steps[150:]) < 5.0
 
 
 def test_bad_parameters_are_rejected():

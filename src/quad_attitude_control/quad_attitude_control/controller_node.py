@@ -1,0 +1,235 @@
+"""controller: the /attitude_controller node, the control law (law.AttitudeLaw) on the graph.
+
+Subscribes /attitude (sensor_msgs/Imu) and /attitude_setpoint (geometry_msgs/Vector3Stamped,
+applied at its stamp, zero stamp = now); publishes /esc_command (sensor_msgs/JointState, effort
+= pulse widths [us], stamped with the /attitude stamp it answers), /controller/state
+(JointState name/position = law signals) and /diagnostics. One law step per attitude sample, so
+it runs in lockstep simulated time as in real time. Parameters come from params.py; `variant`
+switches bumplessly in flight. A steady-clock watchdog publishes the stop command when no
+attitude arrived for watchdog_s (0.1 s); so does any non-finite input.
+"""
+import math
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
+import numpy as np
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import Trigger
+
+from . import interface as itf
+from . import params as prm
+from .law import AttitudeLaw
+from .variants import SIGNAL_NAMES
+
+_TYPES = {'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
+          'double_array': Parameter.Type.DOUBLE_ARRAY, 'int': Parameter.Type.INTEGER}
+
+
+def descriptor(spec):
+    """Return the ParameterDescriptor of a params.py entry (description, unit, range)."""
+    d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind].value,
+                            description=spec.text())
+    if spec.kind == 'double':
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
+                                                     to_value=float(spec.hi))]
+    return d
+
+
+class SetpointSchedule:
+    """Setpoints applied by stamp: the newest one whose stamp is not after the sample time."""
+
+    def __init__(self):
+        """Start at zero attitude."""
+        self.current = np.zeros(3)
+        self._queue = []
+
+    def add(self, stamp_ns, value):
+        """Queue a setpoint [rad] taking effect at stamp_ns (0 = immediately)."""
+        if stamp_ns == 0:
+            self._queue.clear()
+            self.current = np.asarray(value, dtype=float)
+            return
+        self._queue.append((stamp_ns, np.asarray(value, dtype=float)))
+        self._queue.sort(key=lambda item: item[0])
+
+    def at(self, t_ns):
+        """Return the setpoint in effect at t_ns, consuming the due entries."""
+        while self._queue and self._queue[0][0] <= t_ns:
+            self.current = self._queue.pop(0)[1]
+        return self.current
+
+
+class AttitudeController(Node):
+    """Runs one of the five variants per axis on /attitude, answering with /esc_command."""
+
+    def __init__(self):
+        """Declare parameters, create the law, topics, the reset service and the watchdog."""
+        super().__init__('attitude_controller')
+        for spec in prm.SPECS.values():
+            self.declare_parameter(spec.name, spec.default, descriptor(spec))
+        values = {name: self._value(name) for name in prm.SPECS}
+        reason = prm.check_all(values)
+        if reason:
+            raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
+        self.law = AttitudeLaw(values['variant'], values)
+        self._watchdog_s = values['watchdog_s']
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+        self.setpoints = SetpointSchedule()
+        reliable = ReliabilityPolicy.RELIABLE
+        self.esc_pub = self.create_publisher(
+            JointState, itf.ESC_TOPIC, QoSProfile(depth=itf.ESC_QOS_DEPTH, reliability=reliable))
+        self.state_pub = self.create_publisher(
+            JointState, itf.STATE_TOPIC, QoSProfile(depth=10, reliability=reliable))
+        self.diag_pub = self.create_publisher(
+            DiagnosticArray, itf.DIAGNOSTICS_TOPIC, QoSProfile(depth=10, reliability=reliable))
+        sensor_qos = QoSProfile(depth=itf.ATTITUDE_QOS_DEPTH,
+                                reliability=qos_profile_sensor_data.reliability,
+                                durability=qos_profile_sensor_data.durability)
+        self.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, sensor_qos)
+        self.create_subscription(
+            Vector3Stamped, itf.SETPOINT_TOPIC, self._on_setpoint,
+            QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable))
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.01, self._watchdog, clock=steady)
+        self.create_timer(1.0, self._diagnostics, clock=steady)
+        self._last_rx = None
+        self._last_stop = 0.0
+        self._stale = False
+        self._nonfinite = False
+        self._periods = []
+        self._computes = []
+        self._last_stamp = None
+        self._count = 0
+        self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz')
+
+    def _value(self, name):
+        value = self.get_parameter(name).value
+        return list(value) if prm.SPECS[name].kind == 'double_array' else value
+
+    def _validate(self, parameters):
+        values = {name: self._value(name) for name in prm.SPECS}
+        for p in parameters:
+            value = list(p.value) if isinstance(p.value, (list, tuple)) or hasattr(
+                p.value, 'tolist') else p.value
+            reason = prm.check(p.name, value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            values[p.name] = value
+        reason = prm.check_all(values)
+        return SetParametersResult(successful=reason is None, reason=reason or '')
+
+    def _apply(self, parameters):
+        names = {p.name for p in parameters}
+        values = {name: self._value(name) for name in prm.SPECS}
+        if names - {'variant'}:
+            self.law.configure(values)
+            self._watchdog_s = values['watchdog_s']
+        if values['variant'] != self.law.variant:
+            old = self.law.variant
+            self.law.set_variant(values['variant'])
+            self.get_logger().info(f'variant switched {old} -> {values["variant"]} (bumpless)')
+
+    def _on_setpoint(self, msg):
+        v = msg.vector
+        self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
+
+    def _on_attitude(self, msg):
+        t0 = time.perf_counter()
+        if self._stale:
+            self.law.reset()
+            self.get_logger().info('attitude back after the watchdog stop; memories cleared')
+        self._stale = False
+        self._last_rx = time.monotonic()
+        q = msg.orientation
+        y = itf.quaternion_to_euler(q.x, q.y, q.z, q.w) if all(
+            math.isfinite(c) for c in (q.x, q.y, q.z, q.w)) else (math.nan,) * 3
+        w = msg.angular_velocity
+        stamp_ns = itf.stamp_to_ns(msg.header.stamp)
+        r = self.setpoints.at(stamp_ns)
+        esc = self.law.step(r, y, (w.x, w.y, w.z))[0]
+        sig = self.law.signal_row()
+        self._nonfinite = bool(sig[-1] > 0.5)
+        self._publish_esc(msg.header.stamp, esc)
+        state = JointState()
+        state.header.stamp = msg.header.stamp
+        state.header.frame_id = itf.FRAME_ID
+        state.name = list(SIGNAL_NAMES)
+        state.position = sig.tolist()
+        self.state_pub.publish(state)
+        if self._last_stamp is not None:
+            self._periods.append((stamp_ns - self._last_stamp) * 1e-9)
+        self._last_stamp = stamp_ns
+        self._count += 1
+        self._computes.append(time.perf_counter() - t0)
+
+    def _publish_esc(self, stamp, esc):
+        out = JointState()
+        out.header.stamp = stamp
+        out.header.frame_id = itf.FRAME_ID
+        out.name = list(itf.ESC_NAMES)
+        out.effort = [float(e) for e in esc]
+        self.esc_pub.publish(out)
+
+    def _watchdog(self):
+        limit = self._watchdog_s
+        now = time.monotonic()
+        if self._last_rx is None or now - self._last_rx < limit:
+            return
+        if not self._stale or now - self._last_stop >= limit:
+            if not self._stale:
+                self.get_logger().warn(f'no /attitude for {limit:g} s: stop command')
+            self._stale = True
+            self._last_stop = now
+            self._publish_esc(self.get_clock().now().to_msg(), self.law.stop_command())
+            self._diagnostics()
+
+    def _on_reset(self, request, response):
+        self.law.reset()
+        response.success = True
+        response.message = 'controller memories cleared'
+        return response
+
+    def _diagnostics(self):
+        status = DiagnosticStatus(name='attitude_controller', hardware_id='controller')
+        periods = np.array(self._periods[-200:]) if self._periods else np.zeros(1)
+        computes = np.array(self._computes[-200:]) if self._computes else np.zeros(1)
+        failsafe = self._stale or self._nonfinite
+        status.level = DiagnosticStatus.ERROR if failsafe else DiagnosticStatus.OK
+        status.message = ('stop command: ' + ('no attitude' if self._stale else 'non-finite')
+                          if failsafe else 'running')
+        status.values = [KeyValue(key=k, value=v) for k, v in (
+            ('variant', self.law.variant),
+            ('failsafe', str(failsafe).lower()),
+            ('samples', str(self._count)),
+            ('loop_period_mean_s', f'{periods.mean():.6f}'),
+            ('loop_period_max_s', f'{periods.max():.6f}'),
+            ('compute_median_us', f'{np.median(computes) * 1e6:.1f}'),
+            ('compute_max_us', f'{computes.max() * 1e6:.1f}'))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
+        self._periods = self._periods[-200:]
+        self._computes = self._computes[-200:]
+
+
+def main(args=None):
+    """Run the node until shut down."""
+    rclpy.init(args=args)
+    node = AttitudeController()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
