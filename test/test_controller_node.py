@@ -189,3 +189,27 @@ def test_reset_service_clears_memories(probe):
     k = sum(1 for _, s, _ in probe.esc[:probe.mark] if s in sent)
     assert np.all(np.diff(spread[20:k - 2]) >= -1e-9)
     assert spread[k + 10:].min() < spread[k - 3] - 1.0
+
+
+@pytest.mark.parametrize('variant', ['adaptive_it2_nl_fopid', 'pid'])
+def test_loads_a_preset_parameter_file(start_node, rclpy_node, variant):
+    from conftest import ROOT
+    from rcl_interfaces.srv import GetParameters
+    preset = ROOT / 'config' / 'controller' / f'{variant}.yaml'
+    start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file', preset)
+    p = Probe(rclpy_node)
+    p.wait_ready()
+    cli = rclpy_node.create_client(GetParameters, f'{NODE}/get_parameters')
+    assert spin_until(rclpy_node, cli.service_is_ready, 10.0)
+    res = p.call(cli, GetParameters.Request(names=['variant', 'roll.k11', 'roll.pid_kp',
+                                                   'roll.mf_v1_sigma_lower']))
+    values = res.values
+    assert values[0].string_value == variant
+    if variant == 'pid':
+        assert values[2].double_value == 0.8
+    else:
+        assert values[1].double_value == 2.7
+        assert list(values[3].double_array_value) == [0.075, 0.075, 0.075, 0.08, 0.075,
+                                                      0.075, 0.075]
+    p.run(0.5)
+    assert len(p.esc) >= 20

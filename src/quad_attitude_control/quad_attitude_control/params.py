@@ -4,9 +4,9 @@ Names are flat, dotted, ROS style: global names (``variant``, ``rate_hz``, ``esc
 and per-axis names ``<axis>.<field>`` for axis in roll, pitch, yaw (``roll.k1``,
 ``pitch.mf_v1_centers`` ...). The node declares exactly these, the presets in config/controller
 use exactly these, and `pack.pack_params` turns a dict of them into the packed array of the
-kernel. Defaults are Table 2 of the paper for the stand and motor constants, the
-IT2-FLC+FOPID roll row of Table 4 for the gains (scaled for our torque units by the presets),
-and Table 4's MF parameters with [I-2] (rows swapped) and [I-3] (sigma_lower = sigma_upper/2).
+kernel. Defaults: Table 2 of the paper for the stand and motor constants, the IT2-FLC+FOPID
+rows of Table 4 for the fuzzy gains, Table 4's IT2-FLC+FOPID MFs with [I-2] (rows swapped) and
+[I-3] (sigma_lower = sigma_upper/2), and the hand-tuned PID of config/controller/pid.yaml.
 """
 import math
 from dataclasses import dataclass
@@ -125,11 +125,11 @@ _AXIS += [
      'Cut-off of the low-pass on D^mu (0 disables)', True),
     ('setpoint_rate_max', 'double', 3.0, 0.0, 1000.0, 'rad/s',
      'Setpoint slopes up to this are fed forward into edot; larger jumps count as steps', True),
-    ('pid_kp', 'double', {'roll': 0.14, 'pitch': 0.14, 'yaw': 0.10}, 0.0, _INF, 'N m/rad',
+    ('pid_kp', 'double', {'roll': 0.8, 'pitch': 0.8, 'yaw': 0.8}, 0.0, _INF, 'N m/rad',
      'PID proportional gain', True),
-    ('pid_ki', 'double', {'roll': 0.10, 'pitch': 0.10, 'yaw': 0.05}, 0.0, _INF, 'N m/(rad s)',
+    ('pid_ki', 'double', {'roll': 0.3, 'pitch': 0.3, 'yaw': 0.3}, 0.0, _INF, 'N m/(rad s)',
      'PID integral gain', True),
-    ('pid_kd', 'double', {'roll': 0.05, 'pitch': 0.05, 'yaw': 0.06}, 0.0, _INF, 'N m s/rad',
+    ('pid_kd', 'double', {'roll': 0.12, 'pitch': 0.12, 'yaw': 0.15}, 0.0, _INF, 'N m s/rad',
      'PID derivative gain (on the measured rate)', True),
     ('pid_d_filter_hz', 'double', 20.0, 0.0, 1000.0, 'Hz',
      'Cut-off of the low-pass on the PID rate term (0 disables)', True),
