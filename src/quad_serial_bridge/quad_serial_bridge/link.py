@@ -1,0 +1,222 @@
+"""The bridge's link supervisor: frames in, safety decisions and commands out (pure, no rclpy).
+
+The node feeds it received bytes, /esc_command arrivals, arm requests and the time; it returns
+what to publish and which command frame to write. All times are time.monotonic() seconds.
+
+Safety rules (docs/serial_protocol.md, "Safety"):
+- disarmed, every command sent is the stop pulse with the arm flag 0 (which also primes the
+  firmware's arming edge);
+- arming is refused with a reason unless the link is up, telemetry is fresh, the IMU is ok, the
+  attitude is inside the arm limits and /esc_command is fresh; then one stop-pulse command with
+  the arm flag set is the edge the firmware arms on;
+- armed, an /esc_command older than command_timeout_s, telemetry older than
+  telemetry_timeout_s, the port going away, a HELLO (the board restarted) or the firmware
+  reporting itself disarmed disarm the bridge (latched: re-arming is an explicit request).
+"""
+from dataclasses import dataclass
+import math
+import statistics
+
+from . import protocol as P
+
+KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
+
+
+@dataclass
+class LinkConfig:
+    """Limits of the link supervisor (defaults in config/serial_bridge.yaml)."""
+
+    telemetry_timeout_s: float = 0.1
+    command_timeout_s: float = 0.1
+    esc_min_us: float = 1000.0
+    esc_max_us: float = 2000.0
+    esc_stop_us: float = 1000.0
+    arm_max_tilt_rad: float = 0.5236
+
+
+class LinkSupervisor:
+    """Counters, telemetry freshness, arming state and the next command of one serial link."""
+
+    def __init__(self, config=None):
+        """Start with the port closed and everything disarmed."""
+        self.config = config or LinkConfig()
+        self.parser = P.Parser()
+        self.rx_seq = P.SequenceCounter()
+        self.tx_seq = 0
+        self.connected = False
+        self.armed = False
+        self.arming = False
+        self.hello = None
+        self.last = None            # last Telemetry
+        self.last_rx_s = None
+        self.last_esc = None        # (time, esc_us tuple) of the last /esc_command
+        self.disarm_reason = 'boot'
+        self.unknown_frames = 0
+        self.reconnects = 0
+        self.opens = 0
+        self.hellos = 0
+        self._sent = {}             # command seq -> send time, for the round-trip latency
+        self.latencies_ms = []
+        self._keepalive_s = -1.0
+
+    # ---- port ----------------------------------------------------------------------------
+    def port_opened(self, now_s):
+        """Start a fresh link on a (re)opened port: parser and sequences reset, disarmed."""
+        self.opens += 1
+        self.reconnects = self.opens - 1
+        self.connected = True
+        self.parser.reset()
+        self.rx_seq.reset()
+        self.last = None
+        self.last_rx_s = None
+        self._disarm('port reopened')
+
+    def port_lost(self):
+        """The port vanished or failed: disarm (latched)."""
+        self.connected = False
+        self._disarm('port lost')
+
+    # ---- received bytes ------------------------------------------------------------------
+    def receive(self, data, now_s):
+        """Feed bytes; return the list of Telemetry messages to publish."""
+        out = []
+        for frame in self.parser.feed(data):
+            msg = P.decode(frame)
+            if isinstance(msg, P.Hello):
+                self._on_hello(msg)
+            elif isinstance(msg, P.Telemetry):
+                self.rx_seq.update(frame.seq)
+                self._on_telemetry(msg, now_s)
+                out.append(msg)
+            else:
+                self.unknown_frames += 1
+        return out
+
+    def _on_hello(self, msg):
+        self.hello = msg
+        self.hellos += 1
+        self.rx_seq.reset()
+        self._disarm('board restarted (HELLO)')
+
+    def _on_telemetry(self, msg, now_s):
+        self.last = msg
+        self.last_rx_s = now_s
+        sent = self._sent.pop(msg.cmd_seq, None)
+        if sent is not None:
+            self.latencies_ms.append((now_s - sent) * 1e3)
+            del self.latencies_ms[:-500]
+        if self.arming and msg.armed:
+            self.arming = False
+            self.armed = True
+        elif self.armed and not msg.armed:
+            reason = 'firmware watchdog tripped' if msg.flags & P.FLAG_WD_TRIPPED else \
+                'firmware reports disarmed'
+            self._disarm(reason)
+
+    # ---- commands --------------------------------------------------------------------------
+    def esc_command(self, esc_us, now_s):
+        """Record an /esc_command [us]; return the frame to write now (or None if disarmed)."""
+        self.last_esc = (now_s, tuple(esc_us))
+        if not self.armed:
+            return None
+        return self._command(self._clamp(esc_us), True, now_s)
+
+    def tick(self, now_s):
+        """Run the timeouts; return (frame to write or None, disarm reason or None)."""
+        c = self.config
+        reason = None
+        if self.armed or self.arming:
+            if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
+                reason = 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
+            elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
+                reason = '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
+            if reason:
+                self._disarm(reason)
+        if self.armed:
+            return None, reason     # commands go out as /esc_command arrives
+        if not self.connected or (not self.arming and now_s - self._keepalive_s < KEEPALIVE_S):
+            return None, reason
+        self._keepalive_s = now_s
+        return self._command((c.esc_stop_us,) * 4, self.arming, now_s), reason
+
+    def request_arm(self, now_s):
+        """Return (accepted, reason); on acceptance the next tick sends the arming edge."""
+        c = self.config
+        t = self.last
+        if not self.connected:
+            return False, 'the serial port is not open'
+        if t is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
+            return False, 'no telemetry in the last %.0f ms' % (c.telemetry_timeout_s * 1e3)
+        if not t.imu_ok:
+            return False, 'the firmware reports the IMU not ok'
+        if abs(t.roll) > c.arm_max_tilt_rad or abs(t.pitch) > c.arm_max_tilt_rad:
+            return False, ('attitude roll %.1f deg, pitch %.1f deg is outside the arm limit '
+                           '%.1f deg' % (math.degrees(t.roll), math.degrees(t.pitch),
+                                         math.degrees(c.arm_max_tilt_rad)))
+        if self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
+            return False, 'no /esc_command in the last %.0f ms: start the controller first' % (
+                c.command_timeout_s * 1e3)
+        if self.armed:
+            return True, 'already armed'
+        self.arming = True
+        return True, 'arming'
+
+    def disarm(self, reason='disarm requested'):
+        """Disarm on request."""
+        self._disarm(reason)
+
+    def _disarm(self, reason):
+        if self.armed or self.arming:
+            self.disarm_reason = reason
+        self.armed = False
+        self.arming = False
+
+    def _clamp(self, esc_us):
+        c = self.config
+        return tuple(min(max(u, c.esc_min_us), c.esc_max_us) if math.isfinite(u)
+                     else c.esc_stop_us for u in esc_us)
+
+    def _command(self, esc_us, arm, now_s):
+        seq = self.tx_seq
+        self.tx_seq = (seq + 1) & 0xFF
+        self._sent[seq] = now_s
+        if len(self._sent) > 64:
+            self._sent.pop(next(iter(self._sent)))
+        return P.encode(P.Command(esc_us, arm), seq)
+
+    # ---- diagnostics -----------------------------------------------------------------------
+    def state(self, now_s):
+        """Return 'missing', 'waiting' (port open, no fresh telemetry) or 'up'."""
+        if not self.connected:
+            return 'missing'
+        if self.last_rx_s is None or now_s - self.last_rx_s > self.config.telemetry_timeout_s:
+            return 'waiting'
+        return 'up'
+
+    def counters(self, now_s):
+        """Return the diagnostics key/values as an ordered dict of strings."""
+        p = self.parser
+        lat = self.latencies_ms
+        age = 'inf' if self.last_rx_s is None else '%.1f' % ((now_s - self.last_rx_s) * 1e3)
+        t = self.last
+        return {
+            'link_state': self.state(now_s),
+            'armed': str(self.armed),
+            'disarm_reason': self.disarm_reason,
+            'frames_ok': str(p.frames_ok),
+            'crc_errors': str(p.crc_errors),
+            'bad_length': str(p.bad_length),
+            'bytes_skipped': str(p.bytes_skipped),
+            'unknown_frames': str(self.unknown_frames),
+            'sequence_gaps': str(self.rx_seq.gaps),
+            'frames_lost': str(self.rx_seq.lost),
+            'telemetry_age_ms': age,
+            'command_echo_ms_median': '%.2f' % statistics.median(lat) if lat else 'nan',
+            'command_echo_ms_max': '%.2f' % max(lat) if lat else 'nan',
+            'reconnects': str(self.reconnects),
+            'hellos': str(self.hellos),
+            'firmware': ('%d.%d (protocol %d)' % (self.hello.fw_major, self.hello.fw_minor,
+                                                  self.hello.protocol) if self.hello else '?'),
+            'imu_ok': str(bool(t and t.imu_ok)),
+            'firmware_watchdog_tripped': str(bool(t and t.flags & P.FLAG_WD_TRIPPED)),
+        }

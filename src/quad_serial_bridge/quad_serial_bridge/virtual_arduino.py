@@ -1,0 +1,316 @@
+"""Virtual Arduino: the stand firmware's protocol over a pseudo-terminal, with fault injection.
+
+`virtual_arduino --link /tmp/quad_stand` opens a pty, points the symlink at its slave (the path
+serial_bridge opens), sends HELLO, then every 20 ms advances the quad_plant_sim stand model with
+the ESC pulses being output and sends a telemetry frame. Commands are parsed as they arrive and
+go through the firmware's arming and watchdog rules (firmware_logic), so the stop pulse and the
+latched disarm happen here exactly when the board would do them.
+
+Faults, by line on the control FIFO (--control PATH) or at random rates from the command line:
+  garbage N      write N random bytes now
+  bitflip K      flip one random bit in each of the next K telemetry frames
+  drop K         do not send the next K telemetry frames
+  truncate K     send only the first half of the next K telemetry frames
+  delay S        hold telemetry S seconds before sending it (until `delay 0`)
+  stall S        hang S seconds: send nothing, ignore what arrives (the watchdog still runs)
+  disconnect S   the port disappears for S seconds, then comes back at the same link path
+                 (the board restarts: HELLO, disarmed)
+Events (outputs changed, watchdog trips, faults, HELLO) go to --events as JSON lines with
+time.monotonic() stamps, so a test can see when the motors got the stop pulse.
+"""
+import argparse
+import collections
+import json
+import os
+import random
+import select
+import sys
+import time
+import tty
+
+from . import protocol as P
+from .firmware_logic import FirmwareLogic
+from .stand import StandAdapter
+
+FW_VERSION = (1, 0)
+
+
+class PtyPort:
+    """The slave side of a pty is the serial port; the master side is the board's UART."""
+
+    def __init__(self, link=None):
+        """Remember the symlink path (None: only print the slave path)."""
+        self.link = link
+        self.master = None
+        self._slave = None
+        self.path = None
+
+    def open(self):
+        """Create the pty in raw mode and point the link at it (atomically)."""
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        os.set_blocking(self.master, False)
+        self.path = os.ttyname(self._slave)
+        if self.link:
+            tmp = f'{self.link}.tmp{os.getpid()}'
+            if os.path.lexists(tmp):
+                os.unlink(tmp)
+            os.symlink(self.path, tmp)
+            os.replace(tmp, self.link)
+
+    def close(self):
+        """Remove the link and close both ends: the port has disappeared."""
+        if self.link and os.path.lexists(self.link):
+            os.unlink(self.link)
+        for fd in (self.master, self._slave):
+            if fd is not None:
+                os.close(fd)
+        self.master = self._slave = None
+
+    def write(self, data):
+        """Write what fits; a UART with nobody listening loses bytes, it does not block."""
+        try:
+            os.write(self.master, data)
+        except (BlockingIOError, OSError):
+            pass
+
+    def read(self):
+        """Return the bytes waiting (b'' if none)."""
+        try:
+            return os.read(self.master, 4096)
+        except (BlockingIOError, OSError):
+            return b''
+
+
+class Faults:
+    """Pending and random faults applied to outgoing telemetry frames."""
+
+    def __init__(self, rng, bitflip_rate=0.0, drop_rate=0.0, garbage_rate=0.0):
+        """Random rates are probabilities per telemetry frame."""
+        self.rng = rng
+        self.rates = {'bitflip': bitflip_rate, 'drop': drop_rate, 'garbage': garbage_rate}
+        self.pending = collections.Counter()
+        self.delay_s = 0.0
+        self.stall_until = 0.0
+        self.counts = collections.Counter()
+
+    def apply(self, frame):
+        """Return the bytes to send for one telemetry frame (maybe empty, cut or corrupted)."""
+        rng = self.rng
+        if self._take('drop'):
+            return b''
+        data = bytearray(frame)
+        if self._take('truncate'):
+            data = data[:len(data) // 2]
+        if self._take('bitflip'):
+            i = rng.randrange(len(data))
+            data[i] ^= 1 << rng.randrange(8)
+        if self.rates['garbage'] and rng.random() < self.rates['garbage']:
+            self.counts['garbage'] += 1
+            data = bytearray(rng.getrandbits(8) for _ in range(rng.randint(1, 16))) + data
+        return bytes(data)
+
+    def _take(self, kind):
+        if self.pending[kind] > 0:
+            self.pending[kind] -= 1
+        elif not (self.rates.get(kind) and self.rng.random() < self.rates[kind]):
+            return False
+        self.counts[kind] += 1
+        return True
+
+
+class VirtualArduino:
+    """The 50 Hz loop of the virtual board: plant, telemetry, commands, watchdog, faults."""
+
+    def __init__(self, port, stand, faults, rate_hz=50.0, events=None, control=None):
+        """Wire the pty, the stand adapter, the faults, and optional event and control files."""
+        self.port, self.stand, self.faults = port, stand, faults
+        self.period_s = 1.0 / rate_hz
+        self.rate_hz = rate_hz
+        self.events = events
+        self.control = control
+        self._control_buf = b''
+        self.parser = P.Parser()
+        self.tx_seq = 0
+        self.delayed = collections.deque()
+        self.reconnect_at = None
+        self.t0 = time.monotonic()
+        self.logic = FirmwareLogic(self.t0)
+
+    def log(self, event, **fields):
+        """Append one JSON event line (monotonic time t [s])."""
+        if self.events:
+            fields.update(t=time.monotonic(), event=event)
+            self.events.write(json.dumps(fields) + '\n')
+            self.events.flush()
+
+    def boot(self):
+        """Start (or restart) the firmware: disarmed, stop pulse, HELLO."""
+        now = time.monotonic()
+        self.logic = FirmwareLogic(now)
+        self.parser.reset()
+        self.tx_seq = 0
+        self.delayed.clear()
+        hello = P.Hello(P.PROTOCOL_VERSION, *FW_VERSION, 0x01, int(self.rate_hz))
+        self._send(P.encode(hello, self._next_seq()))
+        self.log('hello', esc_us=list(self.logic.esc_us))
+
+    def _next_seq(self):
+        seq = self.tx_seq
+        self.tx_seq = (self.tx_seq + 1) & 0xFF
+        return seq
+
+    def _send(self, data):
+        if data and self.port.master is not None:
+            self.port.write(data)
+
+    def run(self):
+        """Loop until interrupted."""
+        self.port.open()
+        print(f'virtual_arduino: serial port {self.port.path}'
+              + (f' (link {self.port.link})' if self.port.link else ''), flush=True)
+        self.boot()
+        next_tick = time.monotonic() + self.period_s
+        while True:
+            now = time.monotonic()
+            wake = [next_tick]
+            if self.logic.armed:
+                wake.append(self.logic.deadline_s() + 1e-4)
+            if self.delayed:
+                wake.append(self.delayed[0][0])
+            fds = [fd for fd in (self.port.master, self.control) if fd is not None]
+            ready, _, _ = select.select(fds, [], [], max(0.0, min(wake) - now))
+            now = time.monotonic()
+            if self.port.master is not None and self.port.master in ready:
+                self._receive(self.port.read(), now)
+            if self.control is not None and self.control in ready:
+                self._read_control(now)
+            self._watchdog(now)
+            self._maybe_reconnect(now)
+            if now >= next_tick:
+                self._tick(now)
+                next_tick += self.period_s
+                if now - next_tick > self.period_s:
+                    next_tick = now + self.period_s
+            while self.delayed and self.delayed[0][0] <= now:
+                self._send(self.delayed.popleft()[1])
+
+    def _receive(self, data, now):
+        if not data or now < self.faults.stall_until:
+            return
+        for frame in self.parser.feed(data):
+            cmd = P.decode(frame)
+            if isinstance(cmd, P.Command):
+                before = (self.logic.esc_us, self.logic.armed)
+                self.logic.command(cmd, frame.seq, now)
+                self.log('command', esc_us=list(cmd.esc_us), arm=cmd.arm, seq=frame.seq)
+                if (self.logic.esc_us, self.logic.armed) != before:
+                    self.log('outputs', esc_us=list(self.logic.esc_us), armed=self.logic.armed,
+                             seq=frame.seq, cause='command')
+
+    def _watchdog(self, now):
+        if self.logic.check(now):
+            self.log('watchdog_trip', esc_us=list(self.logic.esc_us), armed=False,
+                     last_command_t=self.logic.last_cmd_s)
+
+    def _tick(self, now):
+        self.stand.advance(self.logic.esc_us, self.period_s)
+        if self.port.master is None or now < self.faults.stall_until:
+            return
+        (roll, pitch, yaw), (p, q, r) = self.stand.measure()
+        t_us = int((now - self.t0) * 1e6) & 0xFFFFFFFF
+        msg = P.Telemetry(t_us, roll, pitch, yaw, p, q, r, self.logic.flags(),
+                          self.logic.cmd_seq, self.logic.esc_us)
+        data = self.faults.apply(P.encode(msg, self._next_seq()))
+        if self.faults.delay_s > 0.0:
+            self.delayed.append((now + self.faults.delay_s, data))
+        else:
+            self._send(data)
+
+    def _read_control(self, now):
+        try:
+            self._control_buf += os.read(self.control, 4096)
+        except (BlockingIOError, OSError):
+            return
+        *lines, self._control_buf = self._control_buf.split(b'\n')
+        for line in lines:
+            words = line.decode(errors='replace').split()
+            if words:
+                self._fault(words, now)
+
+    def _fault(self, words, now):
+        kind, arg = words[0], float(words[1]) if len(words) > 1 else 1.0
+        f = self.faults
+        if kind == 'garbage':
+            self._send(bytes(f.rng.getrandbits(8) for _ in range(int(arg))))
+        elif kind in ('bitflip', 'drop', 'truncate'):
+            f.pending[kind] += int(arg)
+        elif kind == 'delay':
+            f.delay_s = arg
+        elif kind == 'stall':
+            f.stall_until = now + arg
+        elif kind == 'disconnect':
+            self.port.close()
+            self.logic = FirmwareLogic(now)   # USB-powered board: unpowered, outputs stop
+            self.reconnect_at = now + arg
+        else:
+            self.log('unknown_fault', words=words)
+            return
+        self.log('fault', kind=kind, arg=arg)
+
+    def _maybe_reconnect(self, now):
+        if self.reconnect_at is not None and now >= self.reconnect_at:
+            self.reconnect_at = None
+            self.port.open()
+            print(f'virtual_arduino: serial port back at {self.port.path}', flush=True)
+            self.boot()
+
+
+def _open_control(path):
+    if not os.path.exists(path):
+        os.mkfifo(path)
+    # Read-write so the FIFO never reports end-of-file when a writer closes it.
+    return os.open(path, os.O_RDWR | os.O_NONBLOCK)
+
+
+def parse_args(argv):
+    """Return the parsed command line."""
+    ap = argparse.ArgumentParser(prog='virtual_arduino', description=__doc__.split('\n')[0])
+    ap.add_argument('--link', help='symlink path to the serial port (e.g. /tmp/quad_stand)')
+    ap.add_argument('--rate', type=float, default=50.0, help='telemetry rate [Hz]')
+    ap.add_argument('--control', help='FIFO path for fault commands (created if missing)')
+    ap.add_argument('--events', help='JSON-lines event log path')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--bitflip-rate', type=float, default=0.0, help='per telemetry frame')
+    ap.add_argument('--drop-rate', type=float, default=0.0, help='per telemetry frame')
+    ap.add_argument('--garbage-rate', type=float, default=0.0, help='per telemetry frame')
+    ap.add_argument('--initial', type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                    metavar=('ROLL', 'PITCH', 'YAW'), help='initial attitude [rad]')
+    args, _ros = ap.parse_known_args(argv)
+    for name in ('bitflip_rate', 'drop_rate', 'garbage_rate'):
+        if not 0.0 <= getattr(args, name) <= 1.0:
+            ap.error(f'--{name.replace("_", "-")} must be a probability in [0, 1].')
+    return args
+
+
+def main(argv=None):
+    """Run the virtual Arduino until Ctrl-C."""
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    events = open(args.events, 'a') if args.events else None
+    control = _open_control(args.control) if args.control else None
+    faults = Faults(random.Random(args.seed), args.bitflip_rate, args.drop_rate,
+                    args.garbage_rate)
+    board = VirtualArduino(PtyPort(args.link), StandAdapter(attitude0=args.initial), faults,
+                           args.rate, events, control)
+    try:
+        board.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        board.port.close()
+        if events:
+            events.close()
+
+
+if __name__ == '__main__':
+    main()
