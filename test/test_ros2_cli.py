@@ -18,6 +18,9 @@ FOREIGN = Path(__file__).resolve().parent / 'foreign_node.py'
 HZ_REPORT = re.compile(
     r'average rate: (\d+\.\d{3})\n\tmin: (\d+\.\d{3})s max: (\d+\.\d{3})s '
     r'std dev: \d+\.\d{5}s window: (\d+)')
+# Fast DDS logs shared-memory port races of processes started together on stdout; that is the
+# middleware's line, not the command's output, so it is dropped before comparing.
+FASTDDS_SHM_NOISE = re.compile(r'^.*RTPS_TRANSPORT_SHM.*\n', re.M)
 
 
 def ros2(*args, timeout=40):
@@ -39,7 +42,8 @@ def ros2_all(*commands, timeout=60):
             proc.kill()
             out, err = proc.communicate()
             raise AssertionError(f'ros2 {" ".join(argv)} timed out:\n{out}\n{err}')
-        results.append(subprocess.CompletedProcess(argv, proc.returncode, out, err))
+        results.append(subprocess.CompletedProcess(
+            argv, proc.returncode, FASTDDS_SHM_NOISE.sub('', out), FASTDDS_SHM_NOISE.sub('', err)))
     return results
 
 

@@ -19,7 +19,9 @@ DUPLICATE_WARNING = (
 
 def add_arguments(parser):
     """Add the `list` and `info` verbs."""
-    verbs = parser.add_subparsers(title='Commands', dest='_verb', metavar='')
+    verbs = parser.add_subparsers(
+        title='Commands', dest='_verb',
+        metavar='Call `ros2 node <command> -h` for more detailed usage.')
     lst = verbs.add_parser('list', help='Output a list of available nodes')
     add_spin_time_argument(lst)
     lst.add_argument('-a', '--all', action='store_true', help='Display all nodes even hidden ones')

@@ -70,7 +70,9 @@ def _verb(verbs, name, help_text, handler):
 
 def add_arguments(parser):
     """Add the `list`, `get`, `set` and `dump` verbs."""
-    verbs = parser.add_subparsers(title='Commands', dest='_verb', metavar='')
+    verbs = parser.add_subparsers(
+        title='Commands', dest='_verb',
+        metavar='Call `ros2 param <command> -h` for more detailed usage.')
     lst = _verb(verbs, 'list', 'Output a list of available parameters', list_main)
     lst.add_argument('node_name', nargs='?', help='Name of the ROS node')
     lst.add_argument(

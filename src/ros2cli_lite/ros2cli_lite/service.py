@@ -15,7 +15,9 @@ import yaml
 
 def add_arguments(parser):
     """Add the `list` and `call` verbs."""
-    verbs = parser.add_subparsers(title='Commands', dest='_verb', metavar='')
+    verbs = parser.add_subparsers(
+        title='Commands', dest='_verb',
+        metavar='Call `ros2 service <command> -h` for more detailed usage.')
     lst = verbs.add_parser('list', help='Output a list of available services')
     add_spin_time_argument(lst)
     lst.add_argument(

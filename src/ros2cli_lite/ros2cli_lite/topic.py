@@ -13,7 +13,9 @@ from ros2cli_lite.interfaces import CliError
 
 def add_arguments(parser):
     """Add the `list`, `echo`, `hz` and `pub` verbs."""
-    verbs = parser.add_subparsers(title='Commands', dest='_verb', metavar='')
+    verbs = parser.add_subparsers(
+        title='Commands', dest='_verb',
+        metavar='Call `ros2 topic <command> -h` for more detailed usage.')
     lst = verbs.add_parser('list', help='Output a list of available topics')
     add_spin_time_argument(lst)
     lst.add_argument(
