@@ -1,4 +1,5 @@
-"""`make bench`: run every benchmarks/bench_*.py, print one table, write results/bench.json.
+"""
+`make bench`: run every benchmarks/bench_*.py, print one table, write results/bench.json.
 
 Each bench script is run in its own process as `python bench_x.py --out FILE` and writes a flat
 JSON object {figure: {"value", "unit", "target", "runs"}}; this harness adds "machine" and merges.

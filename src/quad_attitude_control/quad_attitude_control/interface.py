@@ -1,4 +1,5 @@
-"""The graph's topic contract: names, standard message types, QoS and conversions.
+"""
+The graph's topic contract: names, standard message types, QoS and conversions.
 
 One place for what `plant_sim`, `serial_bridge`, the controller, the tuner and the report
 exchange, so the controller cannot tell the simulator from the stand. Pure: no rclpy import,

@@ -1,4 +1,5 @@
-"""Record graph messages and write them as one rosbag2 (MCAP) with `rosbags`.
+"""
+Record graph messages and write them as one rosbag2 (MCAP) with `rosbags`.
 
 Messages are kept as the CDR bytes rclpy received (`rclpy.serialization.serialize_message`), so
 the bag holds exactly what was on the wire; `ros2 bag info/play` and Foxglove read it.

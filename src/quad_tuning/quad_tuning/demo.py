@@ -1,4 +1,5 @@
-"""`make demo`: fly the four fuzzy variants and the PID baseline through the simulated graph.
+"""
+`make demo`: fly the four fuzzy variants and the PID baseline through the simulated graph.
 
 Writes results/demo/ (report.md, report.json, figures, one rosbag2 per variant).
 """

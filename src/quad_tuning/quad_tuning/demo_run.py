@@ -1,4 +1,5 @@
-"""The main job: fly every variant through the simulated graph and write results/demo/.
+"""
+The main job: fly every variant through the simulated graph and write results/demo/.
 
 plant_sim (lockstep) and attitude_controller run as separate processes over DDS; this process
 sets each variant's tuned gains through the parameter services, plays the scenario on

@@ -1,4 +1,5 @@
-"""The report's figures (PNG): Figs. 7, 8, 10, 11 of the paper from our runs, and GWO curves.
+"""
+The report's figures (PNG): Figs. 7, 8, 10, 11 of the paper from our runs, and GWO curves.
 
 Each figure answers one question; axes carry units, every line has a legend entry.
 A run is a dict: t [K] s, r [K,3] rad, y [K,3] rad, esc [K,4] us, signals {name: [K]}.
@@ -89,7 +90,8 @@ def adaptive_gains(runs, path):
 
 
 def convergence(curves, path):
-    """GWO convergence: median best-so-far cost per iteration with its IQR band per variant.
+    """
+    GWO convergence: median best-so-far cost per iteration with its IQR band per variant.
 
     `curves` maps variant -> (iterations [T], median [T], q25 [T], q75 [T]).
     """

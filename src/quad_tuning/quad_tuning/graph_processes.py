@@ -1,4 +1,5 @@
-"""Start and stop the simulated graph's nodes as real processes (what `ros2 run` would start).
+"""
+Start and stop the simulated graph's nodes as real processes (what `ros2 run` would start).
 
 Every node runs in its own process group; `GraphProcesses.stop()` (also on SIGINT/SIGTERM and at
 exit) ends them all, so an interrupted run leaves no stray processes.

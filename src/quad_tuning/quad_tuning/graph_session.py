@@ -1,4 +1,5 @@
-"""Fly one scenario episode through the running graph, as a user's stand would be flown.
+"""
+Fly one scenario episode through the running graph, as a user's stand would be flown.
 
 Only standard interfaces: the candidate's parameters go to `/attitude_controller` through the
 rcl_interfaces SetParameters service, `~/reset` (std_srvs/Trigger) clears controller and plant,
@@ -151,7 +152,8 @@ class GraphSession:
 
     # -- the episode -----------------------------------------------------------------------
     def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None):
-        """Fly `scenario` once (optionally with `params` first); return the recorded episode.
+        """
+        Fly `scenario` once (optionally with `params` first); return the recorded episode.
 
         Returns a dict: t [K] s from the episode start, r [K,3] rad (the setpoint in effect at
         each sample), y [K,3] rad and rates [K,3] rad/s (as published on /attitude),

@@ -1,4 +1,5 @@
-"""The Table 5 analog: IAE, MAE, RMSE per axis per variant, and the change against it2_fopid.
+"""
+The Table 5 analog: IAE, MAE, RMSE per axis per variant, and the change against it2_fopid.
 
 The paper's own Table 5 and the percentages its text reports stand beside ours; whether our
 simulation reproduces the paper's ordering is reported as found, not forced.
