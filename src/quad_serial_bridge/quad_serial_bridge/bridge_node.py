@@ -1,4 +1,5 @@
-"""serial_bridge: the real stand (or the virtual Arduino) on the ROS graph, failing safe.
+"""
+serial_bridge: the real stand (or the virtual Arduino) on the ROS graph, failing safe.
 
 Publishes /attitude (sensor_msgs/Imu, sensor-data QoS) from the firmware's telemetry exactly
 like plant_sim, forwards /esc_command (sensor_msgs/JointState, effort = pulse widths [us]) to
@@ -23,7 +24,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool
 
-from quad_attitude_control import interface as I
+from quad_attitude_control import interface as itf
 from .link import LinkConfig, LinkSupervisor
 
 # name: (default, low, high, unit, description) -- the one place the parameters are declared.
@@ -67,10 +68,10 @@ class SerialBridge(Node):
         self.ser = None
         self.graph_latency_ms = []
         group = ReentrantCallbackGroup()
-        self.pub = self.create_publisher(Imu, I.ATTITUDE_TOPIC, qos_profile_sensor_data)
-        self.diag_pub = self.create_publisher(DiagnosticArray, I.DIAGNOSTICS_TOPIC, 10)
-        reliable = QoSProfile(depth=I.ESC_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self.create_subscription(JointState, I.ESC_TOPIC, self._on_esc, reliable,
+        self.pub = self.create_publisher(Imu, itf.ATTITUDE_TOPIC, qos_profile_sensor_data)
+        self.diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, 10)
+        reliable = QoSProfile(depth=itf.ESC_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, reliable,
                                  callback_group=group)
         self.create_service(SetBool, '~/arm', self._on_arm, callback_group=group)
         self.create_timer(0.01, self._tick, callback_group=group)
@@ -82,8 +83,8 @@ class SerialBridge(Node):
     def _check_params(self, params):
         for prm in params:
             if prm.name in ('port', 'baud'):
-                return SetParametersResult(successful=False,
-                                           reason=f'{prm.name} is read at start: restart the node.')
+                return SetParametersResult(
+                    successful=False, reason=f'{prm.name} is read at start: restart the node.')
         return SetParametersResult(successful=True)
 
     # ---- serial port thread ---------------------------------------------------------------
@@ -145,9 +146,9 @@ class SerialBridge(Node):
         msg = Imu()
         stamp_ns = self.get_clock().now().nanoseconds - int(FRAME_TIME_S * 1e9)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-        msg.header.frame_id = I.FRAME_ID
+        msg.header.frame_id = itf.FRAME_ID
         o = msg.orientation
-        o.x, o.y, o.z, o.w = I.euler_to_quaternion(t.roll, t.pitch, t.yaw)
+        o.x, o.y, o.z, o.w = itf.euler_to_quaternion(t.roll, t.pitch, t.yaw)
         msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = t.p, t.q, t.r
         msg.linear_acceleration_covariance[0] = -1.0
         self.pub.publish(msg)
@@ -158,7 +159,7 @@ class SerialBridge(Node):
                                       throttle_duration_sec=5.0)
             return
         now_ns = self.get_clock().now().nanoseconds
-        stamp_ns = I.stamp_to_ns(msg.header.stamp)
+        stamp_ns = itf.stamp_to_ns(msg.header.stamp)
         if stamp_ns:
             self.graph_latency_ms.append((now_ns - stamp_ns) * 1e-6)
             del self.graph_latency_ms[:-500]

@@ -1,4 +1,5 @@
-"""The firmware's arming and watchdog rules in Python, for the virtual Arduino (pure).
+"""
+The firmware's arming and watchdog rules in Python, for the virtual Arduino (pure).
 
 Mirrors handle_command() and the comms watchdog of firmware/quad_stand/quad_stand.ino, so the
 virtual Arduino fails safe exactly like the board: boots disarmed at the stop pulse; arms only

@@ -1,4 +1,5 @@
-"""The bridge's link supervisor: frames in, safety decisions and commands out (pure, no rclpy).
+"""
+The bridge's link supervisor: frames in, safety decisions and commands out (pure, no rclpy).
 
 The node feeds it received bytes, /esc_command arrivals, arm requests and the time; it returns
 what to publish and which command frame to write. All times are time.monotonic() seconds.
@@ -58,6 +59,7 @@ class LinkSupervisor:
         self._sent = {}             # command seq -> send time, for the round-trip latency
         self.latencies_ms = []
         self._keepalive_s = -1.0
+        self.echo_s = 0.0           # last round trip: command written -> telemetry echoing it
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -69,10 +71,11 @@ class LinkSupervisor:
         self.rx_seq.reset()
         self.last = None
         self.last_rx_s = None
+        self.echo_s = 0.0
         self._disarm('port reopened')
 
     def port_lost(self):
-        """The port vanished or failed: disarm (latched)."""
+        """Disarm (latched): the port vanished or failed."""
         self.connected = False
         self._disarm('port lost')
 
@@ -103,7 +106,8 @@ class LinkSupervisor:
         self.last_rx_s = now_s
         sent = self._sent.pop(msg.cmd_seq, None)
         if sent is not None:
-            self.latencies_ms.append((now_s - sent) * 1e3)
+            self.echo_s = now_s - sent
+            self.latencies_ms.append(self.echo_s * 1e3)
             del self.latencies_ms[:-500]
         if self.arming and msg.armed:
             self.arming = False
@@ -130,6 +134,8 @@ class LinkSupervisor:
                 reason = 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
             elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
                 reason = '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
+            elif self._lagging():
+                reason = self._lag_reason()
             if reason:
                 self._disarm(reason)
         if self.armed:
@@ -147,6 +153,8 @@ class LinkSupervisor:
             return False, 'the serial port is not open'
         if t is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
             return False, 'no telemetry in the last %.0f ms' % (c.telemetry_timeout_s * 1e3)
+        if self._lagging():
+            return False, self._lag_reason()
         if not t.imu_ok:
             return False, 'the firmware reports the IMU not ok'
         if abs(t.roll) > c.arm_max_tilt_rad or abs(t.pitch) > c.arm_max_tilt_rad:
@@ -160,6 +168,13 @@ class LinkSupervisor:
             return True, 'already armed'
         self.arming = True
         return True, 'arming'
+
+    def _lagging(self):
+        # The echo waits up to one telemetry period (20 ms) at the board; allow for it.
+        return self.echo_s > self.config.telemetry_timeout_s + 0.02
+
+    def _lag_reason(self):
+        return 'telemetry lags the commands by %.0f ms (round trip)' % (self.echo_s * 1e3)
 
     def disarm(self, reason='disarm requested'):
         """Disarm on request."""

@@ -1,4 +1,5 @@
-"""The stand's serial link protocol: framing, CRC-16 and the three message types (pure).
+"""
+The stand's serial link protocol: framing, CRC-16 and the three message types (pure).
 
 Spec: docs/serial_protocol.md. Frame layout, all multi-byte fields little-endian::
 
@@ -9,7 +10,8 @@ LEN, TYPE, SEQ and PAYLOAD. The firmware's C codec (firmware/qproto.c) implement
 bytes; both pass test_vectors.json. No rclpy import: the bridge, the virtual Arduino, the tests
 and the benchmark all use this module.
 """
-from dataclasses import dataclass
+import binascii
+from typing import NamedTuple
 import math
 import struct
 
@@ -57,15 +59,23 @@ _CRC_TABLE = _crc_table()
 
 
 def crc16(data, crc=0xFFFF):
-    """Return the CRC-16/CCITT-FALSE of `data` (bytes); crc16(b'123456789') == 0x29B1."""
+    """
+    Return the CRC-16/CCITT-FALSE of the bytes `data` (0x29B1 for b'123456789').
+
+    binascii.crc_hqx is the same polynomial, unreflected, with the initial value given.
+    """
+    return binascii.crc_hqx(data, crc)
+
+
+def crc16_table(data, crc=0xFFFF):
+    """Return the CRC-16/CCITT-FALSE of `data` from the table, the reference for crc16."""
     table = _CRC_TABLE
     for byte in data:
         crc = ((crc << 8) & 0xFFFF) ^ table[((crc >> 8) ^ byte) & 0xFF]
     return crc
 
 
-@dataclass(frozen=True)
-class Telemetry:
+class Telemetry(NamedTuple):
     """Arduino -> PC at 50 Hz: attitude [rad], body rates [rad/s], flags, time, outputs [us]."""
 
     t_us: int
@@ -90,16 +100,14 @@ class Telemetry:
         return bool(self.flags & FLAG_IMU_OK)
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """PC -> Arduino: four ESC pulse widths [us] (motor order of Eqs. 3-6) and the arm flag."""
 
     esc_us: tuple
     arm: bool
 
 
-@dataclass(frozen=True)
-class Hello:
+class Hello(NamedTuple):
     """Arduino -> PC once at boot: protocol and firmware version, reset cause, loop rate."""
 
     protocol: int
@@ -109,8 +117,7 @@ class Hello:
     telemetry_hz: int
 
 
-@dataclass(frozen=True)
-class Frame:
+class Frame(NamedTuple):
     """One frame with a valid CRC: message type, sequence number and raw payload."""
 
     type: int
@@ -118,11 +125,13 @@ class Frame:
     payload: bytes
 
 
-def _q(value, lsb):
-    """Quantise a float to int16 counts of `lsb`, saturating; NaN -> 0."""
-    if not math.isfinite(value):
-        return 0 if math.isnan(value) else (32767 if value > 0 else -32768)
-    return max(-32768, min(32767, int(round(value / lsb))))
+def _q(value, scale):
+    """Quantise a float to int16 counts (value * scale), saturating; NaN -> 0."""
+    try:
+        n = round(value * scale)
+    except (ValueError, OverflowError):
+        return 0 if value != value else (32767 if value > 0 else -32768)
+    return -32768 if n < -32768 else (32767 if n > 32767 else n)
 
 
 def _u16(value):
@@ -141,8 +150,8 @@ def telemetry_payload(msg):
     """Return the 26-byte payload of a Telemetry (angles in 1e-4 rad, rates in 1e-3 rad/s)."""
     return _TELEMETRY.pack(
         int(msg.t_us) & 0xFFFFFFFF,
-        _q(msg.roll, ANGLE_LSB_RAD), _q(msg.pitch, ANGLE_LSB_RAD), _q(msg.yaw, ANGLE_LSB_RAD),
-        _q(msg.p, RATE_LSB_RAD_S), _q(msg.q, RATE_LSB_RAD_S), _q(msg.r, RATE_LSB_RAD_S),
+        _q(msg.roll, 1e4), _q(msg.pitch, 1e4), _q(msg.yaw, 1e4),
+        _q(msg.p, 1e3), _q(msg.q, 1e3), _q(msg.r, 1e3),
         msg.flags & 0xFF, msg.cmd_seq & 0xFF, *(_u16(u) for u in msg.esc_us))
 
 
@@ -185,7 +194,8 @@ def decode(frame):
 
 
 class Parser:
-    """Streaming frame parser that resynchronises after garbage; never raises on input bytes.
+    """
+    Streaming frame parser that resynchronises after garbage; never raises on input bytes.
 
     feed(data) returns the frames completed by `data`, in order. A candidate frame whose CRC
     fails costs one byte (the scan restarts just after its sync), so a valid frame that starts
@@ -273,7 +283,8 @@ def frame_len(msg_type):
 
 
 def link_utilisation(rate_hz=50.0, baud=115200, bits_per_byte=10):
-    """Return the fraction of one direction's capacity used by telemetry + command at `rate_hz`.
+    """
+    Return the fraction of one direction's capacity used by telemetry + command at `rate_hz`.
 
     Both directions are summed and divided by one direction's capacity (8N1: 10 bits a byte),
     the conservative figure; each direction alone uses less.

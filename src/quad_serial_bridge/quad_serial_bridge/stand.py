@@ -1,4 +1,5 @@
-"""Adapter from the virtual Arduino to the stand model of quad_plant_sim (one stand).
+"""
+Adapter from the virtual Arduino to the stand model of quad_plant_sim (one stand).
 
 The virtual Arduino needs four calls: reset(attitude0), advance(esc_us, dt_s) and
 measure() -> (attitude [rad], rates [rad/s]). They are built on quad_plant_sim's own API:

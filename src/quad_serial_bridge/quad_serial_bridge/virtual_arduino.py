@@ -1,4 +1,5 @@
-"""Virtual Arduino: the stand firmware's protocol over a pseudo-terminal, with fault injection.
+"""
+Virtual Arduino: the stand firmware's protocol over a pseudo-terminal, with fault injection.
 
 `virtual_arduino --link /tmp/quad_stand` opens a pty, points the symlink at its slave (the path
 serial_bridge opens), sends HELLO, then every 20 ms advances the quad_plant_sim stand model with

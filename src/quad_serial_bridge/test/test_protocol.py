@@ -86,3 +86,11 @@ def test_link_budget_is_under_30_percent_at_50_hz():
     assert P.frame_len(P.TYPE_TELEMETRY) == 33 and P.frame_len(P.TYPE_COMMAND) == 16
     assert P.link_utilisation(50.0) == pytest.approx(49 * 10 * 50 / 115200)
     assert P.link_utilisation(50.0) < 0.30
+
+
+def test_fast_crc_equals_the_table_reference():
+    import random
+    rng = random.Random(3)
+    for n in range(0, 80):
+        data = bytes(rng.getrandbits(8) for _ in range(n))
+        assert P.crc16(data) == P.crc16_table(data)
