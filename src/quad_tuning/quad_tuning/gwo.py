@@ -129,20 +129,29 @@ class GreyWolfPacks:
 
 
 def minimize(cost, lower, upper, agents=30, iterations=100, runs=1, seed=0,
-             schedule='quadratic', run_indices=None, callback=None):
+             schedule='quadratic', run_indices=None, callback=None, bounded=False):
     """
     Minimise `cost(X[M, d]) -> J[M]` over the box [lower, upper] with R GWO runs in lockstep.
 
     Each of the `iterations` steps evaluates all R * agents wolves in one cost call, updates
     the leaders and moves the packs (Eqs. (30)-(37)). `callback(t, best_cost[R], evaluations)`
     is called after every evaluation. Returns a `GwoResult`.
+
+    With `bounded`, the call is `cost(X, bound)` with bound[M] the delta wolf's cost of each
+    candidate's run (+inf until three costs are known): a candidate that cannot become a
+    leader may then be stopped early and reported with any cost above its bound. Only the
+    best three costs ever seen steer the packs, so the search is the same either way.
     """
     packs = GreyWolfPacks(lower, upper, agents, iterations, runs, seed, schedule, run_indices)
     curves = np.empty((packs.runs, packs.iterations))
     evaluations = 0
     for t in range(packs.iterations):
         x = packs.positions()
-        j = np.asarray(cost(x), dtype=float).ravel()
+        if bounded:
+            bound = np.repeat(packs.leaders_cost[:, 2], packs.agents)
+            j = np.asarray(cost(x, bound), dtype=float).ravel()
+        else:
+            j = np.asarray(cost(x), dtype=float).ravel()
         if j.shape != (x.shape[0],):
             raise ValueError(f'The cost returned {j.shape} values for {x.shape[0]} candidates.')
         packs.tell(j)

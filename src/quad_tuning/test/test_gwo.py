@@ -138,3 +138,20 @@ def test_nan_costs_never_lead_and_bad_input_is_rejected():
         gwo.minimize(sphere, [0.0], [1.0], agents=2)
     with pytest.raises(ValueError, match='returned'):
         gwo.minimize(lambda x: np.zeros(1), [0.0, 0.0], [1.0, 1.0], agents=4, iterations=2)
+
+
+def test_bounded_costs_give_the_same_search():
+    calls = []
+
+    def bounded(x, bound):
+        j = rastrigin(x)
+        calls.append(bound.copy())
+        # a stopped candidate reports any value above its bound: here just above it
+        return np.where(j > bound, np.minimum(j, bound + 1e-9), j)
+
+    exact = gwo.minimize(rastrigin, *box(3), agents=10, iterations=30, runs=3, seed=9)
+    early = gwo.minimize(bounded, *box(3), agents=10, iterations=30, runs=3, seed=9,
+                         bounded=True)
+    np.testing.assert_array_equal(early.best_x, exact.best_x)
+    np.testing.assert_array_equal(early.curves, exact.curves)
+    assert np.all(np.isinf(calls[0])) and np.all(np.isfinite(calls[-1]))
