@@ -1,0 +1,101 @@
+"""
+The main job end to end: `python -m quad_tuning.demo` through the real lockstep graph.
+
+GIVEN a fresh output folder WHEN the demo flies two variants THEN report.json, report.md, the
+figures and one MCAP bag per variant exist; report.json's metrics equal an independent
+recomputation from the bag; a second run gives the same numbers; an interrupted run leaves no
+node processes behind.
+"""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from quad_attitude_control import interface as itf
+from quad_tuning.bag import read_bag
+
+VARIANTS = 'it2_fopid,pid'
+NODE_EXES = ('lib/quad_plant_sim/plant_sim', 'lib/quad_attitude_control/controller')
+
+
+def run_demo(out, timeout=300):
+    proc = subprocess.run(
+        [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS, '--out', str(out)],
+        capture_output=True, text=True, timeout=timeout)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads((out / 'report.json').read_text()), proc
+
+
+def recompute_from_bag(bag_dir, duration_s, rate_hz):
+    """Metrics from the bag alone: /attitude samples vs the /attitude_setpoint in effect."""
+    topics = read_bag(bag_dir)
+    attitude = {}
+    for _, msg in topics[itf.ATTITUDE_TOPIC]:
+        q = msg.orientation
+        attitude[itf.stamp_to_ns(msg.header.stamp)] = itf.quaternion_to_euler(q.x, q.y, q.z, q.w)
+    stamps = sorted(attitude)
+    t0 = stamps[0]
+    end = t0 + round(duration_s * 1e9) - round(1e9 / rate_hz) // 2
+    stamps = [s for s in stamps if s <= end]
+    setpoints = sorted(((itf.stamp_to_ns(m.header.stamp) or t0), (m.vector.x, m.vector.y,
+                                                                    m.vector.z))
+                       for _, m in topics[itf.SETPOINT_TOPIC])
+    err = []
+    for s in stamps:
+        r = [v for t, v in setpoints if t <= s][-1]
+        err.append([math.remainder(r[i] - attitude[s][i], 2 * math.pi) for i in range(3)])
+    err = np.degrees(np.array(err))
+    dt = 1.0 / rate_hz
+    return {axis: {'iae': float(np.sum(np.abs(err[:, i])) * dt),
+                   'mae': float(np.max(np.abs(err[:, i]))),
+                   'rmse': float(np.sqrt(np.mean(err[:, i] ** 2)))}
+            for i, axis in enumerate(itf.AXES)}
+
+
+def node_processes():
+    out = subprocess.run(['ps', '-eo', 'pid,args'], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if any(exe in line for exe in NODE_EXES)
+            and str(os.getpid()) not in line]
+
+
+def test_demo_outputs_match_bags_and_repeat(tmp_path):
+    before = node_processes()
+    first, proc = run_demo(tmp_path / 'a')
+    out = tmp_path / 'a'
+    for name in ('report.md', 'fig7_attitude.png', 'fig8_adaptive_gains.png',
+                 'fig10_esc.png', 'fig11_errors.png'):
+        assert (out / name).stat().st_size > 0, name
+    assert 'IT2-FLC+FOPID' in proc.stdout and '-55.1' in proc.stdout
+    settings = first['settings']
+    for variant in VARIANTS.split(','):
+        assert (out / 'bags' / variant / 'metadata.yaml').exists()
+        again = recompute_from_bag(out / 'bags' / variant, settings['duration_s'],
+                                   settings['rate_hz'])
+        for axis in itf.AXES:
+            for metric in ('iae', 'mae', 'rmse'):
+                assert first['variants'][variant][axis][metric] == pytest.approx(
+                    again[axis][metric], rel=1e-9, abs=1e-9), (variant, axis, metric)
+    second, _ = run_demo(tmp_path / 'b')
+    assert second['variants'] == first['variants']
+    assert node_processes() == before
+
+
+def test_interrupted_demo_leaves_no_processes(tmp_path):
+    before = node_processes()
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS,
+         '--out', str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(node_processes()) < len(before) + 2:
+        time.sleep(0.2)
+    assert len(node_processes()) >= len(before) + 2, 'the demo did not start its nodes'
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=30)
+    time.sleep(0.5)
+    assert node_processes() == before
