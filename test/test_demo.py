@@ -43,8 +43,8 @@ def recompute_from_bag(bag_dir, duration_s, rate_hz):
     t0 = stamps[0]
     end = t0 + round(duration_s * 1e9) - round(1e9 / rate_hz) // 2
     stamps = [s for s in stamps if s <= end]
-    setpoints = sorted(((itf.stamp_to_ns(m.header.stamp) or t0), (m.vector.x, m.vector.y,
-                                                                    m.vector.z))
+    setpoints = sorted((itf.stamp_to_ns(m.header.stamp) or t0,
+                        (m.vector.x, m.vector.y, m.vector.z))
                        for _, m in topics[itf.SETPOINT_TOPIC])
     err = []
     for s in stamps:
