@@ -1,4 +1,4 @@
-# Every /attitude_controller parameter at its default (generated from params.py).
+# Every /attitude_controller parameter at its default (from params.py).
 attitude_controller:
   ros__parameters:
     variant: pid

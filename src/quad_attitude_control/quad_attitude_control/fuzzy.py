@@ -9,7 +9,7 @@
   (w_l + w_r)/2 (Eq. 28). Exact without iteration: the consequents are sorted by construction,
   and the 49 rules share 7 consequents, so the firing intervals of rules with the same output
   set are added first (exact: an optimal switch point never separates equal consequents) and
-  the minimum / maximum over all 8 switch points is taken directly.
+  the minimum / maximum over all 8 switch points is taken from prefix and suffix sums.
 Zero total firing (possible only far outside the sets) gives w_l = w_r = 0.
 """
 import numpy as np
@@ -34,84 +34,125 @@ def consequents(halfwidth):
     return y - halfwidth, y + halfwidth
 
 
+# Work array layout of one evaluation (offsets into `wk`): firing, consequents, suffix sums.
+W_FU, W_FL, W_YL, W_YR, W_SUF = 0, 7, 14, 21, 28
+W_SIZE = W_SUF + 4 * (N_SETS + 1)
+
+
 @njit(cache=True, inline='always')
-def _memberships(p, o, x, up, lo):
+def mf_exponents(p, o, v1, v2, arg, a0):
+    """Write the 28 Gaussian exponents -(x - c)^2 / (2 sigma^2) of Eqs. (25)-(26) at arg[a0:].
+
+    Order: v1 with sigma_upper, v1 with sigma_lower, v2 upper, v2 lower (7 sets each); the
+    caller exponentiates them (vexp.exp_inplace, vectorised over a batch).
+    """
     for i in range(N_SETS):
-        d = x - p[o + i]
+        d = v1 - p[o + i]
         d2 = d * d
-        a = np.exp(-p[o + N_SETS + i] * d2)
-        b = np.exp(-p[o + 2 * N_SETS + i] * d2)
-        up[i] = max(a, b)
-        lo[i] = min(a, b)
+        arg[a0 + i] = -p[o + N_SETS + i] * d2
+        arg[a0 + N_SETS + i] = -p[o + 2 * N_SETS + i] * d2
+        d = v2 - p[o + 3 * N_SETS + i]
+        d2 = d * d
+        arg[a0 + 2 * N_SETS + i] = -p[o + 4 * N_SETS + i] * d2
+        arg[a0 + 3 * N_SETS + i] = -p[o + 5 * N_SETS + i] * d2
 
 
 @njit(cache=True, inline='always')
-def merged_firing(p, o, v1, v2, fu, fl, scratch):
-    """Fill fu, fl [7] with the upper/lower firing per output set (Eq. 27, rules merged)."""
-    u1 = scratch[0:7]
-    l1 = scratch[7:14]
-    u2 = scratch[14:21]
-    l2 = scratch[21:28]
-    _memberships(p, o, v1, u1, l1)
-    _memberships(p, o + 3 * N_SETS, v2, u2, l2)
+def merged_firing(mem, a0, wk):
+    """Fill wk[W_FU:], wk[W_FL:] with the upper/lower firing per output set (Eq. 27, merged).
+
+    mem[a0:a0+28] are the memberships in mf_exponents order; rule (i, j) adds its product to
+    output set clamp(i + j - 3, 0, 6) [I-1]. The upper of a pair is the larger value, so a
+    lower width above the upper one cannot invert the interval (mem is sorted in place).
+    """
+    for i in range(2 * N_SETS):
+        a = mem[a0 + i + (i // N_SETS) * N_SETS]
+        b = mem[a0 + i + (i // N_SETS + 1) * N_SETS]
+        mem[a0 + i + (i // N_SETS) * N_SETS] = max(a, b)
+        mem[a0 + i + (i // N_SETS + 1) * N_SETS] = min(a, b)
     for k in range(N_SETS):
-        fu[k] = 0.0
-        fl[k] = 0.0
+        wk[W_FU + k] = 0.0
+        wk[W_FL + k] = 0.0
     for i in range(N_SETS):
+        u1 = mem[a0 + i]
+        l1 = mem[a0 + N_SETS + i]
         for j in range(N_SETS):
             k = min(max(i + j - 3, 0), 6)
-            fu[k] += u1[i] * u2[j]
-            fl[k] += l1[i] * l2[j]
+            wk[W_FU + k] += u1 * mem[a0 + 2 * N_SETS + j]
+            wk[W_FL + k] += l1 * mem[a0 + 3 * N_SETS + j]
 
 
 @njit(cache=True, inline='always')
-def km_exact(fu, fl, yl, yr):
-    """Return (w_l, w_r) of Eq. (29) over sorted consequents yl, yr: min/max over switch points.
+def km_work(wk, n):
+    """Return (w_l, w_r) of Eq. (29) from wk (firing and sorted consequents, see W_*).
 
-    Every switch point's sums are formed afresh (no running differences, which would cancel
-    when the upper firing dominates), so the result matches the oracle to rounding.
+    Exact: the minimum (maximum) over all n + 1 switch points, each formed from a prefix sum
+    and a suffix sum of direct terms (no running differences, which cancel when the upper
+    firing dominates), so the result equals the brute-force oracle to rounding.
+    Zero total firing gives (0, 0).
     """
-    n = len(fu)
+    s_fly = W_SUF
+    s_fl = W_SUF + n + 1
+    s_fuy = W_SUF + 2 * (n + 1)
+    s_fu = W_SUF + 3 * (n + 1)
+    wk[s_fly + n] = 0.0
+    wk[s_fl + n] = 0.0
+    wk[s_fuy + n] = 0.0
+    wk[s_fu + n] = 0.0
+    for k in range(n - 1, -1, -1):
+        wk[s_fly + k] = wk[s_fly + k + 1] + wk[W_FL + k] * wk[W_YL + k]
+        wk[s_fl + k] = wk[s_fl + k + 1] + wk[W_FL + k]
+        wk[s_fuy + k] = wk[s_fuy + k + 1] + wk[W_FU + k] * wk[W_YR + k]
+        wk[s_fu + k] = wk[s_fu + k + 1] + wk[W_FU + k]
     wl = np.inf
     wr = -np.inf
+    pl_num = 0.0
+    pl_den = 0.0
+    pr_num = 0.0
+    pr_den = 0.0
     for cut in range(n + 1):
-        num_l = 0.0
-        den_l = 0.0
-        num_r = 0.0
-        den_r = 0.0
-        for k in range(n):
-            if k < cut:
-                a = fu[k]
-                b = fl[k]
-            else:
-                a = fl[k]
-                b = fu[k]
-            num_l += a * yl[k]
-            den_l += a
-            num_r += b * yr[k]
-            den_r += b
-        if den_l > 0.0:
-            wl = min(wl, num_l / den_l)
-        if den_r > 0.0:
-            wr = max(wr, num_r / den_r)
+        den = pl_den + wk[s_fl + cut]
+        if den > 0.0:
+            wl = min(wl, (pl_num + wk[s_fly + cut]) / den)
+        den = pr_den + wk[s_fu + cut]
+        if den > 0.0:
+            wr = max(wr, (pr_num + wk[s_fuy + cut]) / den)
+        if cut < n:
+            pl_num += wk[W_FU + cut] * wk[W_YL + cut]
+            pl_den += wk[W_FU + cut]
+            pr_num += wk[W_FL + cut] * wk[W_YR + cut]
+            pr_den += wk[W_FL + cut]
     if not (wl <= wr):
         return 0.0, 0.0
     return wl, wr
 
 
 @njit(cache=True)
+def km_exact(fu, fl, yl, yr):
+    """Return (w_l, w_r) of Eq. (29) for n <= 7 rules with sorted consequents yl, yr."""
+    n = len(fu)
+    wk = np.zeros(W_SIZE)
+    for k in range(n):
+        wk[W_FU + k] = fu[k]
+        wk[W_FL + k] = fl[k]
+        wk[W_YL + k] = yl[k]
+        wk[W_YR + k] = yr[k]
+    return km_work(wk, n)
+
+
+@njit(cache=True)
 def it2_eval(p, o, v1, v2, halfwidth):
     """Return (w, w_l, w_r) of the IT2 system for inputs v1, v2 in [-1, 1] (Eqs. 25-29)."""
-    scratch = np.empty(28)
-    fu = np.empty(N_SETS)
-    fl = np.empty(N_SETS)
-    yl = np.empty(N_SETS)
-    yr = np.empty(N_SETS)
+    mem = np.empty(4 * N_SETS)
+    wk = np.empty(W_SIZE)
+    mf_exponents(p, o, v1, v2, mem, 0)
+    for i in range(4 * N_SETS):
+        mem[i] = np.exp(mem[i])
     for k in range(N_SETS):
-        yl[k] = -1.0 + k / 3.0 - halfwidth
-        yr[k] = -1.0 + k / 3.0 + halfwidth
-    merged_firing(p, o, v1, v2, fu, fl, scratch)
-    wl, wr = km_exact(fu, fl, yl, yr)
+        wk[W_YL + k] = -1.0 + k / 3.0 - halfwidth
+        wk[W_YR + k] = -1.0 + k / 3.0 + halfwidth
+    merged_firing(mem, 0, wk)
+    wl, wr = km_work(wk, N_SETS)
     return 0.5 * (wl + wr), wl, wr
 
 

@@ -86,7 +86,7 @@ def preset(variant):
 
 
 _HEADER = {
-    'defaults': '# Every /attitude_controller parameter at its default (generated from params.py).',
+    'defaults': '# Every /attitude_controller parameter at its default (from params.py).',
     'pid': '# PID baseline, tuned by hand on the stand model (test/test_pid_stand.py).',
 }
 _PAPER = ('# The paper\'s printed Table 4 values for {v}, with [I-2] (rows swapped) and\n'

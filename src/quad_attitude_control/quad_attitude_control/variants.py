@@ -30,13 +30,15 @@ from numba import njit, prange
 from .adaptive import adapt_gains
 from .fopid import combine_linear, combine_nonlinear, fopid_terms
 from .fractional import MS_SIZE
-from .fuzzy import km_exact, merged_firing
+from .fuzzy import km_work, merged_firing, mf_exponents, W_SIZE, W_YL, W_YR
 from .mixer import esc_pulse, rotor_speeds_sq
 from .pid import pid_step
+from .vexp import exp_inplace
 
 VARIANT_IDS = {'it2_fopid': 0, 'it2_nl_fopid': 1, 'adaptive_it2_fopid': 2,
                'adaptive_it2_nl_fopid': 3, 'pid': 4}
 V_PID = 4
+BLOCK = 32
 
 # Global columns of P: the raw global parameters in params.py order (variant excluded), then
 # derived values. Literal here so the cached kernel can never see a stale layout.
@@ -98,8 +100,8 @@ def _wrap(a):
 
 
 @njit(cache=True, inline='always')
-def _fuzzy_torque(variant, p, o, m, s, e, edot, first, ts, zone, g, buf):
-    """Run steps 5, 1, 2, 3/4 of DESIGN 4 on one axis; write signals into g; return torque."""
+def _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g):
+    """Run steps 5 and 1 of DESIGN 4 on one axis (adaptive gains, input scaling)."""
     kp = p[o + A_KP]
     kd = p[o + A_KD]
     if variant == 2 or variant == 3:
@@ -108,18 +110,21 @@ def _fuzzy_torque(variant, p, o, m, s, e, edot, first, ts, zone, g, buf):
                              p[o + A_KDMIN], p[o + A_KDMAX])
         m[s + S_KP] = kp
         m[s + S_KD] = kd
-    v1 = min(max(kp * e, -1.0), 1.0)
-    v2 = min(max(kd * edot, -1.0), 1.0)
-    fu = buf[28:35]
-    fl = buf[35:42]
-    yl = buf[42:49]
-    yr = buf[49:56]
+    g[2] = min(max(kp * e, -1.0), 1.0)
+    g[3] = min(max(kd * edot, -1.0), 1.0)
+    g[7] = kp
+    g[8] = kd
+
+
+@njit(cache=True, inline='always')
+def _fuzzy_torque(variant, p, o, m, s, mem, a0, first, ts, zone, g, wk):
+    """Run steps 2 and 3/4 of DESIGN 4 on one axis from its memberships; return the torque."""
     hw = p[o + A_HW]
     for k in range(7):
-        yl[k] = -1.0 + k / 3.0 - hw
-        yr[k] = -1.0 + k / 3.0 + hw
-    merged_firing(p, o + A_MF, v1, v2, fu, fl, buf)
-    wl, wr = km_exact(fu, fl, yl, yr)
+        wk[W_YL + k] = -1.0 + k / 3.0 - hw
+        wk[W_YR + k] = -1.0 + k / 3.0 + hw
+    merged_firing(mem, a0, wk)
+    wl, wr = km_work(wk, 7)
     w = 0.5 * (wl + wr)
     lim = p[o + A_TLIM]
     uprev = m[s + S_UPREV]
@@ -130,13 +135,9 @@ def _fuzzy_torque(variant, p, o, m, s, e, edot, first, ts, zone, g, buf):
         u = combine_nonlinear(w, iw, dw, p, o + A_NL, zone)
     else:
         u = combine_linear(w, iw, dw, p[o + A_K1], p[o + A_K2], p[o + A_K3])
-    g[2] = v1
-    g[3] = v2
     g[4] = w
     g[5] = wl
     g[6] = wr
-    g[7] = kp
-    g[8] = kd
     return u
 
 
@@ -167,61 +168,95 @@ def _safe(p, esc, g):
 
 @njit(cache=True, nogil=True)
 def law_step(variant, P, M, r, y, ydot, esc_us, sig):
-    """Advance N candidates by one sample in place (see the module docstring for the arrays)."""
-    buf = np.empty(56)
+    """Advance N candidates by one sample in place (see the module docstring for the arrays).
+
+    Three passes over each block of BLOCK candidates (kept in cache): errors, adaptive gains and
+    fuzzy inputs; the 84 Gaussian exponentials of the block at once (vectorised); fuzzy
+    inference, FOPID and mixer.
+    """
+    nc = P.shape[0]
+    fuzzy = variant != V_PID
+    mem = np.empty(BLOCK * 84)
+    bits = np.empty(BLOCK * 84, dtype=np.int64)
+    ok = np.empty(BLOCK, dtype=np.bool_)
+    wk = np.empty(W_SIZE)
     tq = np.empty(3)
-    for n in range(P.shape[0]):
-        p = P[n]
-        m = M[n]
-        g = sig[n]
-        g[:] = 0.0
-        ok = True
-        for ax in range(3):
-            if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
-                    and math.isfinite(ydot[n, ax])):
-                ok = False
-        if not ok:
-            _safe(p, esc_us[n], g)
-            continue
-        first = m[M_FIRST] > 0.5
-        switch = m[M_SWITCH] > 0.5
-        ts = p[G_TS]
-        for ax in range(3):
-            o = NG + ax * NA
-            s = MG + ax * MA
-            ga = g[ax * NSA:(ax + 1) * NSA]
-            if switch and not first:
-                _restart_axis(p, o, m, s)
-            e = r[n, ax] - y[n, ax]
-            dr = r[n, ax] - m[s + S_PREV_R]
-            if ax == 2:
-                e = _wrap(e)
-                dr = _wrap(dr)
-            rdot = dr / ts
-            if first or abs(rdot) > p[o + A_RDMAX]:
-                rdot = 0.0
-            m[s + S_PREV_R] = r[n, ax]
-            edot = rdot - ydot[n, ax]
-            lim = p[o + A_TLIM]
-            if variant == V_PID:
-                u, m[s + S_PINT], m[s + S_PDLP] = pid_step(
-                    e, edot, m[s + S_PINT], m[s + S_PDLP], ts, p[o + A_PKP], p[o + A_PKI],
-                    p[o + A_PKD], p[o + A_PDCOEF], p[o + A_PILIM], lim)
-                ga[7] = p[o + A_PKP]
-                ga[8] = p[o + A_PKD]
+    for a in range(0, nc, BLOCK):
+        z = min(a + BLOCK, nc)
+        for n in range(a, z):
+            ok[n - a] = _inputs(variant, P[n], M[n], r, y, ydot, n, sig[n], mem, n - a)
+        if fuzzy:
+            exp_inplace(mem[:(z - a) * 84], bits)
+        for n in range(a, z):
+            if ok[n - a]:
+                _outputs(variant, P[n], M[n], sig[n], mem, n - a, wk, tq, esc_us[n])
             else:
-                u = _fuzzy_torque(variant, p, o, m, s, e, edot, first or switch, ts,
-                                  p[G_ZONE], ga, buf)
-            u = min(max(u, -lim), lim)
-            u = min(max(u + _offset(p, m, s, u, first, switch), -lim), lim)
-            m[s + S_UPREV] = u
-            tq[ax] = u
-            ga[0] = e
-            ga[1] = edot
-            ga[9] = u
-        m[M_FIRST] = 0.0
-        m[M_SWITCH] = 0.0
-        _mix(p, tq, esc_us[n], g)
+                _safe(P[n], esc_us[n], sig[n])
+
+
+@njit(cache=True, inline='always')
+def _inputs(variant, p, m, r, y, ydot, n, g, mem, j):
+    """First pass on candidate n: errors and fuzzy inputs; False on non-finite input."""
+    g[:] = 0.0
+    for ax in range(3):
+        if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
+                and math.isfinite(ydot[n, ax])):
+            return False
+    first = m[M_FIRST] > 0.5
+    switch = m[M_SWITCH] > 0.5
+    ts = p[G_TS]
+    for ax in range(3):
+        o = NG + ax * NA
+        s = MG + ax * MA
+        go = ax * NSA
+        if switch and not first:
+            _restart_axis(p, o, m, s)
+        e = r[n, ax] - y[n, ax]
+        dr = r[n, ax] - m[s + S_PREV_R]
+        if ax == 2:
+            e = _wrap(e)
+            dr = _wrap(dr)
+        rdot = dr / ts
+        if first or abs(rdot) > p[o + A_RDMAX]:
+            rdot = 0.0
+        m[s + S_PREV_R] = r[n, ax]
+        edot = rdot - ydot[n, ax]
+        g[go] = e
+        g[go + 1] = edot
+        if variant != V_PID:
+            _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g[go:go + NSA])
+            mf_exponents(p, o + A_MF, g[go + 2], g[go + 3], mem, j * 84 + ax * 28)
+    return True
+
+
+@njit(cache=True, inline='always')
+def _outputs(variant, p, m, g, mem, n, wk, tq, esc):
+    """Last pass on candidate n: fuzzy inference + FOPID (or PID), bumpless offset, mixer."""
+    first = m[M_FIRST] > 0.5
+    switch = m[M_SWITCH] > 0.5
+    ts = p[G_TS]
+    for ax in range(3):
+        o = NG + ax * NA
+        s = MG + ax * MA
+        go = ax * NSA
+        lim = p[o + A_TLIM]
+        if variant == V_PID:
+            u, m[s + S_PINT], m[s + S_PDLP] = pid_step(
+                g[go], g[go + 1], m[s + S_PINT], m[s + S_PDLP], ts, p[o + A_PKP],
+                p[o + A_PKI], p[o + A_PKD], p[o + A_PDCOEF], p[o + A_PILIM], lim)
+            g[go + 7] = p[o + A_PKP]
+            g[go + 8] = p[o + A_PKD]
+        else:
+            u = _fuzzy_torque(variant, p, o, m, s, mem, n * 84 + ax * 28, first or switch,
+                              ts, p[G_ZONE], g[go:go + NSA], wk)
+        u = min(max(u, -lim), lim)
+        u = min(max(u + _offset(p, m, s, u, first, switch), -lim), lim)
+        m[s + S_UPREV] = u
+        tq[ax] = u
+        g[go + 9] = u
+    m[M_FIRST] = 0.0
+    m[M_SWITCH] = 0.0
+    _mix(p, tq, esc, g)
 
 
 @njit(cache=True, inline='always')

@@ -15,7 +15,7 @@ _LN2_LO = 1.90821492927058770002e-10
 _C = tuple(1.0 / float(np.prod(np.arange(1, k + 1))) for k in range(14))
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath={'nnan', 'ninf', 'nsz', 'contract'})
 def exp_inplace(x, bits):
     """Replace x[i] by exp(x[i]); `bits` is an int64 scratch array of the same length."""
     n_el = x.shape[0]

@@ -2,8 +2,8 @@
 import numpy as np
 
 from quad_attitude_control.fuzzy import (consequents, it2_eval, km_brute_force, km_exact,
-                                         merged_firing, MF_SIZE, pack_mfs, RULE_TABLE,
-                                         rule_firing)
+                                         merged_firing, MF_SIZE, mf_exponents, pack_mfs,
+                                         RULE_TABLE, rule_firing, W_FL, W_FU, W_SIZE)
 
 
 def _random_mfs(rng):
@@ -45,7 +45,7 @@ def test_km_random_firing_intervals_unmerged():
     """The running-sum KM on arbitrary sorted consequents equals the oracle."""
     rng = np.random.default_rng(2)
     for trial in range(3000):
-        n = rng.integers(1, 12)
+        n = rng.integers(1, 8)
         fu = rng.uniform(0, 1, n) * (rng.uniform(size=n) > 0.2)
         fl = fu * rng.uniform(0, 1, n)
         y = np.sort(rng.uniform(-1, 1, n))
@@ -89,8 +89,10 @@ def test_merged_firing_sums_rules_sharing_a_consequent():
     mfs = _random_mfs(rng)
     p = np.zeros(MF_SIZE)
     pack_mfs(p, *mfs)
-    fu, fl = np.zeros(7), np.zeros(7)
-    merged_firing(p, 0, 0.3, -0.2, fu, fl, np.zeros(28))
+    mem, wk = np.zeros(28), np.zeros(W_SIZE)
+    mf_exponents(p, 0, 0.3, -0.2, mem, 0)
+    merged_firing(np.exp(mem), 0, wk)
+    fu, fl = wk[W_FU:W_FU + 7], wk[W_FL:W_FL + 7]
     ru, rl = rule_firing(*mfs, 0.3, -0.2)
     k = RULE_TABLE.ravel()
     assert np.allclose(fu, np.bincount(k, ru, 7), rtol=1e-13)

@@ -53,7 +53,8 @@ def test_pid_preset_tracks_15_degree_pulses():
     t, r, y = stand(law, pulses)
     err = np.degrees(np.abs(r - y))
     phase = t % 10.0
-    since_edge = np.where(phase < 2.0, phase + 4.0, np.where(phase < 6.0, phase - 2.0, phase - 6.0))
+    since_edge = np.where(phase < 2.0, phase + 4.0,
+                          np.where(phase < 6.0, phase - 2.0, phase - 6.0))
     # Within 1 deg of a 15 deg step after 1 s, within 0.3 deg after 3 s; overshoot < 25 %.
     assert np.all(err[since_edge >= 1.0, :2] < 1.0), err[since_edge >= 1.0, :2].max()
     assert np.all(err[since_edge >= 3.0, :2] < 0.3), err[since_edge >= 3.0, :2].max()
