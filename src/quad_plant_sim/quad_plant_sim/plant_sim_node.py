@@ -1,0 +1,290 @@
+"""
+The plant_sim node: the simulated stand on /attitude and /esc_command, real time or lockstep.
+
+When a command takes effect (interface.py): the plant applies an /esc_command as soon as it
+arrives. realtime: a 50 Hz wall-clock timer integrates the last period, switching to each
+command at its arrival time (sub-step resolution, 1 ms), then publishes the sample stamped with
+the wall time; so a command acts at t_k + measured latency. lockstep: the node publishes /clock
+and the attitude of step k (stamp t_k) and integrates [t_k, t_k+1) only when the command
+stamped t_k arrives, so it acts at t_k exactly (zero latency, as the batch evaluator). Without
+an answer it republishes the sample every lockstep_retry_s and reports a stall on /diagnostics
+after lockstep_timeout_s; it never blocks.
+"""
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
+from quad_attitude_control import interface
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import SetBool, Trigger
+
+from .params import ALL_PARAMS, BY_NAME, check
+from .stand import Stand
+
+NODE_PARAMS = {
+    'mode': ('realtime', 'realtime (wall clock) or lockstep (publishes /clock).'),
+    'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
+    'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
+}
+
+
+def _descriptor(p):
+    d = ParameterDescriptor(description=f'{p.description} [{p.unit}]')
+    if isinstance(p.default, bool):
+        return d
+    if isinstance(p.default, int):
+        d.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high), step=1)]
+    else:
+        d.floating_point_range = [FloatingPointRange(from_value=float(p.low),
+                                                     to_value=float(p.high))]
+    return d
+
+
+class PlantSim(Node):
+    """The stand model as a node: /attitude out, /esc_command in, ~/reset, ~/pause."""
+
+    def __init__(self):
+        """Declare parameters, build the stand, create topics, services and timers."""
+        super().__init__('plant_sim')
+        for p in ALL_PARAMS:
+            self.declare_parameter(p.name, p.default, _descriptor(p))
+        for name, (default, desc) in NODE_PARAMS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
+        self.mode = self.get_parameter('mode').value
+        if self.mode not in ('realtime', 'lockstep'):
+            raise ValueError(f"mode must be 'realtime' or 'lockstep', got {self.mode!r}.")
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._applied)
+        self._build_stand()
+
+        self.pub_att = self.create_publisher(Imu, interface.ATTITUDE_TOPIC,
+                                             qos_profile_sensor_data)
+        reliable1 = QoSProfile(depth=interface.ESC_QOS_DEPTH,
+                               reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_clock = self.create_publisher(Clock, interface.CLOCK_TOPIC, reliable1)
+        self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS_TOPIC, 10)
+        self.create_subscription(JointState, interface.ESC_TOPIC, self._on_command, reliable1)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/pause', self._on_pause)
+
+        self.paused = False
+        self.k = 1                               # lockstep step index: t_k = k / rate_hz
+        self.cmd = np.full(4, self.esc_min)      # the command the ESCs hold
+        self.pending = []                        # realtime: (substep offset, esc[4])
+        self.latencies_ns = []
+        self.periods_ns = []
+        self.stalls = 0
+        self.stale = 0
+        self.steps = 0
+        self._msg = Imu()
+        self._msg.header.frame_id = interface.FRAME_ID
+        self._msg.linear_acceleration_covariance[0] = -1.0
+        self._clock_msg = Clock()
+        if self.mode == 'realtime':
+            self._last_tick = None
+            self.create_timer(1.0 / self.stand.rate_hz, self._on_tick)
+        else:
+            self._waiting_since = time.monotonic()
+            self._last_send = self._waiting_since
+            self._stalled = False
+            self.create_timer(min(self.get_parameter('lockstep_retry_s').value, 0.05),
+                              self._on_watchdog)
+            self._publish_sample(self._sim_stamp_ns())
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(f'plant_sim running in {self.mode} mode at '
+                               f'{self.stand.rate_hz:g} Hz (RK4 h = {self.stand.h * 1e3:g} ms)')
+
+    # --- parameters -------------------------------------------------------------------------
+    def _build_stand(self):
+        values = {p.name: self.get_parameter(p.name).value for p in ALL_PARAMS}
+        self.stand = Stand(values)
+        self.esc_min = values['esc.min_us']
+        self.dt_ns = int(round(1e9 / self.stand.rate_hz))
+
+    def _validate(self, params):
+        for p in params:
+            if p.name == 'mode' and p.value != self.mode:
+                return SetParametersResult(successful=False,
+                                           reason='mode is fixed at start; restart plant_sim.')
+            if p.name in BY_NAME:
+                reason = check(p.name, p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+            if p.name in ('rate_hz', 'integration.substep_s') and self.mode == 'lockstep':
+                return SetParametersResult(successful=False,
+                                           reason=f'{p.name} is fixed at start; restart.')
+        return SetParametersResult(successful=True)
+
+    def _applied(self, params):
+        if any(p.name in BY_NAME for p in params):
+            self._build_stand()
+            self.get_logger().info('plant parameters changed: stand rebuilt and reset')
+
+    # --- services ---------------------------------------------------------------------------
+    def _on_reset(self, request, response):
+        self.stand.reset()
+        self.cmd[:] = self.esc_min
+        self.pending.clear()
+        response.success, response.message = True, 'stand back at its initial state'
+        if self.mode == 'lockstep':
+            self.k += 1                     # a fresh stamp: answers to the old sample are stale
+            self._publish_sample(self._sim_stamp_ns())
+        return response
+
+    def _on_pause(self, request, response):
+        self.paused = bool(request.data)
+        response.success = True
+        response.message = 'paused' if self.paused else 'running'
+        if not self.paused and self.mode == 'lockstep':
+            self._publish_sample(self._sim_stamp_ns())
+        return response
+
+    # --- commands ---------------------------------------------------------------------------
+    def _on_command(self, msg):
+        if len(msg.effort) != 4:
+            self.stale += 1
+            return
+        esc = np.asarray(msg.effort, dtype=np.float64)
+        stamp = interface.stamp_to_ns(msg.header.stamp)
+        if self.mode == 'lockstep':
+            if stamp != self._sim_stamp_ns() or self.paused:
+                self.stale += 1
+                return
+            self.stand.advance(esc)
+            self.cmd[:] = esc
+            self.k += 1
+            self.steps += 1
+            self._publish_sample(self._sim_stamp_ns())
+            return
+        now = self.get_clock().now().nanoseconds
+        if stamp > 0:
+            self.latencies_ns.append(now - stamp)
+        if self._last_tick is None:
+            self.cmd[:] = esc
+            return
+        offset = (now - self._last_tick) / (self.stand.h * 1e9)
+        self.pending.append((int(round(offset)), esc))
+
+    # --- realtime ---------------------------------------------------------------------------
+    def _on_tick(self):
+        now = self.get_clock().now().nanoseconds
+        if self._last_tick is not None:
+            self.periods_ns.append(now - self._last_tick)
+        if not self.paused:
+            self._integrate_period()
+        self._last_tick = now
+        self.pending = []
+        self._publish_sample(now)
+
+    def _integrate_period(self):
+        n = self.stand.substeps_per_step
+        done = 0
+        for offset, esc in self.pending:
+            offset = min(max(offset, done), n)
+            self.stand.advance(self.cmd, n_substeps=offset - done)
+            done = offset
+            self.cmd[:] = esc
+        self.stand.advance(self.cmd, n_substeps=n - done)
+        self.steps += 1
+
+    # --- lockstep ---------------------------------------------------------------------------
+    def _sim_stamp_ns(self):
+        return self.k * self.dt_ns
+
+    def _on_watchdog(self):
+        if self.paused:
+            self._waiting_since = time.monotonic()
+            return
+        now = time.monotonic()
+        if now - self._last_send >= self.get_parameter('lockstep_retry_s').value:
+            self._publish_sample(self._sim_stamp_ns(), resend=True)
+        if (not self._stalled and
+                now - self._waiting_since >= self.get_parameter('lockstep_timeout_s').value):
+            self._stalled = True
+            self.stalls += 1
+            self.get_logger().warn(f'lockstep stalled: no /esc_command for t = '
+                                   f'{self._sim_stamp_ns() / 1e9:.3f} s')
+            self._publish_diagnostics()
+
+    # --- output -----------------------------------------------------------------------------
+    def _publish_sample(self, stamp_ns, resend=False):
+        if self.mode == 'lockstep':
+            self._last_send = time.monotonic()
+            if not resend:
+                self._waiting_since = self._last_send
+                if self._stalled:
+                    self._stalled = False
+                    self._publish_diagnostics()
+            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(stamp_ns, 10 ** 9)
+            self.pub_clock.publish(self._clock_msg)
+            if resend:
+                self.pub_att.publish(self._msg)
+                return
+        att, rates = self.stand.measure()
+        msg = self._msg
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
+        x, y, z, w = interface.euler_to_quaternion(*att[0])
+        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
+        av = msg.angular_velocity
+        av.x, av.y, av.z = float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2])
+        self.pub_att.publish(msg)
+
+    def _publish_diagnostics(self):
+        status = DiagnosticStatus(name='plant_sim', hardware_id='simulated stand')
+        stalled = self.mode == 'lockstep' and self._stalled
+        status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
+        status.message = ('stalled: waiting for /esc_command' if stalled else
+                          'paused' if self.paused else f'running ({self.mode})')
+        lat = np.array(self.latencies_ns[-3000:]) / 1e6
+        per = np.array(self.periods_ns[-3000:]) / 1e6
+        values = {'mode': self.mode, 'steps': self.steps, 'stalls': self.stalls,
+                  'stale_commands': self.stale, 'sim_time_s': f'{self.stand.time:.3f}'}
+        if lat.size:
+            values['latency_p50_ms'] = f'{np.percentile(lat, 50):.3f}'
+            values['latency_p99_ms'] = f'{np.percentile(lat, 99):.3f}'
+        if per.size:
+            values['period_jitter_p99_ms'] = (
+                f'{np.percentile(np.abs(per - 1e3 / self.stand.rate_hz), 99):.3f}')
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
+
+
+def _executor():
+    import os
+    if os.environ.get('QUAD_EVENTS_EXECUTOR') == '1':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor()
+
+
+def main(args=None):
+    """Run the plant_sim node until Ctrl-C."""
+    rclpy.init(args=args)
+    try:
+        node = PlantSim()
+    except ValueError as exc:
+        print(f'plant_sim: {exc}')
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    executor = _executor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,113 @@
+"""
+sim_graph: start the simulated graph (plant_sim + attitude_controller + setpoint_player).
+
+One command on a machine without `ros2 launch`: each node is its own process with its parameter
+file; Ctrl-C (or SIGTERM) stops them all, and if one exits the others are stopped too.
+
+    sim_graph --mode lockstep --variant adaptive_it2_nl_fopid --scenario pulse
+"""
+import argparse
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from quad_attitude_control.paths import config_dir
+
+
+def _executable(package, name):
+    prefix = Path(sys.prefix)
+    for base in [Path(p) for p in os.environ.get('AMENT_PREFIX_PATH', '').split(':') if p]:
+        path = base / 'lib' / package / name
+        if path.exists():
+            return str(path)
+    found = shutil.which(name)
+    if found:
+        return found
+    raise FileNotFoundError(f'{package}/{name} is not installed (looked in AMENT_PREFIX_PATH '
+                            f'and {prefix}); run `colcon build --symlink-install` first.')
+
+
+def build_commands(mode, variant, scenario, params_file, plant_file):
+    """Return [(label, argv)] of the three processes of the simulated graph."""
+    sim = ['-p', 'use_sim_time:=true'] if mode == 'lockstep' else []
+    ctrl = ['--ros-args', '-p', f'variant:={variant}', *sim]
+    if params_file:
+        ctrl[1:1] = ['--params-file', str(params_file)]
+    return [
+        ('plant_sim', [_executable('quad_plant_sim', 'plant_sim'), '--ros-args',
+                       '--params-file', str(plant_file), '-p', f'mode:={mode}']),
+        ('attitude_controller', [_executable('quad_attitude_control', 'controller'), *ctrl]),
+        ('setpoint_player', [_executable('quad_tuning', 'setpoint_player'), '--ros-args',
+                             '-p', f'scenario:={scenario}', *sim]),
+    ]
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser(prog='sim_graph', description=__doc__.split('\n')[1])
+    parser.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime')
+    parser.add_argument('--variant', default='adaptive_it2_nl_fopid',
+                        help='controller variant (it2_fopid, it2_nl_fopid, adaptive_it2_fopid, '
+                             'adaptive_it2_nl_fopid, pid)')
+    parser.add_argument('--scenario', default='pulse', help='scenario name or YAML path')
+    parser.add_argument('--params-file', default=None,
+                        help='controller parameter file (default: the controller defaults)')
+    parser.add_argument('--plant-file', default=None,
+                        help='plant parameter file (default: config/plant_sim.yaml)')
+    return parser.parse_args(argv)
+
+
+def _stop(procs):
+    for _, p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + 5.0
+    for _, p in procs:
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def main(argv=None):
+    """Start the graph, wait until Ctrl-C or a process exits, then stop everything."""
+    args = _parse(sys.argv[1:] if argv is None else argv)
+    plant_file = Path(args.plant_file) if args.plant_file else config_dir() / 'plant_sim.yaml'
+    for f in (plant_file, args.params_file):
+        if f and not Path(f).is_file():
+            print(f'sim_graph: {f} does not exist; pass an existing parameter file.')
+            return 2
+    try:
+        commands = build_commands(args.mode, args.variant, args.scenario, args.params_file,
+                                  plant_file)
+    except FileNotFoundError as exc:
+        print(f'sim_graph: {exc}')
+        return 2
+    procs = []
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    try:
+        for label, argv_ in commands:
+            procs.append((label, subprocess.Popen(argv_, start_new_session=True)))
+            print(f'sim_graph: started {label} (pid {procs[-1][1].pid}): {" ".join(argv_)}',
+                  flush=True)
+        while all(p.poll() is None for _, p in procs):
+            time.sleep(0.2)
+        for label, p in procs:
+            if p.poll() is not None:
+                print(f'sim_graph: {label} exited with code {p.returncode}; stopping the rest.')
+    except KeyboardInterrupt:
+        print('sim_graph: stopping', flush=True)
+    finally:
+        _stop(procs)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
