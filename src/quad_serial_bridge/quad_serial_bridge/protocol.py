@@ -138,12 +138,27 @@ def _u16(value):
     return max(0, min(0xFFFF, int(value)))
 
 
+# Precompiled per-type layouts (speed: one pack/unpack per frame, no per-field Python code).
+# A frame of a fixed type is  SYNC LEN TYPE | SEQ PAYLOAD | CRC: the CRC of the constant
+# LEN TYPE prefix is computed once, so only SEQ + payload go through crc_hqx per frame.
+_CRC = struct.Struct('<H')
+_TEL_BODY = struct.Struct('<BI3h3hBB4H')        # SEQ + telemetry payload
+_CMD_BODY = struct.Struct('<B4HB')              # SEQ + command payload
+_HEAD = {t: bytes((0xA5, 0x5A, n, t)) for t, n in PAYLOAD_LEN.items()}
+_HEAD_CRC = {t: binascii.crc_hqx(h[2:], 0xFFFF) for t, h in _HEAD.items()}
+_TEL_HEAD, _TEL_CRC0 = _HEAD[TYPE_TELEMETRY], _HEAD_CRC[TYPE_TELEMETRY]
+_CMD_HEAD, _CMD_CRC0 = _HEAD[TYPE_COMMAND], _HEAD_CRC[TYPE_COMMAND]
+_PACK_ERRORS = (struct.error, ValueError, OverflowError, TypeError)
+_tuple_new = tuple.__new__
+_crc_hqx = binascii.crc_hqx
+
+
 def encode_frame(msg_type, seq, payload):
     """Return the bytes of one frame; payload at most MAX_PAYLOAD bytes, seq taken mod 256."""
     if len(payload) > MAX_PAYLOAD:
         raise ValueError(f'payload of {len(payload)} bytes exceeds the {MAX_PAYLOAD}-byte limit.')
     body = bytes((len(payload), msg_type & 0xFF, seq & 0xFF)) + bytes(payload)
-    return SYNC + body + struct.pack('<H', crc16(body))
+    return SYNC + body + _CRC.pack(_crc_hqx(body, 0xFFFF))
 
 
 def telemetry_payload(msg):
@@ -167,8 +182,45 @@ def hello_payload(msg):
                        msg.telemetry_hz)
 
 
+def _encode_telemetry(msg, seq):
+    """
+    Return a telemetry frame: one pack of SEQ + payload, one crc_hqx.
+
+    Fast path for in-range values (ints for t_us and esc_us, finite angles and rates inside
+    the int16 ranges); anything struct refuses (saturation, NaN, floats for an integer
+    field) falls back to the checked telemetry_payload, so the bytes are always the same.
+    """
+    t_us, roll, pitch, yaw, p, q, r, flags, cmd_seq, esc = msg
+    try:
+        e1, e2, e3, e4 = esc
+        body = _TEL_BODY.pack(seq & 0xFF, t_us & 0xFFFFFFFF, round(roll * 1e4),
+                              round(pitch * 1e4), round(yaw * 1e4), round(p * 1e3),
+                              round(q * 1e3), round(r * 1e3), flags & 0xFF, cmd_seq & 0xFF,
+                              e1, e2, e3, e4)
+    except _PACK_ERRORS:
+        body = bytes((seq & 0xFF,)) + telemetry_payload(msg)
+    return b''.join((_TEL_HEAD, body, _CRC.pack(_crc_hqx(body, _TEL_CRC0))))
+
+
+def _encode_command(msg, seq):
+    """Return a command frame (fast path as _encode_telemetry, fallback command_payload)."""
+    esc, arm = msg
+    try:
+        e1, e2, e3, e4 = esc
+        body = _CMD_BODY.pack(seq & 0xFF, round(e1), round(e2), round(e3), round(e4),
+                              CMD_ARM if arm else 0)
+    except _PACK_ERRORS:
+        body = bytes((seq & 0xFF,)) + command_payload(msg)
+    return b''.join((_CMD_HEAD, body, _CRC.pack(_crc_hqx(body, _CMD_CRC0))))
+
+
 def encode(msg, seq):
     """Return the frame bytes of a Telemetry, Command or Hello with sequence number `seq`."""
+    cls = type(msg)
+    if cls is Telemetry:
+        return _encode_telemetry(msg, seq)
+    if cls is Command:
+        return _encode_command(msg, seq)
     if isinstance(msg, Telemetry):
         return encode_frame(TYPE_TELEMETRY, seq, telemetry_payload(msg))
     if isinstance(msg, Command):
@@ -178,19 +230,28 @@ def encode(msg, seq):
     raise TypeError(f'cannot encode a {type(msg).__name__}: expected Telemetry, Command or Hello.')
 
 
+_TEL_UNPACK = _TELEMETRY.unpack
+_CMD_UNPACK = _COMMAND.unpack
+_TEL_LEN = _TELEMETRY.size
+_CMD_LEN = _COMMAND.size
+
+
 def decode(frame):
     """Return the message of a Frame, or None when its type is unknown or its length wrong."""
-    if PAYLOAD_LEN.get(frame.type) != len(frame.payload):
-        return None
-    if frame.type == TYPE_TELEMETRY:
-        t, ro, pi, ya, p, q, r, flags, cseq, *esc = _TELEMETRY.unpack(frame.payload)
-        return Telemetry(t, ro * ANGLE_LSB_RAD, pi * ANGLE_LSB_RAD, ya * ANGLE_LSB_RAD,
-                         p * RATE_LSB_RAD_S, q * RATE_LSB_RAD_S, r * RATE_LSB_RAD_S,
-                         flags, cseq, tuple(esc))
-    if frame.type == TYPE_COMMAND:
-        *esc, flags = _COMMAND.unpack(frame.payload)
-        return Command(tuple(esc), bool(flags & CMD_ARM))
-    return Hello(*_HELLO.unpack(frame.payload))
+    msg_type, _, payload = frame
+    n = len(payload)
+    if msg_type == TYPE_TELEMETRY and n == _TEL_LEN:
+        t, ro, pi, ya, p, q, r, flags, cseq, e1, e2, e3, e4 = _TEL_UNPACK(payload)
+        return _tuple_new(Telemetry, (t, ro * ANGLE_LSB_RAD, pi * ANGLE_LSB_RAD,
+                                      ya * ANGLE_LSB_RAD, p * RATE_LSB_RAD_S,
+                                      q * RATE_LSB_RAD_S, r * RATE_LSB_RAD_S, flags, cseq,
+                                      (e1, e2, e3, e4)))
+    if msg_type == TYPE_COMMAND and n == _CMD_LEN:
+        e1, e2, e3, e4, flags = _CMD_UNPACK(payload)
+        return _tuple_new(Command, ((e1, e2, e3, e4), bool(flags & CMD_ARM)))
+    if msg_type == TYPE_HELLO and n == _HELLO.size:
+        return _tuple_new(Hello, _HELLO.unpack(payload))
+    return None
 
 
 class Parser:
@@ -201,11 +262,13 @@ class Parser:
     fails costs one byte (the scan restarts just after its sync), so a valid frame that starts
     inside garbage or inside a corrupted frame is still found. Counters: frames_ok, crc_errors,
     bad_length (LEN above MAX_PAYLOAD), bytes_skipped (bytes outside any valid frame).
+    The scan walks an index over the bytes (no per-byte Python loop, no buffer shifting); only
+    an incomplete tail is kept between calls.
     """
 
     def __init__(self):
         """Start with an empty buffer and zero counters."""
-        self._buf = bytearray()
+        self._buf = b''
         self.frames_ok = 0
         self.crc_errors = 0
         self.bad_length = 0
@@ -213,45 +276,67 @@ class Parser:
 
     def reset(self):
         """Drop any partial frame (e.g. after the port was reopened); counters are kept."""
-        self._buf.clear()
+        self._buf = b''
 
     def feed(self, data):
         """Add received bytes; return the list of complete frames with a valid CRC."""
-        buf = self._buf
-        buf += data
+        if self._buf:
+            data = self._buf + data
+        elif type(data) is not bytes:
+            data = bytes(data)
+        n = len(data)
         frames = []
+        i = 0
+        # Fast path: the usual read starts with complete valid frames, back to back.
+        while n - i >= OVERHEAD and data[i] == 0xA5 and data[i + 1] == 0x5A:
+            length = data[i + 2]
+            end = i + OVERHEAD + length
+            if length > MAX_PAYLOAD or end > n or \
+                    _crc_hqx(data[i + 2:end - 2], 0xFFFF) != data[end - 2] | (data[end - 1] << 8):
+                break       # not a clean frame: the general scan below decides
+            frames.append(_tuple_new(Frame, (data[i + 3], data[i + 4],
+                                             data[i + HEADER_LEN:end - 2])))
+            i = end
+        if i == n:
+            self._buf = b''
+            self.frames_ok += len(frames)
+            return frames
+        find = data.find
+        skipped = 0
         while True:
-            start = buf.find(SYNC)
+            start = find(SYNC, i)
             if start < 0:
-                keep = 1 if buf[-1:] == SYNC[:1] else 0
-                self.bytes_skipped += len(buf) - keep
-                del buf[:len(buf) - keep]
-                return frames
-            if start:
-                self.bytes_skipped += start
-                del buf[:start]
-            if len(buf) < HEADER_LEN:
-                return frames
-            length = buf[2]
+                # Keep a trailing first sync byte: its second byte may come next.
+                keep = 1 if n > i and data[n - 1] == 0xA5 else 0
+                skipped += n - keep - i
+                self._buf = data[n - keep:] if keep else b''
+                break
+            skipped += start - i
+            i = start
+            if n - i < HEADER_LEN:
+                self._buf = data[i:]
+                break
+            length = data[i + 2]
             if length > MAX_PAYLOAD:
                 self.bad_length += 1
-                self._skip(1)
+                skipped += 1
+                i += 1
                 continue
-            end = HEADER_LEN + length + CRC_LEN
-            if len(buf) < end:
-                return frames
-            crc = buf[end - 2] | (buf[end - 1] << 8)
-            if crc16(buf[2:end - 2]) != crc:
+            end = i + HEADER_LEN + length + CRC_LEN
+            if n < end:
+                self._buf = data[i:]
+                break
+            if _crc_hqx(data[i + 2:end - 2], 0xFFFF) != data[end - 2] | (data[end - 1] << 8):
                 self.crc_errors += 1
-                self._skip(1)
+                skipped += 1
+                i += 1
                 continue
-            frames.append(Frame(buf[3], buf[4], bytes(buf[HEADER_LEN:end - 2])))
-            self.frames_ok += 1
-            del buf[:end]
-
-    def _skip(self, n):
-        self.bytes_skipped += n
-        del self._buf[:n]
+            frames.append(_tuple_new(Frame, (data[i + 3], data[i + 4],
+                                             data[i + HEADER_LEN:end - 2])))
+            i = end
+        self.frames_ok += len(frames)
+        self.bytes_skipped += skipped
+        return frames
 
 
 class SequenceCounter:

@@ -94,3 +94,36 @@ def test_fast_crc_equals_the_table_reference():
     for n in range(0, 80):
         data = bytes(rng.getrandbits(8) for _ in range(n))
         assert P.crc16(data) == P.crc16_table(data)
+
+
+def test_fast_encoders_equal_the_checked_payload_path():
+    # encode() packs in-range values in one struct call and falls back to the saturating,
+    # NaN-mapping *_payload functions otherwise; both must give the same bytes for any input.
+    from hypothesis import given, settings, strategies as st
+    floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                       st.floats(-40.0, 40.0), st.sampled_from([3.27675, -3.27685, 32.7675]))
+    widths = st.one_of(st.integers(-10, 70000), st.floats(-10.0, 70000.0),
+                       st.sampled_from([1000.5, 1001.5, float('nan'), float('inf')]))
+    tel = st.builds(P.Telemetry, st.integers(-5, 2**33), floats, floats, floats, floats,
+                    floats, floats, st.integers(0, 300), st.integers(0, 300),
+                    st.tuples(*[st.integers(-10, 70000)] * 4))
+    cmd = st.builds(P.Command, st.tuples(*[widths] * 4), st.booleans())
+
+    @settings(max_examples=300, deadline=None)
+    @given(tel, cmd, st.integers(0, 600))
+    def check(t, c, seq):
+        assert P.encode(t, seq) == P.encode_frame(P.TYPE_TELEMETRY, seq, P.telemetry_payload(t))
+        assert P.encode(c, seq) == P.encode_frame(P.TYPE_COMMAND, seq, P.command_payload(c))
+
+    check()
+
+
+def test_parser_keeps_a_split_tail_and_counts_skipped_bytes():
+    wire = P.encode(P.Command((1000, 1000, 1000, 1000), False), 9)
+    parser = P.Parser()
+    assert parser.feed(b'\x00\x01' + wire[:1]) == []          # garbage, then a lone A5
+    assert parser.bytes_skipped == 2
+    frames = parser.feed(bytearray(wire[1:] + wire[:10]))
+    assert [f.seq for f in frames] == [9] and parser.frames_ok == 1
+    assert [f.seq for f in parser.feed(memoryview(wire[10:]))] == [9]
+    assert parser.bytes_skipped == 2 and parser.crc_errors == 0
