@@ -1,0 +1,287 @@
+"""
+Batch evaluator: the whole pack on the scenario at once, controller + plant in one numba loop.
+
+One compiled episode loop (DESIGN §7, §10): the batch is cut into blocks that numba's prange
+spreads over the threads; inside a block the loop is step-major (for every control step: the
+sensor sample, the controller's `law_step` on the block, the plant's `plant_advance` on the
+block), so the candidates of a block advance together. The cost of Eq. (38),
+J = IAE_roll + IAE_pitch + IAE_yaw [deg s] (Eq. (41) on the sampled error, as
+quad_tuning.metrics computes it from a recorded episode), accumulates inside the loop: no
+[N, K, 3] trajectory is stored.
+
+A candidate whose episode turns non-finite, or that rests on a roll/pitch stop longer than
+`stop_limit_s`, gets the finite penalty PENALTY + its IAE so far (DESIGN §6: a candidate that
+leaves the envelope). The same controller and plant kernels serve the nodes, so this path is
+the graph path without the messages; `evaluate_reference` steps the same candidates one sample
+at a time through Python calls (the naive path the tests compare with).
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from quad_attitude_control import packing
+from quad_attitude_control import variants as law
+from quad_plant_sim import disturbance, sensor
+from quad_plant_sim import model as plant
+
+from . import metrics
+
+AXES = ('roll', 'pitch', 'yaw')
+
+PENALTY = metrics.PENALTY_COST   # [deg s], a candidate that leaves the envelope
+RAD2DEG = 180.0 / math.pi
+BLOCK = 150              # candidates per block (DESIGN §10: ~150 per block over 2 threads)
+
+
+@njit(cache=True, inline='always')
+def _wrap(a):
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+ST_DONE, ST_BOUNDED, ST_PINNED, ST_NONFINITE = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def _swap_rows(A, i, j):
+    for c in range(A.shape[1]):
+        A[i, c], A[j, c] = A[j, c], A[i, c]
+
+
+@njit(cache=True)
+def _finish(i, acc, X, max_on_stop, bound, final):
+    """Return (status, J) of active row i, or (-1, 0) if it must keep flying."""
+    finite = math.isfinite(acc[i, 0])
+    for j in range(plant.NX):
+        finite = finite and math.isfinite(X[i, j])
+    if not finite:
+        return ST_NONFINITE, PENALTY
+    if acc[i, 1] > max_on_stop:
+        return ST_PINNED, PENALTY
+    if acc[i, 0] > bound:
+        return ST_BOUNDED, acc[i, 0]
+    if final:
+        return ST_DONE, acc[i, 0]
+    return -1, 0.0
+
+
+@njit(cache=True)
+def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max_on_stop,
+                   bound, check_every, out, status):
+    """
+    Fly one block of candidates (rows owned by this call) through the episode.
+
+    Per step, as the lockstep graph does: sensor sample -> law_step -> IAE and envelope
+    bookkeeping -> plant_advance with the disturbance at the current time. Rows finished
+    early (non-finite, pinned on a stop, or costlier than their bound) are swapped behind the
+    active ones, so the kernels run on the first `na` rows only.
+    """
+    m = P.shape[0]
+    K = R.shape[0]
+    M = np.zeros((m, law.NM))
+    law.reset_memory(P, M)
+    r = np.empty((m, 3))
+    y = np.empty((m, 3))
+    ydot = np.empty((m, 3))
+    esc = np.empty((m, 4))
+    sig = np.empty((m, law.NSIG))
+    d = np.zeros((m, 3))
+    acc = np.zeros((m, 2))           # IAE so far [deg s], samples on a stop
+    idx = np.arange(m)
+    bnd = bound.copy()
+    rng2 = rng.reshape(m, 1)
+    na = m
+    for k in range(K):
+        sensor.sensor_sample(Pp[:na], X[:na], S[:na], rng[:na], y[:na], ydot[:na])
+        for i in range(na):
+            r[i, 0], r[i, 1], r[i, 2] = R[k, 0], R[k, 1], R[k, 2]
+        law.law_step(variant, P[:na], M[:na], r[:na], y[:na], ydot[:na], esc[:na], sig[:na])
+        for i in range(na):
+            e0 = abs(r[i, 0] - y[i, 0])
+            e1 = abs(r[i, 1] - y[i, 1])
+            e2 = abs(_wrap(r[i, 2] - y[i, 2]))
+            acc[i, 0] += (e0 + e1 + e2) * ts * RAD2DEG
+            if abs(y[i, 0]) >= stop_rad or abs(y[i, 1]) >= stop_rad:
+                acc[i, 1] += 1.0
+        disturbance.disturbance_at(Dp[:na], X[0, plant.X_TIME], d[:na])
+        plant.plant_advance(Pp[:na], X[:na], esc[:na], d[:na], n_sub, h)
+        final = k == K - 1
+        if final or (k + 1) % check_every == 0:
+            i = 0
+            while i < na:
+                st, J = _finish(i, acc, X, max_on_stop, bnd[i], final)
+                if st < 0:
+                    i += 1
+                    continue
+                out[idx[i]] = J
+                status[idx[i]] = st
+                last = na - 1
+                if i != last:
+                    for A in (P, Pp, Dp, X, S, M, acc):
+                        _swap_rows(A, i, last)
+                    _swap_rows(rng2, i, last)
+                    idx[i], idx[last] = idx[last], idx[i]
+                    bnd[i], bnd[last] = bnd[last], bnd[i]
+                na -= 1
+            if na == 0:
+                break
+
+
+@njit(cache=True, parallel=True)
+def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, max_on_stop,
+                  bound, check_every, block, out, status):
+    """
+    Fly N candidates through the setpoints R [K, 3] [rad]; write J [N] and status [N].
+
+    P [N, NP] controller parameters; Pp [N, NPP], Dp [N, NDP], X0 [N, NX], S0 [N, NS], rng0
+    uint64[N]: plant, disturbance, state, sensor delay line and noise generators at the start.
+    J is Eq. (38) [deg s]; PENALTY for a non-finite episode or more than `max_on_stop` samples
+    with |roll| or |pitch| >= stop_rad (quad_tuning.metrics.in_envelope). bound [N] [deg s]:
+    a candidate whose IAE so far exceeds it (checked every `check_every` steps) stops early
+    with that partial cost (status ST_BOUNDED); pass +inf for exact costs.
+    """
+    n = P.shape[0]
+    nb = (n + block - 1) // block
+    for b in prange(nb):
+        a = b * block
+        z = min(a + block, n)
+        _episode_block(variant, P[a:z].copy(), Pp[a:z].copy(), Dp[a:z].copy(), X0[a:z].copy(),
+                       S0[a:z].copy(), rng0[a:z].copy(), R, n_sub, h, ts, stop_rad,
+                       max_on_stop, bound[a:z], check_every, out[a:z], status[a:z])
+
+
+SET_INDEX = {'NL': 0, 'NM': 1, 'NS': 2, 'Z': 3, 'PS': 4, 'PM': 5, 'PL': 6}
+
+
+class Packer:
+    """Write design vectors X [N, d] into the controller's packed parameters P [N, NP]."""
+
+    def __init__(self, space, base=None):
+        """Prepare the column map of `space` over a template packed from `base` + fixed."""
+        params = dict(base or {})
+        params.update(space.to_params(0.5 * (space.lower + space.upper)))
+        params.pop('variant', None)
+        self.variant_id, self.template = packing.pack_params(space.variant, params)
+        cols, src, scales = [], [], []
+        for i, label in enumerate(space.labels):
+            for col, scale in self._targets(space, label):
+                cols.append(col)
+                src.append(i)
+                scales.append(scale)
+        self.cols, self.src, self.scales = np.array(cols), np.array(src), np.array(scales)
+
+    @staticmethod
+    def _targets(space, label):
+        """Yield (column of P, factor) written by one design-vector entry."""
+        if not label.startswith('mf.'):
+            yield packing.COLUMNS[label], 1.0
+            return
+        _, scope, inp, what = label.split('.')
+        kind, name = what.split('_', 1)
+        k = SET_INDEX[name]
+        for axis in (AXES if scope == 'all' else (scope,)):
+            if kind == 'c':
+                yield packing.COLUMNS[f'{axis}.mf_{inp}_centers'] + k, 1.0
+            else:
+                yield packing.COLUMNS[f'{axis}.mf_{inp}_sigma_upper'] + k, 1.0
+                yield packing.COLUMNS[f'{axis}.mf_{inp}_sigma_lower'] + k, space.sigma_lower_ratio
+
+    def pack(self, X):
+        """Return P [N, NP] for design vectors X [N, d] (derived columns recomputed)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        P = np.repeat(self.template, X.shape[0], axis=0)
+        P[:, self.cols] = X[:, self.src] * self.scales
+        packing.derive(P)
+        return P
+
+
+class Episodes:
+    """One scenario with its stand: setpoints and the plant's start state, shared by a batch."""
+
+    def __init__(self, scenario='pulse', plant_params=None, noise=None):
+        """Load the scenario (name, path or Scenario) and build its stand (Stand, n = 1)."""
+        from quad_plant_sim.stand import Stand
+        from .scenario import load_scenario
+        self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        params = self.scenario.plant_params(plant_params)
+        params['rate_hz'] = self.scenario.rate_hz
+        if noise is not None:
+            params['sensor.noise'] = bool(noise)
+        self.plant_params = params
+        self.stand = Stand(params, n=1)
+        self.R = np.ascontiguousarray(self.scenario.setpoints(self.scenario.sample_times()))
+        self.ts = self.scenario.dt
+        self.stop_rad = float(metrics.STOP_ANGLE_RAD - metrics.STOP_MARGIN_RAD)
+        self.max_on_stop = metrics.MAX_TIME_ON_STOP_S / self.ts + 1e-9
+
+    def costs(self, variant_id, P, bound=None, block=BLOCK, check_every=10):
+        """Return (J [N] deg s, status [N]) of packed controllers P [N, NP] on this scenario."""
+        n = P.shape[0]
+        st = self.stand
+        rep = lambda a: np.ascontiguousarray(np.repeat(a, n, axis=0))  # noqa: E731
+        bound = np.full(n, np.inf) if bound is None else np.asarray(bound, dtype=float)
+        out = np.empty(n)
+        status = np.zeros(n, dtype=np.int64)
+        episode_costs(variant_id, np.ascontiguousarray(P), rep(st.Pp), rep(st.Dp), rep(st.X),
+                      rep(st.S), np.repeat(st.rng, n), self.R, st.substeps_per_step, st.h,
+                      self.ts, self.stop_rad, self.max_on_stop, bound, check_every, block,
+                      out, status)
+        return out, status
+
+    def params_costs(self, variant, params_list, **kw):
+        """Return (J, status) of full controller parameter dicts (e.g. presets) of a variant."""
+        rows = [dict(p, rate_hz=self.scenario.rate_hz) for p in params_list]
+        for row in rows:
+            row.pop('variant', None)
+        vid, P = packing.pack_params(variant, rows)
+        return self.costs(vid, P, **kw)
+
+
+class BatchEvaluator:
+    """cost(X [N, d], bound=None) -> J [N]: design vectors of one variant on one scenario."""
+
+    def __init__(self, space, scenario='pulse', plant_params=None, noise=None, base=None,
+                 block=BLOCK, check_every=10):
+        """Prepare the packer of `space` and the scenario's stand."""
+        self.space = space
+        self.episodes = Episodes(scenario, plant_params, noise)
+        base = dict(base or {})
+        base['rate_hz'] = self.episodes.scenario.rate_hz
+        self.packer = Packer(space, base)
+        self.block, self.check_every = block, check_every
+        self.last_status = None
+
+    def __call__(self, X, bound=None):
+        """Return J [N] (Eq. (38), deg s); with `bound`, candidates above it may stop early."""
+        P = self.packer.pack(X)
+        J, self.last_status = self.episodes.costs(self.packer.variant_id, P, bound, self.block,
+                                                  self.check_every)
+        return J
+
+
+def reference_episode(variant, params, scenario='pulse', plant_params=None, noise=None):
+    """
+    Fly one candidate sample by sample through the Python classes (AttitudeLaw + Stand).
+
+    The naive path: per step `Stand.measure`, `AttitudeLaw.step`, `Stand.advance`, exactly as
+    the lockstep graph orders them. Returns {'J', 'y' [K, 3], 'r' [K, 3], 'err' [K, 3]} with
+    J from quad_tuning.metrics (Eq. (38), envelope penalty included).
+    """
+    from quad_attitude_control.law import AttitudeLaw
+    ep = Episodes(scenario, plant_params, noise)
+    row = dict(params, rate_hz=ep.scenario.rate_hz)
+    row.pop('variant', None)
+    ctrl = AttitudeLaw(variant, row)
+    stand = ep.stand
+    stand.reset()
+    K = ep.R.shape[0]
+    y = np.empty((K, 3))
+    for k in range(K):
+        att, rates = stand.measure()
+        y[k] = att[0]
+        esc = ctrl.step(ep.R[k], att[0], rates[0])
+        stand.advance(esc)
+    err = ep.R - y
+    err[:, 2] = (err[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+    valid = metrics.in_envelope(y, ep.ts)
+    return {'J': float(metrics.cost(err, ep.ts, valid)), 'y': y, 'r': ep.R, 'err': err}
