@@ -1,4 +1,4 @@
-"""The batch evaluator against the naive path (AttitudeLaw + Stand stepped from Python), to 1e-9."""
+"""The batch evaluator against the naive path (AttitudeLaw + Stand from Python), to 1e-9."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Design vectors and bounds (Eq. (39), Table 3, DESIGN 7): files load, map both ways, pack exactly."""
+"""Design vectors and bounds (Eq. (39), Table 3, DESIGN 7): load, map both ways, pack exactly."""
 import numpy as np
 import pytest
 from quad_attitude_control import packing
