@@ -68,7 +68,8 @@ class Probe:
         return t_ns
 
     def run(self, seconds, action=None, **attitude):
-        """Publish at 50 Hz for `seconds`, spinning in between; return the stamps sent.
+        """
+        Publish at 50 Hz for `seconds`, spinning in between; return the stamps sent.
 
         action = (k, fn): fn() is called (without waiting) after the k-th sample.
         """

@@ -1,4 +1,5 @@
-"""Adaptive input scaling of the IT2 controller, Eqs. (20)-(22) with [I-6].
+"""
+Adaptive input scaling of the IT2 controller, Eqs. (20)-(22) with [I-6].
 
 S = edot + lambda_s e (Eq. 20). The printed law dKp/dt = -gamma_P S e, dKd/dt = -gamma_D S edot
 shrinks the gains while an error persists whatever the sign convention of e, so (DESIGN [I-6])

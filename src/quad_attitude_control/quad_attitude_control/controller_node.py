@@ -1,4 +1,5 @@
-"""controller: the /attitude_controller node, the control law (law.AttitudeLaw) on the graph.
+"""
+controller: the /attitude_controller node, the control law (law.AttitudeLaw) on the graph.
 
 Subscribes /attitude (sensor_msgs/Imu) and /attitude_setpoint (geometry_msgs/Vector3Stamped,
 applied at its stamp, zero stamp = now); publishes /esc_command (sensor_msgs/JointState, effort

@@ -1,4 +1,5 @@
-"""FOPID on the fuzzy output (DESIGN 4.3, [I-5]): u = K1 w + K2 I^lambda w + K3 D^mu w.
+"""
+FOPID on the fuzzy output (DESIGN 4.3, [I-5]): u = K1 w + K2 I^lambda w + K3 D^mu w.
 
 Index 1 is proportional, 2 integral, 3 derivative as the text defines K1, K2, K3. The nonlinear
 variant (Eq. 23) replaces each term K_i x by F_i(x) of nonlinear.py. The derivative term is

@@ -1,4 +1,5 @@
-"""Fractional operators D^mu and I^lambda at the loop rate (Eqs. 18-19), batch-ready.
+"""
+Fractional operators D^mu and I^lambda at the loop rate (Eqs. 18-19), batch-ready.
 
 Realisation (DESIGN 4.3). Every operator is the Grunwald-Letnikov (GL) convolution
 h^-a * sum_k w_k x_{n-k}, w_k = w_{k-1} (1 - (a+1)/k), of a fractional order a in [0, 1],
@@ -16,11 +17,14 @@ of J = 16 decaying exponentials, from the exact integral w_k = -(sin(pi a)/pi) *
 int_0^inf exp(-k x) exp(a x) (1 - exp(-x))^a dx sampled with the trapezoid rule on a log grid
 (x from 1e-6 to 5, step 1 in ln x). Each exponential is a one-pole recursion, so a step costs
 K + 2J multiply-adds whatever the history length, and the memory reaches ~1e6 samples.
-Measured (test_fractional.py, 50 Hz, 30 s pulse signal, a in 0.05..0.95): the weight tail has a
-relative error below 0.4 % up to k = 3000, and the operators' outputs differ from the exact
-full-memory GL by less than 0.05 % of the output range (the 1 % requirement); against the closed
-forms D^mu t^p and I^lambda 1 the error is the GL discretisation error O(h), under 1 % for
-t >= 1 s.
+Measured (test_fractional.py, benchmarks/bench_controller.py; 50 Hz, 30 s pulse signal, orders
+0.1 .. 1.95): the weight tail has a relative error below 0.4 % up to k = 3000, and the outputs
+differ from the exact full-memory GL by at most 0.003 % (D^mu) and 0.08 % (I^lambda) of the
+output range (requirement: 1 %). Against the closed forms D^mu t^2 and I^lambda 1 the error is
+the first-order GL discretisation itself (memory plays no part): at most 1 % for t >= 1 s for
+orders in [0.1, 1.8], 1.8 % at order 1.95; relative to the 30 s range it is 0.03-0.3 % for
+orders 0.5-1.2, 1.4 % at 1.5, 4.5 % at 0.1 and 36 % at 1.95, all of it in the first samples,
+where t^0.1 and t^0.05 are nearly singular (a sampling limit at 50 Hz, not a memory one).
 """
 import math
 

@@ -1,4 +1,5 @@
-"""Interval type-2 fuzzy system of Section 3.1: 2 inputs x 7 Gaussian IT2 sets, 49 rules.
+"""
+Interval type-2 fuzzy system of Section 3.1: 2 inputs x 7 Gaussian IT2 sets, 49 rules.
 
 - MFs (Eqs. 25-26, [I-3]): set i of input j has centre c_i, upper width sigma_upper_i and lower
   width sigma_lower_i <= sigma_upper_i, so the lower MF never exceeds the upper one.
@@ -41,7 +42,8 @@ W_SIZE = W_SUF + 4 * (N_SETS + 1)
 
 @njit(cache=True, inline='always')
 def mf_exponents(p, o, v1, v2, arg, a0):
-    """Write the 28 Gaussian exponents -(x - c)^2 / (2 sigma^2) of Eqs. (25)-(26) at arg[a0:].
+    """
+    Write the 28 Gaussian exponents -(x - c)^2 / (2 sigma^2) of Eqs. (25)-(26) at arg[a0:].
 
     Order: v1 with sigma_upper, v1 with sigma_lower, v2 upper, v2 lower (7 sets each); the
     caller exponentiates them (vexp.exp_inplace, vectorised over a batch).
@@ -59,7 +61,8 @@ def mf_exponents(p, o, v1, v2, arg, a0):
 
 @njit(cache=True, inline='always')
 def merged_firing(mem, a0, wk):
-    """Fill wk[W_FU:], wk[W_FL:] with the upper/lower firing per output set (Eq. 27, merged).
+    """
+    Fill wk[W_FU:], wk[W_FL:] with the upper/lower firing per output set (Eq. 27, merged).
 
     mem[a0:a0+28] are the memberships in mf_exponents order; rule (i, j) adds its product to
     output set clamp(i + j - 3, 0, 6) [I-1]. The upper of a pair is the larger value, so a
@@ -84,7 +87,8 @@ def merged_firing(mem, a0, wk):
 
 @njit(cache=True, inline='always')
 def km_work(wk, n):
-    """Return (w_l, w_r) of Eq. (29) from wk (firing and sorted consequents, see W_*).
+    """
+    Return (w_l, w_r) of Eq. (29) from wk (firing and sorted consequents, see W_*).
 
     Exact: the minimum (maximum) over all n + 1 switch points, each formed from a prefix sum
     and a suffix sum of direct terms (no running differences, which cancel when the upper
@@ -157,7 +161,8 @@ def it2_eval(p, o, v1, v2, halfwidth):
 
 
 def km_brute_force(f_upper, f_lower, y_lower, y_upper):
-    """Return (w_l, w_r): the oracle of Eq. (29), every one of the N+1 switch points tried.
+    """
+    Return (w_l, w_r): the oracle of Eq. (29), every one of the N+1 switch points tried.
 
     Works on any rule list (not merged): the rules are sorted by consequent endpoint, and for
     each switch point L the first L rules take the upper (for w_l) firing and the rest the lower.

@@ -1,4 +1,5 @@
-"""The attitude control law behind one Python interface: configure, reset, step.
+"""
+The attitude control law behind one Python interface: configure, reset, step.
 
     law = AttitudeLaw('adaptive_it2_nl_fopid', params)   # dict, or list of N dicts
     esc_us = law.step(r, y, ydot)                        # [N, 3] rad, rad, rad/s -> [N, 4] us
@@ -31,7 +32,8 @@ class AttitudeLaw:
         return self._P.shape[0]
 
     def configure(self, params, rate_hz=None):
-        """Set parameters (dict or list of dicts) without clearing the memories if N is kept.
+        """
+        Set parameters (dict or list of dicts) without clearing the memories if N is kept.
 
         Raises ValueError with a one-sentence reason on a bad value; nothing changes then.
         """

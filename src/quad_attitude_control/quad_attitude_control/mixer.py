@@ -1,4 +1,5 @@
-"""Mixer of Eqs. (3)-(6) ('+' configuration) and the inverse motor map to ESC pulse widths.
+"""
+Mixer of Eqs. (3)-(6) ('+' configuration) and the inverse motor map to ESC pulse widths.
 
 Torque convention (rotor speeds w1..w4, b thrust and d drag constants, L arm length):
 U1 = b sum w_i^2, tau_roll = L b (w4^2 - w2^2), tau_pitch = L b (w3^2 - w1^2),

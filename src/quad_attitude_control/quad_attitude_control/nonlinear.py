@@ -1,4 +1,5 @@
-"""Nonlinear gain of the nonlinear FOPID, Eq. (23).
+"""
+Nonlinear gain of the nonlinear FOPID, Eq. (23).
 
 F(x) = kappa(x) |x|^beta sign(x), kappa(x) = K1 + K2 / (1 + exp(alpha x^2)), so kappa lies in
 [K1, K1 + K2/2]: K1 + K2/2 at x = 0, towards K1 for large |x|. The logistic is computed as

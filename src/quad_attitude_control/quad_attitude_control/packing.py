@@ -1,4 +1,5 @@
-"""Build the kernel's inputs: parameter dicts -> packed P [N, NP], memory M [N, NM].
+"""
+Build the kernel's inputs: parameter dicts -> packed P [N, NP], memory M [N, NM].
 
     vid, P = pack_params(variant, params)      # params: dict or list of N dicts (partial ok)
     set_columns(P, names, values)              # write raw columns [N, len(names)], re-derive

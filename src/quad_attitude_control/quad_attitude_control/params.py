@@ -1,4 +1,5 @@
-"""The single table of every controller parameter: name, type, default, range, unit, description.
+"""
+The single table of every controller parameter: name, type, default, range, unit, description.
 
 Names are flat, dotted, ROS style: global names (``variant``, ``rate_hz``, ``esc_min_us`` ...)
 and per-axis names ``<axis>.<field>`` for axis in roll, pitch, yaw (``roll.k1``,

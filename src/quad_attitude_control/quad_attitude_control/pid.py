@@ -1,4 +1,5 @@
-"""PID baseline (not in the paper; DESIGN 4.6): the reference the fuzzy variants are compared with.
+"""
+PID baseline (not in the paper; DESIGN 4.6): the reference the fuzzy variants are compared with.
 
 u = kp e + I - kd * lowpass(measured rate - setpoint slope), derivative on measurement (a setpoint
 step does not kick), I = integral of ki e clamped to +-pid_i_limit [N m] and frozen while the

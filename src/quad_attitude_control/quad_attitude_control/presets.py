@@ -1,4 +1,5 @@
-"""Write the controller presets of config/controller from params.py and the paper's Table 4.
+"""
+Write the controller presets of config/controller from params.py and the paper's Table 4.
 
     python -m quad_attitude_control.presets [config/controller]
 writes defaults.yaml (every parameter at its params.py default) and one file per variant.
@@ -64,7 +65,7 @@ PID = {'roll': (0.8, 0.3, 0.12), 'pitch': (0.8, 0.3, 0.12), 'yaw': (0.8, 0.3, 0.
 
 
 def preset(variant):
-    """Return the parameter dict of a variant's preset (only the names it sets)."""
+    """Return the parameter dict of a variant: only the names its preset sets."""
     out = {'variant': variant}
     if variant == 'pid':
         for axis, (kp, ki, kd) in PID.items():

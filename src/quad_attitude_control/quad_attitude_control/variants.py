@@ -1,4 +1,5 @@
-"""The five variants wired into one batch kernel, `law_step`, plus the packed layouts it reads.
+"""
+The five variants wired into one batch kernel, `law_step`, plus the packed layouts it reads.
 
 Variant ids: 0 it2_fopid (DESIGN 4 steps 1-3), 1 it2_nl_fopid (1, 2, 4), 2 adaptive_it2_fopid
 (5, 1-3), 3 adaptive_it2_nl_fopid (5, 1, 2, 4), 4 pid (6).
@@ -168,7 +169,8 @@ def _safe(p, esc, g):
 
 @njit(cache=True, nogil=True)
 def law_step(variant, P, M, r, y, ydot, esc_us, sig):
-    """Advance N candidates by one sample in place (see the module docstring for the arrays).
+    """
+    Advance N candidates by one sample in place (see the module docstring for the arrays).
 
     Three passes over each block of BLOCK candidates (kept in cache): errors, adaptive gains and
     fuzzy inputs; the 84 Gaussian exponentials of the block at once (vectorised); fuzzy

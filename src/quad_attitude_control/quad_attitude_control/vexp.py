@@ -1,4 +1,5 @@
-"""A vectorisable exp for numba kernels (no SVML on this machine: math.exp stays scalar).
+"""
+A vectorisable exp for numba kernels (no SVML on this machine: math.exp stays scalar).
 
 exp(x) = 2^n p(f), n = round(x / ln 2), f = x - n ln 2 split Cody-Waite style (|f| <= ln2/2),
 p = degree-13 Taylor polynomial (truncation < 5e-18 relative), 2^n built from its IEEE bits

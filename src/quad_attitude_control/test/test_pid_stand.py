@@ -14,7 +14,7 @@ K_TM, K_EM, R_M, V_BAT = 0.025, 0.025, 0.1, 16.8
 
 
 def stand(law, setpoint, seconds=30.0):
-    """Simulate the stand (DC motors, rigid body, 1 kHz Euler); return (t, r, y) histories."""
+    """Simulate the stand model: DC motors, rigid body, 1 kHz Euler; return t, r, y histories."""
     ts, sub = 0.02, 20
     dt = ts / sub
     w = np.full(4, 352.8)
@@ -42,7 +42,7 @@ def stand(law, setpoint, seconds=30.0):
 
 
 def pulses(t):
-    """Return roll/pitch 15 deg pulses (2-6 s of every 10 s), yaw 0."""
+    """Return the setpoint: roll and pitch at 15 deg from 2 s to 6 s of every 10 s, yaw 0."""
     on = math.radians(15.0) if 2.0 <= t % 10.0 < 6.0 else 0.0
     return np.array([on, on, 0.0])
 

@@ -1,0 +1,346 @@
+"""
+Controller benchmarks: step time per variant, batch throughput, IT2 vs pyit2fls, GL error.
+
+    python benchmarks/bench_controller.py --out results/bench_controller.json
+Figures (flat JSON, see docs/TEAM_NOTES.md): controller_step_us_<variant> (median, batch of
+one, 3 axes, through AttitudeLaw.step as the node calls it), controller_candidate_steps_per_s
+(batch of 900, law_step_parallel on all threads), it2_eval_us (one 49-rule exact evaluation
+inside compiled code) and it2_eval_call_us (the same called from Python), the pyit2fls speedups
+(pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as a subprocess;
+its KM_algorithm output is first checked equal to ours to 1e-12), and the fractional
+operators' measured errors. A figure that cannot be measured is null with the reason.
+"""
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'src' / 'quad_attitude_control'))
+
+from numba import njit  # noqa: E402
+import yaml  # noqa: E402
+
+from quad_attitude_control import fractional as fr  # noqa: E402
+from quad_attitude_control import fuzzy as fz  # noqa: E402
+from quad_attitude_control import variants as v  # noqa: E402
+from quad_attitude_control.law import AttitudeLaw  # noqa: E402
+from quad_attitude_control.packing import new_memory, new_outputs, pack_params  # noqa: E402
+from quad_attitude_control.params import VARIANTS  # noqa: E402
+
+BENCH_VENV = ROOT / '.venv-bench'
+HW = 0.05
+
+
+def fig(value, unit, target, runs, note=None):
+    """Return one figure in the TEAM_NOTES format (value None + note when not measured)."""
+    out = {'value': None if value is None else float(value), 'unit': unit, 'target': target,
+           'runs': int(runs)}
+    if note:
+        out['note'] = note
+    return out
+
+
+def preset(variant):
+    """Return the parameter dict of config/controller/<variant>.yaml."""
+    text = (ROOT / 'config' / 'controller' / f'{variant}.yaml').read_text()
+    return yaml.safe_load(text)['attitude_controller']['ros__parameters']
+
+
+def step_times(variant, n=20000):
+    """Return per-call times [us] of AttitudeLaw.step, batch of one, on a moving input."""
+    law = AttitudeLaw(variant, preset(variant))
+    r = np.zeros(3)
+    y = np.zeros(3)
+    w = np.zeros(3)
+    times = []
+    for k in range(n + 200):
+        r[0] = r[1] = 0.26 if (k // 100) % 2 else 0.0
+        y[:] = 0.1 * math.sin(0.05 * k), 0.1 * math.cos(0.05 * k), 0.01 * math.sin(0.01 * k)
+        w[:] = 0.3 * math.cos(0.05 * k), -0.3 * math.sin(0.05 * k), 0.0
+        t0 = time.perf_counter_ns()
+        law.step(r, y, w)
+        t1 = time.perf_counter_ns()
+        if k >= 200:
+            times.append((t1 - t0) / 1000.0)
+    return times
+
+
+def batch_throughput(variant, n=900, steps=200, repeats=3, parallel=True):
+    """Return the best candidate-steps/s over `repeats` runs of `steps` kernel steps."""
+    rng = np.random.default_rng(0)
+    vid, P = pack_params(variant, [preset(variant)] * n)
+    M = new_memory(P)
+    esc, sig = new_outputs(n)
+    r = rng.normal(0, 0.2, (n, 3))
+    y = np.zeros((n, 3))
+    yd = np.zeros((n, 3))
+    block = (n + 1) // 2
+
+    def run():
+        if parallel:
+            v.law_step_parallel(vid, P, M, r, y, yd, esc, sig, block)
+        else:
+            v.law_step(vid, P, M, r, y, yd, esc, sig)
+    run()
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(steps):
+            y[:, 0] = 0.1 * math.sin(0.05 * k)
+            run()
+        best = max(best, n * steps / (time.perf_counter() - t0))
+    return best
+
+
+def system(seed=0):
+    """Return (packed MFs, the raw MF arrays) of the Table 4 IT2-FLC+FOPID roll system."""
+    p = preset('it2_fopid')
+    arrays = [p[f'roll.mf_{x}_{k}'] for x in ('v1', 'v2')
+              for k in ('centers', 'sigma_upper', 'sigma_lower')]
+    packed = np.zeros(fz.MF_SIZE)
+    fz.pack_mfs(packed, *arrays)
+    return packed, arrays
+
+
+@njit(cache=True)
+def _eval_loop(p, xs):
+    acc = 0.0
+    for i in range(xs.shape[0]):
+        w, _, _ = fz.it2_eval(p, 0, xs[i, 0], xs[i, 1], 0.05)
+        acc += w
+    return acc
+
+
+def it2_times(packed, xs):
+    """Return (in-kernel us per evaluation, median Python-call us per evaluation)."""
+    _eval_loop(packed, xs[:10])
+    best = math.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        _eval_loop(packed, xs)
+        best = min(best, (time.perf_counter() - t0) / len(xs) * 1e6)
+    calls = []
+    for x in xs[:5000]:
+        t0 = time.perf_counter_ns()
+        fz.it2_eval(packed, 0, x[0], x[1], 0.05)
+        calls.append((time.perf_counter_ns() - t0) / 1000.0)
+    return best, statistics.median(calls)
+
+
+PYIT2FLS_SCRIPT = r'''
+import json, sys, time, statistics
+import numpy as np
+from pyit2fls import IT2Mamdani, IT2FS, gaussian_mf, trapezoid_mf, zero_mf, \
+    product_t_norm, max_s_norm, KM_algorithm
+job = json.load(sys.stdin)
+c1, su1, sl1, c2, su2, sl2 = [np.array(a) for a in job['mfs']]
+hw = job['hw']
+def sets(c, su, sl):
+    dom = np.linspace(-1.5, 1.5, 301)
+    return [IT2FS(dom, gaussian_mf, [c[i], su[i], 1.0], gaussian_mf, [c[i], sl[i], 1.0])
+            for i in range(7)]
+A1, A2 = sets(c1, su1, sl1), sets(c2, su2, sl2)
+dom = np.linspace(-1.2, 1.2, 2401)
+Y = [IT2FS(dom, trapezoid_mf, [y - hw, y - hw, y + hw, y + hw, 1.0], zero_mf, [])
+     for y in -1.0 + np.arange(7) / 3.0]
+fls = IT2Mamdani(product_t_norm, max_s_norm, method='CoSet', algorithm='KM')
+fls.add_input_variable('v1'); fls.add_input_variable('v2'); fls.add_output_variable('w')
+for i in range(7):
+    for j in range(7):
+        fls.add_rule([('v1', A1[i]), ('v2', A2[j])], [('w', Y[min(max(i + j - 3, 0), 6)])])
+xs = np.array(job['inputs'])
+api, api_out = [], []
+for x in xs[:job['n_api']]:
+    t0 = time.perf_counter()
+    tr = fls.evaluate({'v1': x[0], 'v2': x[1]})
+    api.append(time.perf_counter() - t0)
+    api_out.append(list(tr['w']))
+yl = -1.0 + np.array([min(max(i + j - 3, 0), 6) for i in range(7) for j in range(7)]) / 3.0
+own, km_out = [], []
+for x in xs[:job['n_km']]:
+    t0 = time.perf_counter()
+    u = [a.umf(x[0], a.umf_params) for a in A1]; l = [a.lmf(x[0], a.lmf_params) for a in A1]
+    u2 = [a.umf(x[1], a.umf_params) for a in A2]; l2 = [a.lmf(x[1], a.lmf_params) for a in A2]
+    iv = np.array([[yl[7 * i + j] - hw, yl[7 * i + j] + hw, product_t_norm(l[i], l2[j]),
+                    product_t_norm(u[i], u2[j])] for i in range(7) for j in range(7)])
+    out = KM_algorithm(iv)
+    own.append(time.perf_counter() - t0)
+    km_out.append([float(out[0]), float(out[1])])
+check = [list(KM_algorithm(np.array(iv))) for iv in job['km_check']]
+print(json.dumps({'api_us': statistics.median(api) * 1e6, 'api_runs': len(api),
+                  'api_out': api_out, 'own_km_us': statistics.median(own) * 1e6,
+                  'own_runs': len(own), 'own_out': km_out, 'check': check}))
+'''
+
+
+def ensure_bench_venv():
+    """Create .venv-bench with pyit2fls 0.9.0 if missing; return its python or (None, reason)."""
+    py = BENCH_VENV / 'bin' / 'python'
+    probe = [str(py), '-c', 'import pyit2fls']
+    if py.exists() and subprocess.run(probe, capture_output=True).returncode == 0:
+        return py, None
+    try:
+        subprocess.run([sys.executable, '-m', 'venv', str(BENCH_VENV)], check=True,
+                       capture_output=True)
+        subprocess.run([str(py), '-m', 'pip', 'install', '-q', 'pyit2fls==0.9.0'], check=True,
+                       capture_output=True, timeout=600)
+    except (subprocess.SubprocessError, OSError) as exc:
+        return None, f'pyit2fls 0.9.0 could not be installed into .venv-bench: {exc}'
+    if subprocess.run(probe, capture_output=True).returncode != 0:
+        return None, 'pyit2fls 0.9.0 installed but does not import in .venv-bench.'
+    return py, None
+
+
+def km_check_cases(rng, n=300):
+    """Return random 49-rule interval sets [yl, yr, f_lower, f_upper] and our (w_l, w_r)."""
+    k = fz.RULE_TABLE.ravel()
+    ylo, yhi = fz.consequents(HW)
+    cases, ours = [], []
+    for _ in range(n):
+        fu = rng.uniform(0, 1, 49) * (rng.uniform(size=49) > 0.3)
+        fl = fu * rng.uniform(0, 1, 49)
+        if fu.sum() == 0:
+            continue
+        fu7, fl7 = np.bincount(k, fu, 7), np.bincount(k, fl, 7)
+        ours.append(fz.km_exact(fu7, fl7, ylo, yhi))
+        cases.append(np.column_stack([ylo[k], yhi[k], fl, fu]).tolist())
+    return cases, ours
+
+
+def pyit2fls_figures(packed, arrays, xs, our_call_us):
+    """Return the pyit2fls figures (speedups and the KM agreement)."""
+    py, reason = ensure_bench_venv()
+    runs_api, runs_km = 20, 1000
+    if py is None:
+        return {'it2_vs_pyit2fls_api_speedup': fig(None, 'x', '>= 500', 0, reason),
+                'it2_vs_pyit2fls_km_speedup': fig(None, 'x', '>= 30', 0, reason)}
+    rng = np.random.default_rng(11)
+    cases, ours = km_check_cases(rng)
+    job = {'mfs': [list(map(float, a)) for a in arrays], 'hw': HW, 'inputs': xs[:2000].tolist(),
+           'n_api': runs_api, 'n_km': runs_km, 'km_check': cases}
+    proc = subprocess.run([str(py), '-c', PYIT2FLS_SCRIPT], input=json.dumps(job),
+                          capture_output=True, text=True, timeout=1800)
+    if proc.returncode != 0:
+        reason = 'pyit2fls run failed: ' + proc.stderr.strip().splitlines()[-1]
+        return {'it2_vs_pyit2fls_api_speedup': fig(None, 'x', '>= 500', 0, reason),
+                'it2_vs_pyit2fls_km_speedup': fig(None, 'x', '>= 30', 0, reason)}
+    res = json.loads(proc.stdout)
+    km_diff = float(np.max(np.abs(np.array(res['check']) - np.array(ours))))
+    own_diff = max(abs(a - b) for x, out in zip(xs, res['own_out'])
+                   for a, b in zip(fz.it2_eval(packed, 0, x[0], x[1], HW)[1:], out))
+    api_diff = max(abs(a - b) for x, out in zip(xs, res['api_out'])
+                   for a, b in zip(fz.it2_eval(packed, 0, x[0], x[1], HW)[1:], out))
+    out = {
+        'pyit2fls_km_max_abs_diff': fig(km_diff, '', '<= 1e-12', len(cases)),
+        'pyit2fls_own_path_max_abs_diff': fig(own_diff, '', '<= 1e-12', runs_km),
+        'pyit2fls_api_path_max_abs_diff': fig(api_diff, '', 'close (discretised)', runs_api),
+        'pyit2fls_api_us': fig(res['api_us'], 'us', '', res['api_runs']),
+        'pyit2fls_own_km_us': fig(res['own_km_us'], 'us', '', res['own_runs']),
+    }
+    if km_diff > 1e-12:
+        why = f'pyit2fls KM_algorithm differs from ours by {km_diff:.3g} > 1e-12.'
+        out['it2_vs_pyit2fls_api_speedup'] = fig(None, 'x', '>= 500', 0, why)
+        out['it2_vs_pyit2fls_km_speedup'] = fig(None, 'x', '>= 30', 0, why)
+        return out
+    out['it2_vs_pyit2fls_api_speedup'] = fig(res['api_us'] / our_call_us, 'x', '>= 500',
+                                             res['api_runs'])
+    out['it2_vs_pyit2fls_km_speedup'] = fig(res['own_km_us'] / our_call_us, 'x', '>= 30',
+                                            res['own_runs'])
+    return out
+
+
+def _closed_forms(order, ts, t):
+    """Return (pointwise rel. error at t >= 1 s, error / range) of I^order 1 and D^order t^2."""
+    p = np.zeros(fr.OP_SIZE)
+    fr.pack_integral(p, order, ts)
+    m = np.zeros(fr.MS_SIZE)
+    one = np.array([fr.integral_step(p, 0, m, 0, 1.0, ts, 1e12, False) for _ in t])
+    exact_i = (t + ts) ** order / math.gamma(order + 1)
+    p = np.zeros(fr.OP_SIZE)
+    fr.pack_derivative(p, order, ts)
+    m = np.zeros(fr.MS_SIZE)
+    d = np.array([fr.derivative_step(p, 0, m, 0, tv * tv, k == 0, ts) for k, tv in enumerate(t)])
+    exact_d = 2.0 / math.gamma(3.0 - order) * t ** (2.0 - order)
+    sel = t >= 1.0
+    point = max(np.max(np.abs(one[sel] - exact_i[sel]) / exact_i[sel]),
+                np.max(np.abs(d[sel] - exact_d[sel]) / exact_d[sel]))
+    rng = max(np.max(np.abs(one - exact_i)) / np.ptp(exact_i),
+              np.max(np.abs(d - exact_d)) / np.ptp(exact_d))
+    return point, rng
+
+
+def fractional_errors():
+    """Return max errors of D^mu, I^lambda vs full-memory GL (30 s pulse) and closed forms."""
+    ts = 0.02
+    t = np.arange(1500) * ts
+    x = 0.26 * ((t % 10.0 >= 2.0) & (t % 10.0 < 6.0)) + 0.05 * np.sin(t)
+    worst_d = worst_i = worst_point = worst_range = 0.0
+    orders = (0.1, 0.3, 0.5, 0.7, 0.9, 1.0, 1.2, 1.5, 1.8, 1.95)
+    for order in orders:
+        p = np.zeros(fr.OP_SIZE)
+        m = np.zeros(fr.MS_SIZE)
+        fr.pack_derivative(p, order, ts)
+        d = np.array([fr.derivative_step(p, 0, m, 0, xv, k == 0, ts) for k, xv in enumerate(x)])
+        base = np.diff(x, prepend=x[0]) / ts if order > 1 else x - x[0]
+        ref = fr.full_gl(base, order - (1 if order > 1 else 0), ts)
+        worst_d = max(worst_d, np.max(np.abs(d - ref)) / np.ptp(ref))
+        p = np.zeros(fr.OP_SIZE)
+        m = np.zeros(fr.MS_SIZE)
+        fr.pack_integral(p, order, ts)
+        i = np.array([fr.integral_step(p, 0, m, 0, xv, ts, 1e12, False) for xv in x])
+        ref = fr.full_gl(x, -order, ts)
+        worst_i = max(worst_i, np.max(np.abs(i - ref)) / np.ptp(ref))
+        point, rng = _closed_forms(order, ts, t)
+        worst_point = max(worst_point, point)
+        worst_range = max(worst_range, rng)
+    n = len(orders)
+    return {
+        'fractional_d_vs_full_gl_error_pct': fig(100 * worst_d, '% of range', '< 1', n),
+        'fractional_i_vs_full_gl_error_pct': fig(100 * worst_i, '% of range', '< 1', n),
+        'fractional_closed_form_error_pct_of_range': fig(100 * worst_range, '% of range', '< 1',
+                                                         n),
+        'fractional_closed_form_error_pct_pointwise': fig(100 * worst_point, '% (t >= 1 s)', '',
+                                                          n),
+    }
+
+
+def main():
+    """Run every figure, print a table, write the JSON file."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--out', default=str(ROOT / 'results' / 'bench_controller.json'))
+    args = ap.parse_args()
+    figures = {}
+    for variant in VARIANTS:
+        times = step_times(variant)
+        target = '<= 30' if variant == 'adaptive_it2_nl_fopid' else ''
+        figures[f'controller_step_us_{variant}'] = fig(statistics.median(times), 'us', target,
+                                                       len(times))
+    tput = batch_throughput('adaptive_it2_nl_fopid')
+    figures['controller_candidate_steps_per_s'] = fig(tput, 'candidate-steps/s', '>= 3e6', 3)
+    figures['controller_candidate_steps_per_s_serial'] = fig(
+        batch_throughput('adaptive_it2_nl_fopid', parallel=False), 'candidate-steps/s', '', 3)
+    figures['controller_paper_protocol_s'] = fig(5.4e8 / tput, 's (controller only)', '', 3)
+    packed, arrays = system()
+    xs = np.random.default_rng(3).uniform(-1, 1, (100000, 2))
+    kernel_us, call_us = it2_times(packed, xs)
+    figures['it2_eval_us'] = fig(kernel_us, 'us', '', len(xs))
+    figures['it2_eval_call_us'] = fig(call_us, 'us', '', 5000)
+    figures.update(pyit2fls_figures(packed, arrays, xs, call_us))
+    figures.update(fractional_errors())
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    Path(args.out).write_text(json.dumps(figures, indent=2) + '\n')
+    for name, f in figures.items():
+        value = 'null' if f['value'] is None else f'{f["value"]:.6g}'
+        print(f'{name:45s} {value:>14s} {f["unit"]:20s} {f["target"]:10s} {f.get("note", "")}')
+
+
+if __name__ == '__main__':
+    main()
