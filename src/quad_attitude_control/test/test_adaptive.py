@@ -31,3 +31,16 @@ def test_printed_sign_shrinks_the_gain():
     for _ in range(50):
         law.step([0.1, 0.0, 0.0], np.zeros(3), np.zeros(3))
     assert law.signals()['roll.kp'][0] < 1.0
+
+
+def test_adaptation_lowers_the_cost_against_the_same_controller_without_it():
+    """[I-6]: with the descent sign, adaptation lowers the IAE of a 15 deg step."""
+    from test_law import double_integrator, tuned
+    r = np.array([[0.26, 0.26, 0.0]])
+    iae = {}
+    for variant in ('it2_fopid', 'adaptive_it2_fopid'):
+        params = tuned(**{f'{a}.{k}': v for a in ('roll', 'pitch', 'yaw')
+                          for k, v in (('kp', 0.8), ('gamma_p', 5.0), ('gamma_d', 0.0))})
+        hist = double_integrator(AttitudeLaw(variant, params), r)
+        iae[variant] = np.abs(hist[:, 0, :2] - r[0, :2]).sum() * 0.02
+    assert iae['adaptive_it2_fopid'] < 0.9 * iae['it2_fopid']
