@@ -7,8 +7,11 @@ one, 3 axes, through AttitudeLaw.step as the node calls it), controller_candidat
 (batch of 900, law_step_parallel on all threads), it2_eval_us (one 49-rule exact evaluation
 inside compiled code) and it2_eval_call_us (the same called from Python), the pyit2fls speedups
 (pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as a subprocess;
-its KM_algorithm output is first checked equal to ours to 1e-12), and the fractional
-operators' measured errors. A figure that cannot be measured is null with the reason.
+its KM_algorithm output is first checked equal to ours to 1e-12 on random interval sets), and
+the fractional operators' measured errors. A figure that cannot be measured is null with the
+reason. Measured here: on the real system's firing intervals pyit2fls's KM_algorithm is off the
+brute-force oracle by up to 8e-9 (its iteration stops on isclose(abs_tol=1e-6)), ours by 6e-16;
+pyit2fls_own_path_max_abs_diff shows it.
 """
 import argparse
 import json
