@@ -110,6 +110,7 @@ class AttitudeController(Node):
         self._periods = []
         self._computes = []
         self._last_stamp = None
+        self._last_esc = None
         self._count = 0
         self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz')
 
@@ -156,8 +157,14 @@ class AttitudeController(Node):
             math.isfinite(c) for c in (q.x, q.y, q.z, q.w)) else (math.nan,) * 3
         w = msg.angular_velocity
         stamp_ns = itf.stamp_to_ns(msg.header.stamp)
+        if stamp_ns == self._last_stamp and self._last_esc is not None:
+            # A re-sent sample (lockstep retry over best effort): answer it again, do not step
+            # the law twice on one sample.
+            self._publish_esc(msg.header.stamp, self._last_esc)
+            return
         r = self.setpoints.at(stamp_ns)
         esc = self.law.step(r, y, (w.x, w.y, w.z))[0]
+        self._last_esc = esc.copy()
         sig = self.law.signal_row()
         self._nonfinite = bool(sig[-1] > 0.5)
         self._publish_esc(msg.header.stamp, esc)
@@ -196,6 +203,7 @@ class AttitudeController(Node):
 
     def _on_reset(self, request, response):
         self.law.reset()
+        self._last_stamp = self._last_esc = None
         response.success = True
         response.message = 'controller memories cleared'
         return response
