@@ -103,14 +103,20 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
         start = time.monotonic()
 
         def progress(t_sim, variant=variant, i=i):
-            progress_out.write(f'\r[{i}/{len(variants)}] {variant:<24} t = {t_sim:5.1f} / '
-                               f'{scenario.duration_s:.0f} s simulated')
-            progress_out.flush()
+            tty = progress_out.isatty()
+            if tty or int(t_sim) % 10 == 0:
+                head = '\r' if tty else ''
+                tail = '' if tty else '\n'
+                progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} t = '
+                                   f'{min(t_sim, scenario.duration_s):4.0f} / '
+                                   f'{scenario.duration_s:.0f} s simulated{tail}')
+                progress_out.flush()
 
         runs[variant] = session.run_episode(scenario, params=params, progress=progress)
-        progress_out.write(f'\r[{i}/{len(variants)}] {variant:<24} done in '
-                           f'{time.monotonic() - start:5.1f} s wall'
-                           f'{"" if tuned else " (untuned preset: no config/tuned file)"}\n')
+        note = '' if tuned else ' (untuned preset: no config/tuned file)'
+        head = '\r' if progress_out.isatty() else ''
+        progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} done in '
+                           f'{time.monotonic() - start:5.1f} s wall{note}\n')
     return runs, sources
 
 

@@ -83,7 +83,11 @@ def adaptive_gains(runs, path):
             ax.grid(alpha=0.3)
     axes[0, 0].set_title('Adaptive Kp(t) (cf. paper Fig. 8)')
     axes[0, 1].set_title('Adaptive Kd(t)')
-    axes[0, 0].legend(fontsize=8)
+    if adaptive:
+        axes[0, 0].legend(fontsize=8)
+    else:
+        axes[0, 0].text(0.5, 0.5, 'no adaptive variant in this run', ha='center',
+                        transform=axes[0, 0].transAxes)
     axes[-1, 0].set_xlabel('time [s]')
     axes[-1, 1].set_xlabel('time [s]')
     return _save(fig, path)

@@ -25,6 +25,9 @@ from quad_attitude_control import interface as itf
 from quad_tuning.bag import BagBuffer
 
 
+RECORD_QUEUE_DEPTH = 3000
+
+
 class GraphError(RuntimeError):
     """A graph step failed (service missing, parameter rejected, no data): one sentence."""
 
@@ -61,10 +64,14 @@ class GraphSession:
         self.setpoint_pub = node.create_publisher(Vector3Stamped, itf.SETPOINT_TOPIC, reliable)
         self._recording = None
         self._last_stamp_ns = None
-        node.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude,
-                                 qos_profile_sensor_data)
-        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, 10)
-        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, 10)
+        # Deep reader queues: lockstep runs as fast as plant and controller exchange messages,
+        # and a recorder that falls behind must buffer, not drop (best effort keeps `depth`).
+        deep = RECORD_QUEUE_DEPTH
+        sensor = QoSProfile(reliability=qos_profile_sensor_data.reliability,
+                            history=HistoryPolicy.KEEP_LAST, depth=deep)
+        node.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, sensor)
+        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep)
+        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep)
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
         self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
@@ -199,6 +206,9 @@ class GraphSession:
     @staticmethod
     def _assemble(rec, scenario, t0, end_ns):
         stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
+        if len(stamps) != scenario.n_samples:
+            raise GraphError(f'{scenario.n_samples - len(stamps)} of {scenario.n_samples} '
+                             '/attitude samples were not received; the metrics would be wrong.')
         t = (np.array(stamps, dtype=np.int64) - t0) / 1e9
         y = np.array([rec['attitude'][s][0] for s in stamps])
         rates = np.array([rec['attitude'][s][1] for s in stamps])
