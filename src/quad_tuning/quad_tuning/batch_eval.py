@@ -195,14 +195,32 @@ class Packer:
         return P
 
 
+def default_plant_params():
+    """Return the model parameters of config/plant_sim.yaml (flat names), or {} if absent."""
+    from quad_attitude_control.paths import config_dir
+    from quad_plant_sim.params import BY_NAME
+    from .outputs import load_parameter_file
+    path = config_dir() / 'plant_sim.yaml'
+    if not path.exists():
+        return {}
+    return {k: v for k, v in load_parameter_file(path, 'plant_sim').items() if k in BY_NAME}
+
+
 class Episodes:
     """One scenario with its stand: setpoints and the plant's start state, shared by a batch."""
 
     def __init__(self, scenario='pulse', plant_params=None, noise=None):
-        """Load the scenario (name, path or Scenario) and build its stand (Stand, n = 1)."""
+        """
+        Load the scenario (name, path or Scenario) and build its stand (Stand, n = 1).
+
+        The stand is config/plant_sim.yaml (what /plant_sim runs) unless `plant_params` (flat
+        plant parameter names) is given, then the scenario's plant options, then `noise`.
+        """
         from quad_plant_sim.stand import Stand
         from .scenario import load_scenario
         self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        if plant_params is None:
+            plant_params = default_plant_params()
         params = self.scenario.plant_params(plant_params)
         params['rate_hz'] = self.scenario.rate_hz
         if noise is not None:
@@ -239,6 +257,8 @@ class Episodes:
 
 class BatchEvaluator:
     """cost(X [N, d], bound=None) -> J [N]: design vectors of one variant on one scenario."""
+
+    accepts_bound = True
 
     def __init__(self, space, scenario='pulse', plant_params=None, noise=None, base=None,
                  block=BLOCK, check_every=10):

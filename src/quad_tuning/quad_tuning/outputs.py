@@ -21,18 +21,6 @@ from scipy.stats import ranksums
 NODE_NAME = 'attitude_controller'
 
 
-def nest(flat):
-    """Return flat dotted names ({'roll.kp': 1}) as the nested mapping of a ROS parameter file."""
-    out = {}
-    for name, value in flat.items():
-        parts = name.split('.')
-        node = out
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    return out
-
-
 def _plain(value):
     if isinstance(value, (np.floating, float)):
         return float(value)
@@ -43,9 +31,30 @@ def _plain(value):
     return value
 
 
+def flatten(tree, prefix=''):
+    """Return a nested parameter mapping as flat dotted names (ROS parameter file semantics)."""
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def load_parameter_file(path, node=NODE_NAME):
+    """Return the flat parameters of `node` in a ROS parameter file (`node: ros__parameters:`)."""
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    for key in (node, '/' + node, '/**'):
+        if isinstance(doc.get(key), dict) and 'ros__parameters' in doc[key]:
+            return flatten(doc[key]['ros__parameters'])
+    raise ValueError(f'{path} has no `{node}: ros__parameters:` section.')
+
+
 def write_parameter_file(path, params, header=''):
-    """Write `params` (flat controller names) as `attitude_controller: ros__parameters:`."""
-    body = {NODE_NAME: {'ros__parameters': nest({k: _plain(v) for k, v in params.items()})}}
+    """Write `params` (flat dotted names, as config/controller) under `attitude_controller:`."""
+    body = {NODE_NAME: {'ros__parameters': {k: _plain(v) for k, v in params.items()}}}
     text = ''.join(f'# {line}\n' for line in header.splitlines())
     text += yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=99)
     Path(path).write_text(text)

@@ -63,6 +63,25 @@ class Progress:
             print(text.ljust(110), end=end, file=self.stream, flush=True)
 
 
+def code_commit():
+    """Return $QUAD_CODE_COMMIT or the git commit of the source tree (None if unknown)."""
+    import os
+    import subprocess
+    if os.environ.get('QUAD_CODE_COMMIT'):
+        return os.environ['QUAD_CODE_COMMIT']
+    try:
+        out = subprocess.run(['git', 'rev-parse', 'HEAD'], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=5)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def _threads():
+    import numba
+    return int(numba.get_num_threads())
+
+
 def make_evaluator(kind, space, scenario, **options):
     """Return cost(X[M, d]) -> J[M] of the `batch` or `graph` evaluator."""
     if kind == 'batch':
@@ -79,7 +98,8 @@ def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadrati
     """Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds)."""
     start = time.monotonic()
     result = gwo.minimize(cost, space.lower, space.upper, agents=agents, iterations=iterations,
-                          runs=runs, seed=seed, schedule=schedule, callback=progress)
+                          runs=runs, seed=seed, schedule=schedule, callback=progress,
+                          bounded=getattr(cost, 'accepts_bound', False))
     return result, time.monotonic() - start
 
 
@@ -127,7 +147,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     if out_dir is None:
         from quad_attitude_control.paths import config_dir
         out_dir = config_dir() / 'tuned'
-    settings = {'command': command, 'scenario': scenario, 'evaluator': evaluator,
+    settings = {'command': command, 'code_commit': code_commit(), 'threads': _threads(),
+                'scenario': scenario, 'evaluator': evaluator,
                 'agents': agents, 'iterations': iterations, 'runs_requested': runs,
                 'seed': seed, 'schedule': schedule}
     summaries, curves, costs = {}, {}, {}

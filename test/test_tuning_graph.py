@@ -1,0 +1,54 @@
+"""
+Batch vs graph evaluator: the same candidates on a noise-free plant agree within 1 % (DESIGN §7).
+
+Real processes on an isolated domain: plant_sim (lockstep, config/plant_sim.yaml, noise off)
+and attitude_controller; the graph evaluator sets each candidate through SetParameters, resets
+controller and plant, plays `pulse` on /attitude_setpoint and computes Eq. (38) from /attitude.
+The batch evaluator flies the same candidates in-process.
+"""
+import sys
+
+from conftest import ROOT
+import numpy as np
+
+for pkg in ('quad_tuning', 'quad_attitude_control', 'quad_plant_sim'):
+    sys.path.insert(0, str(ROOT / 'src' / pkg))
+
+from quad_tuning import batch_eval, design, gwo  # noqa: E402
+from quad_tuning.graph_eval import GraphEvaluator  # noqa: E402
+
+PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
+
+
+def _candidates(space, n, seed):
+    """
+    Return the best vectors of n short seeded GWO runs (batch) and their batch costs.
+
+    Candidates that track the pulses: a marginally stable one amplifies any difference (one
+    sample of message timing) into more than 1 % of its cost.
+    """
+    ev = batch_eval.BatchEvaluator(space, 'pulse', noise=False)
+    res = gwo.minimize(ev, space.lower, space.upper, agents=12, iterations=12, runs=n,
+                       seed=seed, bounded=True)
+    return res.best_x, ev(res.best_x)
+
+
+def test_batch_and_graph_costs_agree_within_one_percent(start_node, rclpy_node):
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+               '-p', 'mode:=lockstep', '-p', 'sensor.noise:=false')
+    start_node('quad_attitude_control', 'controller', '--ros-args', '-p', 'use_sim_time:=true')
+    graph = None
+    checked = 0
+    for variant, n in (('pid', 2), ('adaptive_it2_nl_fopid', 2), ('it2_fopid', 1)):
+        space = design.load_space(variant)
+        X, batch = _candidates(space, n, 5)
+        if graph is None:
+            graph = GraphEvaluator(space, 'pulse', rclpy_node, rclpy_node.executor_for_test,
+                                   timeout_s=240.0, wait_s=30.0)
+        graph.space = space
+        flown = graph(X)
+        for jb, jg in zip(batch, flown):
+            assert abs(jg - jb) <= 0.01 * jb, (variant, jb, jg)
+            checked += 1
+    assert checked == 5
+    assert graph.episodes == 5
