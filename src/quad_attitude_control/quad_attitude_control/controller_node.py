@@ -30,6 +30,9 @@ from . import params as prm
 from .law import AttitudeLaw
 from .variants import SIGNAL_NAMES
 
+# /controller/state: the law's signals, then the ESC command of the same sample [us].
+STATE_NAMES = list(SIGNAL_NAMES) + list(itf.ESC_NAMES)
+
 _TYPES = {'double': Parameter.Type.DOUBLE, 'string': Parameter.Type.STRING,
           'double_array': Parameter.Type.DOUBLE_ARRAY, 'int': Parameter.Type.INTEGER}
 
@@ -89,7 +92,8 @@ class AttitudeController(Node):
         self.esc_pub = self.create_publisher(
             JointState, itf.ESC_TOPIC, QoSProfile(depth=itf.ESC_QOS_DEPTH, reliability=reliable))
         self.state_pub = self.create_publisher(
-            JointState, itf.STATE_TOPIC, QoSProfile(depth=10, reliability=reliable))
+            JointState, itf.STATE_TOPIC,
+            QoSProfile(depth=itf.STATE_QOS_DEPTH, reliability=reliable))
         self.diag_pub = self.create_publisher(
             DiagnosticArray, itf.DIAGNOSTICS_TOPIC, QoSProfile(depth=10, reliability=reliable))
         sensor_qos = QoSProfile(depth=itf.ATTITUDE_QOS_DEPTH,
@@ -171,8 +175,8 @@ class AttitudeController(Node):
         state = JointState()
         state.header.stamp = msg.header.stamp
         state.header.frame_id = itf.FRAME_ID
-        state.name = list(SIGNAL_NAMES)
-        state.position = sig.tolist()
+        state.name = STATE_NAMES
+        state.position = sig.tolist() + [float(e) for e in esc]
         self.state_pub.publish(state)
         if self._last_stamp is not None:
             self._periods.append((stamp_ns - self._last_stamp) * 1e-9)

@@ -14,8 +14,8 @@ Topics (QoS in brackets):
   .z = roll, pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now).
 - /esc_command: sensor_msgs/msg/JointState [reliable, keep last 1]. name = esc1..esc4 (motor
   order of Eqs. 3-6), effort = pulse widths [us]; header.stamp = the /attitude stamp it answers.
-- /controller/state: sensor_msgs/msg/JointState [reliable, keep last 10]. name = signal names
-  (e.g. roll.kp), position = values; header.stamp = the /attitude stamp.
+- /controller/state: sensor_msgs/msg/JointState [reliable, keep last 100]. name = signal names
+  (e.g. roll.kp) then esc1..esc4 [us], position = values; header.stamp = the /attitude stamp.
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
 - /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
 
@@ -46,6 +46,8 @@ FRAME_ID = 'stand'
 ATTITUDE_QOS_DEPTH = 5
 SETPOINT_QOS_DEPTH = 100
 ESC_QOS_DEPTH = 1
+# Deep enough that a recorder behind a lockstep graph (2 s of samples) loses nothing.
+STATE_QOS_DEPTH = 100
 
 
 def euler_to_quaternion(roll, pitch, yaw):

@@ -67,9 +67,8 @@ class GraphSession:
         # Deep reader queues: lockstep runs as fast as plant and controller exchange messages,
         # and a recorder that falls behind must buffer, not drop (best effort keeps `depth`).
         deep = RECORD_QUEUE_DEPTH
-        sensor = QoSProfile(reliability=qos_profile_sensor_data.reliability,
-                            history=HistoryPolicy.KEEP_LAST, depth=deep)
-        node.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, sensor)
+        self._attitude_sub = None
+        self._attitude_reliable = None
         node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep)
         node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep)
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
@@ -95,10 +94,27 @@ class GraphSession:
         return future.result()
 
     def wait_for_graph(self, timeout_s=20.0):
-        """Wait until the controller's parameter service and the plant's reset exist."""
+        """Wait for the controller's and the plant's services, then subscribe to /attitude."""
         for client in (self._set_params, self._reset_ctrl, self._reset_plant):
             if not client.wait_for_service(timeout_sec=timeout_s):
                 raise GraphError(f'{client.srv_name} did not appear within {timeout_s} s.')
+        self._subscribe_attitude(timeout_s)
+
+    def _subscribe_attitude(self, timeout_s):
+        # Ask for reliable delivery where every publisher offers it (plant_sim in lockstep),
+        # else the sensor-data best effort that any /attitude publisher serves.
+        found = self._spin_until(
+            lambda: self.node.get_publishers_info_by_topic(itf.ATTITUDE_TOPIC), timeout_s)
+        if not found:
+            raise GraphError(f'nobody publishes {itf.ATTITUDE_TOPIC}.')
+        infos = self.node.get_publishers_info_by_topic(itf.ATTITUDE_TOPIC)
+        reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE if reliable
+                         else qos_profile_sensor_data.reliability,
+                         history=HistoryPolicy.KEEP_LAST, depth=RECORD_QUEUE_DEPTH)
+        self._attitude_reliable = reliable
+        self._attitude_sub = self.node.create_subscription(
+            Imu, itf.ATTITUDE_TOPIC, self._on_attitude, qos)
 
     def set_parameters(self, params):
         """Set a whole parameter set on the controller; raise GraphError with its reasons."""
@@ -213,9 +229,15 @@ class GraphSession:
         y = np.array([rec['attitude'][s][0] for s in stamps])
         rates = np.array([rec['attitude'][s][1] for s in stamps])
         nan4 = (math.nan,) * 4
-        esc = np.array([rec['esc'].get(s, nan4) for s in stamps])
         names = sorted({n for sig in rec['signals'].values() for n in sig})
         signals = {n: np.array([rec['signals'].get(s, {}).get(n, math.nan) for s in stamps])
                    for n in names}
+        # /esc_command is reliable with depth 1 (a command, not a log): a recorder may miss
+        # some; /controller/state carries the same sample's command as esc1..esc4.
+        esc = np.array([rec['esc'].get(s, nan4) for s in stamps])
+        for m, name in enumerate(itf.ESC_NAMES):
+            if name in signals:
+                missing = np.isnan(esc[:, m])
+                esc[missing, m] = signals[name][missing]
         return {'t': t, 'r': scenario.setpoints(t), 'y': y, 'rates': rates, 'esc': esc,
                 'signals': signals, 'bag': rec['bag'], 't0_ns': t0}
