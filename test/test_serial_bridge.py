@@ -159,8 +159,9 @@ def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_proc
     assert silent_to_stop_ms <= 100.0 + 25.0   # 100 ms timeout + one 10 ms bridge tick + slack
     assert graph.diagnostics()['armed'] == 'False'
     # WHEN the port disappears and comes back THEN the bridge reconnects, disarmed.
-    graph.fault('disconnect 1.5')
-    graph.spin(1.0)
+    # (3 s: the 1 Hz diagnostics may take a second to show it on a loaded machine.)
+    graph.fault('disconnect 3.0')
+    graph.spin(0.5)
     assert bridge.alive()
     assert graph.diagnostics()['link_state'] in ('missing', 'waiting')
     assert spin_until(graph.node, lambda: graph.diagnostics()['link_state'] == 'up', 10.0)

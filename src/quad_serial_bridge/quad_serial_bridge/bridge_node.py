@@ -3,8 +3,10 @@ serial_bridge: the real stand (or the virtual Arduino) on the ROS graph, failing
 
 Publishes /attitude (sensor_msgs/Imu, sensor-data QoS) from the firmware's telemetry exactly
 like plant_sim, forwards /esc_command (sensor_msgs/JointState, effort = pulse widths [us]) to
-the board, offers ~/arm (std_srvs/SetBool) and publishes /diagnostics at 1 Hz. The safety rules
-live in quad_serial_bridge.link (pure); this module only moves bytes and messages.
+the board, offers ~/arm (std_srvs/SetBool) and ~/reset (std_srvs/Trigger: sends a SIM_RESET
+frame, which puts a virtual Arduino's stand back at its initial state and which the firmware
+ignores) and publishes /diagnostics at 1 Hz. The safety rules live in quad_serial_bridge.link
+(pure); this module only moves bytes and messages.
 The serial port is read in its own thread, so a port that vanishes or spews garbage never
 blocks the executor; a missing port is logged once and retried every reconnect_period_s.
 """
@@ -22,7 +24,7 @@ import serial
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import Imu, JointState
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
 from .link import LinkConfig, LinkSupervisor
@@ -74,6 +76,7 @@ class SerialBridge(Node):
         self.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, reliable,
                                  callback_group=group)
         self.create_service(SetBool, '~/arm', self._on_arm, callback_group=group)
+        self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
         self.create_timer(0.01, self._tick, callback_group=group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=group)
         self._running = True
@@ -196,6 +199,16 @@ class SerialBridge(Node):
                     self.link.disarm('arming not confirmed')
         response.success, response.message = ok, reason
         self.get_logger().info(f"~/arm {request.data}: {'ok' if ok else 'refused'} ({reason})")
+        return response
+
+    def _on_reset(self, request, response):
+        """Send SIM_RESET: a virtual Arduino resets its stand, a real board ignores it."""
+        with self.lock:
+            ok = self._write(self.link.sim_reset())
+        response.success = ok
+        response.message = ('SIM_RESET sent: a virtual Arduino resets its simulated stand, a '
+                            'real board ignores it (arming state unchanged)' if ok else
+                            'the serial port is not open: nothing to reset')
         return response
 
     def _publish_diagnostics(self):

@@ -60,6 +60,7 @@ class LinkSupervisor:
         self.latencies_ms = []
         self._keepalive_s = -1.0
         self.echo_s = 0.0           # last round trip: command written -> telemetry echoing it
+        self.sim_resets = 0
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -186,6 +187,13 @@ class LinkSupervisor:
         self.armed = False
         self.arming = False
 
+    def sim_reset(self):
+        """Return the SIM_RESET frame (resets a virtual Arduino's stand; firmware ignores it)."""
+        seq = self.tx_seq
+        self.tx_seq = (seq + 1) & 0xFF
+        self.sim_resets += 1
+        return P.sim_reset_frame(seq)
+
     def _clamp(self, esc_us):
         c = self.config
         return tuple(min(max(u, c.esc_min_us), c.esc_max_us) if math.isfinite(u)
@@ -230,6 +238,7 @@ class LinkSupervisor:
             'command_echo_ms_max': '%.2f' % max(lat) if lat else 'nan',
             'reconnects': str(self.reconnects),
             'hellos': str(self.hellos),
+            'sim_resets': str(self.sim_resets),
             'firmware': ('%d.%d (protocol %d)' % (self.hello.fw_major, self.hello.fw_minor,
                                                   self.hello.protocol) if self.hello else '?'),
             'imu_ok': str(bool(t and t.imu_ok)),

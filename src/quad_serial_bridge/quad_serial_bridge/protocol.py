@@ -25,6 +25,9 @@ PROTOCOL_VERSION = 1
 TYPE_TELEMETRY = 0x01
 TYPE_COMMAND = 0x02
 TYPE_HELLO = 0x03
+# PC -> simulator only, LEN 0: put the simulated stand back at its initial state (the
+# graph's `~/reset` of the plant). The firmware ignores it like any unknown TYPE.
+TYPE_SIM_RESET = 0x10
 
 # Status flags of a telemetry frame.
 FLAG_ARMED = 0x01
@@ -42,7 +45,7 @@ _TELEMETRY = struct.Struct('<I3h3hBB4H')
 _COMMAND = struct.Struct('<4HB')
 _HELLO = struct.Struct('<BBBBH')
 PAYLOAD_LEN = {TYPE_TELEMETRY: _TELEMETRY.size, TYPE_COMMAND: _COMMAND.size,
-               TYPE_HELLO: _HELLO.size}
+               TYPE_HELLO: _HELLO.size, TYPE_SIM_RESET: 0}
 
 
 def _crc_table():
@@ -212,6 +215,11 @@ def _encode_command(msg, seq):
     except _PACK_ERRORS:
         body = bytes((seq & 0xFF,)) + command_payload(msg)
     return b''.join((_CMD_HEAD, body, _CRC.pack(_crc_hqx(body, _CMD_CRC0))))
+
+
+def sim_reset_frame(seq):
+    """Return the SIM_RESET frame (no payload) with sequence number `seq`."""
+    return encode_frame(TYPE_SIM_RESET, seq, b'')
 
 
 def encode(msg, seq):

@@ -1,56 +1,56 @@
 """
 Adapter from the virtual Arduino to the stand model of quad_plant_sim (one stand).
 
-The virtual Arduino needs four calls: reset(attitude0), advance(esc_us, dt_s) and
-measure() -> (attitude [rad], rates [rad/s]). They are built on quad_plant_sim's own API:
-its `Stand` wrapper class when it has one, else its batch kernels (pack_plant,
-initial_state, plant_advance) with a batch of one. No dynamics are written here.
+The virtual Arduino needs reset(), advance(esc_us, n_substeps) and measure() -> (attitude
+[rad], rates [rad/s]). They are quad_plant_sim.stand.Stand with a batch of one: the same
+dynamics (RK4 at 1 kHz), sensor model (noise, bias, vibration, one sample of delay) and
+parameters (config/plant_sim.yaml keys, e.g. {'sensor.noise': False}) as plant_sim, so the
+virtual stand and plant_sim differ only in the link. No dynamics are written here.
 """
-import numpy as np
+from pathlib import Path
 
-SUBSTEP_S = 0.001   # RK4 step of the stand model (DESIGN.md section 5)
+import yaml
+
+
+def load_plant_file(path):
+    """Return the plant parameters of a plant_sim ROS parameter file (node keys dropped)."""
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    for key in ('plant_sim', '/plant_sim', '/**'):
+        if isinstance(doc.get(key), dict) and 'ros__parameters' in doc[key]:
+            params = dict(doc[key]['ros__parameters'])
+            for node_only in ('mode', 'lockstep_retry_s', 'lockstep_timeout_s', 'use_sim_time'):
+                params.pop(node_only, None)
+            return params
+    raise ValueError(f'{path} has no `plant_sim: ros__parameters:` section.')
 
 
 class StandAdapter:
-    """One noise-free stand of quad_plant_sim, advanced with held ESC pulse widths [us]."""
+    """One stand of quad_plant_sim, advanced with ESC pulse widths [us] held per piece."""
 
-    def __init__(self, params=None, attitude0=(0.0, 0.0, 0.0)):
-        """Build the model from a quad_plant_sim parameter dict (defaults when None)."""
-        from quad_plant_sim import model
-        self._model = model
-        self._params = dict(params or {})
-        self._attitude0 = np.asarray(attitude0, dtype=float).reshape(1, 3)
-        self._wrapper = None
-        if hasattr(model, 'Stand'):
-            self._wrapper = model.Stand(self._params, n=1, seed=0)
-        else:
-            self._Pp = model.pack_plant(self._params, n=1)
+    def __init__(self, params=None, attitude0=None):
+        """Build the stand from plant parameters (defaults when None); attitude0 [rad] wins."""
+        from quad_plant_sim.stand import Stand
+        self._stand = Stand(params or {}, n=1)
+        self.substep_s = self._stand.h
+        self.substeps_per_step = self._stand.substeps_per_step
+        self._attitude0 = None if attitude0 is None else tuple(float(a) for a in attitude0)
         self.reset()
 
-    def reset(self, attitude0=None):
-        """Put the stand at rest at attitude0 [rad] (roll, pitch, yaw), rotors stopped."""
-        if attitude0 is not None:
-            self._attitude0 = np.asarray(attitude0, dtype=float).reshape(1, 3)
-        if self._wrapper is not None:
-            self._wrapper.reset()
-            return
-        self._X = self._model.initial_state(self._Pp, self._attitude0)
+    def reset(self):
+        """Put the stand at rest at its initial attitude, rotors stopped, noise restarted."""
+        self._stand.reset(self._attitude0)
 
-    def advance(self, esc_us, dt_s):
-        """Advance by dt_s [s] with the four pulse widths esc_us [us] held."""
-        esc = np.asarray(esc_us, dtype=float).reshape(1, 4)
-        n = max(1, int(round(dt_s / SUBSTEP_S)))
-        if self._wrapper is not None:
-            self._wrapper.advance(esc)
-            return
-        self._model.plant_advance(self._Pp, self._X, esc, np.zeros((1, 3)), n, dt_s / n)
+    @property
+    def time_s(self):
+        """Return the simulated time [s] since reset."""
+        return self._stand.time
+
+    def advance(self, esc_us, n_substeps=None):
+        """Advance n_substeps RK4 steps (default one 50 Hz period) with esc_us [us] held."""
+        self._stand.advance(esc_us, n_substeps=self.substeps_per_step if n_substeps is None
+                            else n_substeps)
 
     def measure(self):
         """Return (roll, pitch, yaw) [rad] and (p, q, r) [rad/s] as two tuples of floats."""
-        if self._wrapper is not None:
-            att, rates = self._wrapper.measure()
-            return tuple(float(v) for v in att[0]), tuple(float(v) for v in rates[0])
-        m, x = self._model, self._X[0]
-        att = (x[m.X_ROLL], x[m.X_PITCH], x[m.X_YAW])
-        rates = (x[m.X_ROLL_RATE], x[m.X_PITCH_RATE], x[m.X_YAW_RATE])
-        return tuple(float(v) for v in att), tuple(float(v) for v in rates)
+        att, rates = self._stand.measure()
+        return tuple(float(v) for v in att[0]), tuple(float(v) for v in rates[0])

@@ -2,10 +2,22 @@
 Virtual Arduino: the stand firmware's protocol over a pseudo-terminal, with fault injection.
 
 `virtual_arduino --link /tmp/quad_stand` opens a pty, points the symlink at its slave (the path
-serial_bridge opens), sends HELLO, then every 20 ms advances the quad_plant_sim stand model with
-the ESC pulses being output and sends a telemetry frame. Commands are parsed as they arrive and
+serial_bridge opens), sends HELLO, then every 20 ms advances the quad_plant_sim stand model
+(quad_plant_sim.stand.Stand, parameters from --plant-params FILE and --plant KEY=VALUE, e.g.
+`--plant sensor.noise=false`) and sends a telemetry frame. Commands are parsed as they arrive and
 go through the firmware's arming and watchdog rules (firmware_logic), so the stop pulse and the
 latched disarm happen here exactly when the board would do them.
+
+When a command takes effect (--apply): `arrival` (default, what the board does: Timer1 takes the
+new pulse widths at once) integrates each 20 ms period piecewise, switching the ESC pulses at
+the arrival time of each command or watchdog stop (1 ms sub-step resolution), as plant_sim does
+in realtime mode; `tick` holds the outputs of the end of the period over the whole period (a
+command then acts from the previous sample on: zero latency, as plant_sim's lockstep).
+
+Reset (the graph's `/serial_bridge/reset`): a SIM_RESET frame (TYPE 0x10, no payload) puts the
+simulated stand back at rest at its initial attitude and restarts the noise; the firmware state
+(armed, outputs, watchdog) is kept, as a reset of a physical stand would keep the board running.
+The Uno firmware ignores this TYPE.
 
 Faults, by line on the control FIFO (--control PATH) or at random rates from the command line:
   garbage N      write N random bytes now
@@ -22,6 +34,7 @@ time.monotonic() stamps, so a test can see when the motors got the stop pulse.
 import argparse
 import collections
 import json
+import math
 import os
 import random
 import select
@@ -29,9 +42,11 @@ import sys
 import time
 import tty
 
+import yaml
+
 from . import protocol as P
 from .firmware_logic import FirmwareLogic
-from .stand import StandAdapter
+from .stand import load_plant_file, StandAdapter
 
 FW_VERSION = (1, 0)
 
@@ -123,9 +138,17 @@ class Faults:
 class VirtualArduino:
     """The 50 Hz loop of the virtual board: plant, telemetry, commands, watchdog, faults."""
 
-    def __init__(self, port, stand, faults, rate_hz=50.0, events=None, control=None):
+    def __init__(self, port, stand, faults, rate_hz=50.0, events=None, control=None,
+                 apply='arrival'):
         """Wire the pty, the stand adapter, the faults, and optional event and control files."""
+        if apply not in ('arrival', 'tick'):
+            raise ValueError(f"apply must be 'arrival' or 'tick', got {apply!r}.")
         self.port, self.stand, self.faults = port, stand, faults
+        self.apply = apply
+        self._last_tick = None      # monotonic time [s] the stand was integrated up to
+        self._held = None           # ESC pulses [us] at the start of the current period
+        self._segments = []         # (monotonic time [s], ESC pulses [us]) output changes
+        self.resets = 0
         self.period_s = 1.0 / rate_hz
         self.rate_hz = rate_hz
         self.events = events
@@ -149,6 +172,7 @@ class VirtualArduino:
         """Start (or restart) the firmware: disarmed, stop pulse, HELLO."""
         now = time.monotonic()
         self.logic = FirmwareLogic(now)
+        self._segments.append((now, self.logic.esc_us))
         self.parser.reset()
         self.tx_seq = 0
         self.delayed.clear()
@@ -200,22 +224,52 @@ class VirtualArduino:
         if not data or now < self.faults.stall_until:
             return
         for frame in self.parser.feed(data):
+            if frame.type == P.TYPE_SIM_RESET and not frame.payload:
+                self._sim_reset(now)
+                continue
             cmd = P.decode(frame)
             if isinstance(cmd, P.Command):
                 before = (self.logic.esc_us, self.logic.armed)
                 self.logic.command(cmd, frame.seq, now)
                 self.log('command', esc_us=list(cmd.esc_us), arm=cmd.arm, seq=frame.seq)
                 if (self.logic.esc_us, self.logic.armed) != before:
+                    self._segments.append((now, self.logic.esc_us))
                     self.log('outputs', esc_us=list(self.logic.esc_us), armed=self.logic.armed,
                              seq=frame.seq, cause='command')
 
+    def _sim_reset(self, now):
+        """Put the simulated stand back at its initial state; the period restarts now."""
+        self.stand.reset()
+        self.resets += 1
+        self._last_tick = now
+        self._held = self.logic.esc_us
+        self._segments.clear()
+        self.log('sim_reset', resets=self.resets, esc_us=list(self.logic.esc_us))
+
     def _watchdog(self, now):
         if self.logic.check(now):
+            self._segments.append((now, self.logic.esc_us))
             self.log('watchdog_trip', esc_us=list(self.logic.esc_us), armed=False,
                      last_command_t=self.logic.last_cmd_s)
 
+    def _integrate(self, now):
+        """Advance the stand one period with the outputs as they were (see --apply)."""
+        n = self.stand.substeps_per_step
+        if self.apply == 'tick' or self._last_tick is None or self._held is None:
+            self.stand.advance(self.logic.esc_us, n)
+        else:
+            done, held, h = 0, self._held, self.stand.substep_s
+            for t, esc in self._segments:
+                at = min(max(int(round((t - self._last_tick) / h)), done), n)
+                self.stand.advance(held, at - done)
+                done, held = at, esc
+            self.stand.advance(held, n - done)
+        self._segments.clear()
+        self._held = self.logic.esc_us
+        self._last_tick = now
+
     def _tick(self, now):
-        self.stand.advance(self.logic.esc_us, self.period_s)
+        self._integrate(now)
         if self.port.master is None or now < self.faults.stall_until:
             return
         (roll, pitch, yaw), (p, q, r) = self.stand.measure()
@@ -253,6 +307,7 @@ class VirtualArduino:
         elif kind == 'disconnect':
             self.port.close()
             self.logic = FirmwareLogic(now)   # USB-powered board: unpowered, outputs stop
+            self._segments.append((now, self.logic.esc_us))
             self.reconnect_at = now + arg
         else:
             self.log('unknown_fault', words=words)
@@ -285,13 +340,40 @@ def parse_args(argv):
     ap.add_argument('--bitflip-rate', type=float, default=0.0, help='per telemetry frame')
     ap.add_argument('--drop-rate', type=float, default=0.0, help='per telemetry frame')
     ap.add_argument('--garbage-rate', type=float, default=0.0, help='per telemetry frame')
-    ap.add_argument('--initial', type=float, nargs=3, default=(0.0, 0.0, 0.0),
-                    metavar=('ROLL', 'PITCH', 'YAW'), help='initial attitude [rad]')
+    ap.add_argument('--initial', type=float, nargs=3, default=None,
+                    metavar=('ROLL', 'PITCH', 'YAW'),
+                    help='initial attitude [rad] (default: the plant parameters initial.*)')
+    ap.add_argument('--plant-params', metavar='FILE',
+                    help='plant_sim parameter file (e.g. config/plant_sim.yaml)')
+    ap.add_argument('--plant', action='append', default=[], metavar='KEY=VALUE',
+                    help='plant parameter override, e.g. sensor.noise=false (repeatable)')
+    ap.add_argument('--apply', choices=('arrival', 'tick'), default='arrival',
+                    help='when a command takes effect: at its arrival (sub-step) or per tick')
     args, _ros = ap.parse_known_args(argv)
+    try:
+        args.plant_values = plant_values(args.plant_params, args.plant)
+    except (OSError, ValueError) as exc:
+        ap.error(str(exc))
     for name in ('bitflip_rate', 'drop_rate', 'garbage_rate'):
         if not 0.0 <= getattr(args, name) <= 1.0:
             ap.error(f'--{name.replace("_", "-")} must be a probability in [0, 1].')
     return args
+
+
+def plant_values(path, overrides):
+    """Return flat plant parameters of `path` (or {}) updated with KEY=VALUE overrides."""
+    from quad_plant_sim.params import flatten, resolve
+    params = flatten(load_plant_file(path)) if path else {}
+    for item in overrides:
+        key, sep, text = item.partition('=')
+        if not sep or not key:
+            raise ValueError(f'--plant {item!r} must be KEY=VALUE, e.g. sensor.noise=false.')
+        value = yaml.safe_load(text)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValueError(f'--plant {key} must be finite, got {text}.')
+        params[key] = value
+    resolve(params)         # one-sentence ValueError for a bad name or value
+    return params
 
 
 def main(argv=None):
@@ -301,8 +383,9 @@ def main(argv=None):
     control = _open_control(args.control) if args.control else None
     faults = Faults(random.Random(args.seed), args.bitflip_rate, args.drop_rate,
                     args.garbage_rate)
-    board = VirtualArduino(PtyPort(args.link), StandAdapter(attitude0=args.initial), faults,
-                           args.rate, events, control)
+    stand = StandAdapter(args.plant_values, attitude0=args.initial)
+    board = VirtualArduino(PtyPort(args.link), stand, faults, args.rate, events, control,
+                           args.apply)
     try:
         board.run()
     except KeyboardInterrupt:
