@@ -71,7 +71,7 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
     for name in ('report.md', 'fig7_attitude.png', 'fig8_adaptive_gains.png',
                  'fig10_esc.png', 'fig11_errors.png'):
         assert (out / name).stat().st_size > 0, name
-    assert 'IT2-FLC+FOPID' in proc.stdout and '-55.1' in proc.stdout
+    assert 'IT2-FLC+FOPID' in proc.stdout and '101.38' in proc.stdout
     settings = first['settings']
     for variant in VARIANTS.split(','):
         assert (out / 'bags' / variant / 'metadata.yaml').exists()

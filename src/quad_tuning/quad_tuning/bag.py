@@ -1,8 +1,9 @@
 """
 Record graph messages and write them as one rosbag2 (MCAP) with `rosbags`.
 
-Messages are kept as the CDR bytes rclpy received (`rclpy.serialization.serialize_message`), so
-the bag holds exactly what was on the wire; `ros2 bag info/play` and Foxglove read it.
+Messages are kept as the CDR bytes of the messages rclpy received
+(`rclpy.serialization.serialize_message`, cut to the message's length), so the bag holds what
+was on the wire; `ros2 bag info/play` and Foxglove read it.
 """
 from pathlib import Path
 import shutil
@@ -13,6 +14,21 @@ from rosbags.typesys import Stores, get_typestore
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
+def exact_cdr(msgtype, data):
+    """
+    Return CDR bytes cut to the message's own length.
+
+    rclpy's `serialize_message` (Jazzy, Fast DDS) returns its buffer with up to 8 bytes past
+    the end of the message; `ros2 bag` and rosbags reject such records, so they are cut here.
+    """
+    data = bytes(data)
+    msgdef = TYPESTORE.get_msgdef(msgtype)
+    little = bool(data[1])
+    parse = msgdef.deserialize_cdr_le if little else msgdef.deserialize_cdr_be
+    _, end = parse(data[4:], 0, msgdef.cls, TYPESTORE)
+    return data[:4 + end]
+
+
 class BagBuffer:
     """Raw messages of one run, in arrival order: (topic, msgtype, time [ns], CDR bytes)."""
 
@@ -21,7 +37,7 @@ class BagBuffer:
 
     def add(self, topic, msgtype, time_ns, cdr_bytes):
         """Keep one message."""
-        self.records.append((topic, msgtype, int(time_ns), bytes(cdr_bytes)))
+        self.records.append((topic, msgtype, int(time_ns), exact_cdr(msgtype, cdr_bytes)))
 
     def write(self, path):
         """Write the messages as an MCAP rosbag2 folder at `path` (replaced if it exists)."""

@@ -54,7 +54,12 @@ def to_parameter(name, value):
 class GraphSession:
     """Drive episodes on a running graph from one rclpy node (spun by this class)."""
 
-    def __init__(self, node, executor, controller='/attitude_controller', plant='/plant_sim'):
+    def __init__(self, node, executor, controller='/attitude_controller', plant='/plant_sim',
+                 max_missing_fraction=0.0):
+        # max_missing_fraction: 0 for a lockstep simulator (every sample must arrive); a
+        # real-time stand may lose a frame now and then (its metrics use what arrived).
+        self.max_missing_fraction = max_missing_fraction
+        self._has_pause = None
         self.node = node
         self.executor = executor
         self.controller = controller
@@ -135,7 +140,9 @@ class GraphSession:
 
     def pause(self, paused):
         """Hold or release the simulation (no-op on a stand, which has no pause service)."""
-        if self._pause.service_is_ready() or self._pause.wait_for_service(timeout_sec=1.0):
+        if self._has_pause is None:
+            self._has_pause = self._pause.wait_for_service(timeout_sec=1.0)
+        if self._has_pause:
             self._call(self._pause, SetBool.Request(data=paused), 'pause')
 
     # -- recording -------------------------------------------------------------------------
@@ -219,12 +226,12 @@ class GraphSession:
         rec, self._recording = self._recording, None
         return self._assemble(rec, scenario, t0, end_ns)
 
-    @staticmethod
-    def _assemble(rec, scenario, t0, end_ns):
+    def _assemble(self, rec, scenario, t0, end_ns):
         stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
-        if len(stamps) != scenario.n_samples:
-            raise GraphError(f'{scenario.n_samples - len(stamps)} of {scenario.n_samples} '
-                             '/attitude samples were not received; the metrics would be wrong.')
+        missing = scenario.n_samples - len(stamps)
+        if missing > self.max_missing_fraction * scenario.n_samples:
+            raise GraphError(f'{missing} of {scenario.n_samples} /attitude samples were not '
+                             'received; the metrics would be wrong.')
         t = (np.array(stamps, dtype=np.int64) - t0) / 1e9
         y = np.array([rec['attitude'][s][0] for s in stamps])
         rates = np.array([rec['attitude'][s][1] for s in stamps])
