@@ -116,11 +116,71 @@ def gwo_figures(quick):
     return figs
 
 
+def bench_candidates(space, n):
+    """Return n design vectors that fly whole episodes: the tuned one (or the box middle) +-1 %."""
+    from quad_tuning import outputs
+    tuned = ROOT / 'config' / 'tuned' / f'{space.variant}.yaml'
+    if tuned.exists():
+        x0 = space.clip(space.from_params(outputs.load_parameter_file(tuned)))
+    else:
+        x0 = 0.5 * (space.lower + space.upper)
+    rng = np.random.default_rng(0)
+    return space.clip(x0 * (1.0 + 0.01 * (rng.random((n, space.dim)) - 0.5)))
+
+
+def episode_figures(quick):
+    """Measure batch episodes/s (batch 900, exact costs) and naive episodes/s (one at a time)."""
+    from quad_tuning import batch_eval, design
+    space = design.load_space('adaptive_it2_nl_fopid')
+    ev = batch_eval.BatchEvaluator(space, 'pulse')
+    X = bench_candidates(space, 900)
+    ev(X[:2])                                             # compile / load the numba cache
+    repeats = 1 if quick else 3
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        ev(X)
+        times.append(time.perf_counter() - start)
+    full = int(np.sum(ev.last_status == batch_eval.ST_DONE))
+    batch = figure(900 / float(np.median(times)), 'episodes/s', '>= 1200 (5 min protocol)',
+                   repeats)
+    batch['note'] = f'{full} of 900 candidates flew the whole 30 s episode; exact costs'
+    n_naive = 2 if quick else 5
+    start = time.perf_counter()
+    for x in X[:n_naive]:
+        batch_eval.reference_episode(space.variant, space.to_params(x), 'pulse')
+    naive = figure(n_naive / (time.perf_counter() - start), 'episodes/s', '(reference)',
+                   n_naive)
+    naive['note'] = 'AttitudeLaw + Stand stepped from Python, one candidate at a time'
+    return {'episodes_per_s_batch': batch, 'episodes_per_s_naive': naive}
+
+
+def protocol_figure(quick):
+    """Time the paper's protocol for the four fuzzy variants (--quick: 10 iterations, x10)."""
+    import tempfile
+    from quad_tuning import tune
+    iterations = 10 if quick else 100
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        tune.run(list(tune.FUZZY_VARIANTS), 30, iterations, 30, 1, out_dir=out,
+                 command='bench_tuning', sink=lambda text: None)
+        seconds = time.perf_counter() - start
+    fig = figure(seconds / 60.0 * 100 / iterations, 'min', '<= 5', iterations)
+    fig['note'] = ('4 fuzzy variants x 30 runs x 30 agents x 100 iterations on pulse'
+                   + (f'; extrapolated from {iterations} iterations (the first ones, '
+                      'the slowest)' if quick else '; measured end to end'))
+    return {'paper_protocol_minutes': fig}
+
+
 def main():
     """Run the tuning benchmarks and write the figures."""
     args = parse_args(__doc__.strip().splitlines()[0])
+    for pkg in ('quad_attitude_control', 'quad_plant_sim'):
+        sys.path.insert(1, str(ROOT / 'src' / pkg))
     figures = {}
     figures.update(gwo_figures(args.quick))
+    figures.update(episode_figures(args.quick))
+    figures.update(protocol_figure(args.quick))
     emit(figures, args.out)
     return 0
 

@@ -8,6 +8,7 @@ variants the Wilcoxon rank-sum p-values (see quad_tuning.outputs). All runs of a
 in lockstep, so each iteration is one evaluator call on runs x agents candidates.
 """
 import argparse
+import json
 import shlex
 import sys
 import time
@@ -151,7 +152,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'scenario': scenario, 'evaluator': evaluator,
                 'agents': agents, 'iterations': iterations, 'runs_requested': runs,
                 'seed': seed, 'schedule': schedule}
-    summaries, curves, costs = {}, {}, {}
+    summaries = {}
     for v in variants:
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
         cost = make_evaluator(evaluator, space, scenario, **(evaluator_options or {}))
@@ -161,18 +162,48 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         summary = variant_summary(space, result, seconds, settings)
         write_variant(out_dir, space, result, summary)
         summaries[v] = summary
-        curves[v] = result.curves
-        costs[v] = result.best_cost
-    total = {'command': command, **settings,
-             'variants': {v: {**s['statistics'], 'wall_time_s': s['wall_time_s'],
-                              'evaluations_per_s': s['evaluations_per_s']}
-                          for v, s in summaries.items()},
-             'wilcoxon_ranksum_p': outputs.wilcoxon_table(costs) if len(costs) > 1 else {},
-             'total_wall_time_s': round(sum(s['wall_time_s'] for s in summaries.values()), 3)}
     if len(variants) > 1:
-        outputs.write_json(Path(out_dir) / 'summary.json', total)
-        outputs.plot_curves(Path(out_dir) / 'convergence.png', curves,
-                            f'GWO convergence on {scenario}: median and IQR over {runs} runs')
+        return merge(out_dir, variants, command)
+    return summary_of(summaries)
+
+
+def summary_of(summaries, costs=None, command=''):
+    """Return the cross-variant summary: statistics per variant and Wilcoxon p-values."""
+    if costs is None:
+        costs = {v: np.array([r['best_cost'] for r in s['runs']]) for v, s in summaries.items()}
+    first = next(iter(summaries.values()))
+    return {'command': command or first['command'],
+            'variant_commands': {v: s['command'] for v, s in summaries.items()},
+            'scenario': first['scenario'], 'agents': first['agents'],
+            'iterations': first['iterations'], 'runs': first['runs_requested'],
+            'seed': first['seed'], 'code_commit': first.get('code_commit'),
+            'variants': {v: {**s['statistics'], 'wall_time_s': s['wall_time_s'],
+                             'evaluations_per_s': s['evaluations_per_s'],
+                             'threads': s.get('threads')}
+                         for v, s in summaries.items()},
+            'wilcoxon_ranksum_p': outputs.wilcoxon_table(costs) if len(costs) > 1 else {},
+            'total_wall_time_s': round(sum(s['wall_time_s'] for s in summaries.values()), 3)}
+
+
+def merge(out_dir, variants, command=''):
+    """Write summary.json and convergence.png across the variants' outputs in out_dir."""
+    import csv
+    out_dir = Path(out_dir)
+    summaries, curves = {}, {}
+    for v in variants:
+        path = out_dir / f'{v}.summary.json'
+        if not path.exists():
+            raise ValueError(f'{path} is missing; tune {v} first.')
+        summaries[v] = json.loads(path.read_text())
+        with open(out_dir / f'{v}.curves.csv') as f:
+            rows = list(csv.reader(f))
+        runs = [i for i, h in enumerate(rows[0]) if h.startswith('run_')]
+        curves[v] = np.array([[float(r[i]) for r in rows[1:]] for i in runs])
+    total = summary_of(summaries, command=command)
+    outputs.write_json(out_dir / 'summary.json', total)
+    outputs.plot_curves(out_dir / 'convergence.png', curves,
+                        f'GWO convergence on {total["scenario"]}: median and IQR over '
+                        f'{total["runs"]} runs')
     return total
 
 
@@ -191,6 +222,8 @@ def build_parser():
     p.add_argument('--schedule', choices=gwo.SCHEDULES, default='quadratic',
                    help='k schedule: quadratic = Eq. (37), linear = original GWO')
     p.add_argument('--out', default=None, help='output folder (default config/tuned)')
+    p.add_argument('--merge', action='store_true',
+                   help='only write summary.json (Wilcoxon) from the variants already in --out')
     return p
 
 
@@ -206,6 +239,11 @@ def main(argv=None):
             if getattr(args, name) < (3 if name == 'agents' else 1):
                 raise ValueError(f'--{name} is too small.')
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
+        if args.merge:
+            from quad_attitude_control.paths import config_dir
+            total = merge(args.out or config_dir() / 'tuned', variants, command)
+            print(json.dumps(total['wilcoxon_ranksum_p'], indent=1))
+            return 0
         total = run(variants, args.agents, args.iterations, args.runs, args.seed,
                     args.evaluator, args.scenario, args.bounds, args.out, args.schedule,
                     command)
