@@ -9,7 +9,6 @@ The batch evaluator flies the same candidates in-process.
 import sys
 
 from conftest import ROOT
-import numpy as np
 
 for pkg in ('quad_tuning', 'quad_attitude_control', 'quad_plant_sim'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))

@@ -1,4 +1,4 @@
-"""The tuning study end to end on a small budget: files, statistics, curves, Wilcoxon, CLI errors."""
+"""The tuning study end to end on a small budget: files, statistics, curves, Wilcoxon, CLI."""
 import csv
 import json
 
