@@ -6,6 +6,7 @@ plant_sim:
     mode: realtime            # realtime (wall clock, 50 Hz) or lockstep (publishes /clock)
     lockstep_retry_s: 0.05    # [s] republish /attitude when no command came (best effort)
     lockstep_timeout_s: 1.0   # [s] report a stall in /diagnostics after this long
+    lockstep_clock_every: 10  # publish /clock every 10th lockstep step (stamps come in messages)
     model:
       ixx: 0.007  # [kg m^2] Inertia about x (roll), Table 2.
       iyy: 0.007  # [kg m^2] Inertia about y (pitch), Table 2.

@@ -62,8 +62,12 @@ def main():
     node.create_subscription(Imu, interface.ATTITUDE_TOPIC, on_attitude, qos_profile_sensor_data)
     node.create_subscription(Vector3Stamped, interface.SETPOINT_TOPIC, on_setpoint,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    from rclpy.experimental import EventsExecutor
+    executor = EventsExecutor()      # spin_once in a loop: its spin() stops firing (Jazzy wheel)
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:

@@ -31,6 +31,7 @@ NODE_PARAMS = {
     'mode': ('realtime', 'realtime (wall clock) or lockstep (publishes /clock).'),
     'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
     'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
+    'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
 }
 
 
@@ -63,8 +64,12 @@ class PlantSim(Node):
         self.add_post_set_parameters_callback(self._applied)
         self._build_stand()
 
-        self.pub_att = self.create_publisher(Imu, interface.ATTITUDE_TOPIC,
-                                             qos_profile_sensor_data)
+        # Lockstep offers reliable delivery with a deep history (compatible with sensor-data
+        # readers such as the controller), so a recorder that lags the graph loses no sample;
+        # real time publishes sensor data exactly as serial_bridge does.
+        att_qos = qos_profile_sensor_data if self.mode == 'realtime' else QoSProfile(
+            depth=interface.STATE_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_att = self.create_publisher(Imu, interface.ATTITUDE_TOPIC, att_qos)
         reliable1 = QoSProfile(depth=interface.ESC_QOS_DEPTH,
                                reliability=ReliabilityPolicy.RELIABLE)
         self.pub_clock = self.create_publisher(Clock, interface.CLOCK_TOPIC, reliable1)
@@ -93,6 +98,12 @@ class PlantSim(Node):
             self._waiting_since = time.monotonic()
             self._last_send = self._waiting_since
             self._stalled = False
+            self._outstanding = False        # the sample of step k is out, unanswered
+            self._clock_every = int(self.get_parameter('lockstep_clock_every').value)
+            if self._clock_every < 1:
+                raise ValueError('lockstep_clock_every must be >= 1, got '
+                                 f'{self._clock_every}.')
+            self._next_clock_k = 0           # publish /clock when k reaches this
             self.create_timer(min(self.get_parameter('lockstep_retry_s').value, 0.05),
                               self._on_watchdog)
             self._publish_sample(self._sim_stamp_ns())
@@ -134,15 +145,20 @@ class PlantSim(Node):
         response.success, response.message = True, 'stand back at its initial state'
         if self.mode == 'lockstep':
             self.k += 1                     # a fresh stamp: answers to the old sample are stale
-            self._publish_sample(self._sim_stamp_ns())
+            self._outstanding = False
+            self._next_clock_k = 0          # the first sample after a reset carries /clock
+            if not self.paused:             # paused: the unpause publishes the first sample
+                self._publish_sample(self._sim_stamp_ns())
         return response
 
     def _on_pause(self, request, response):
-        self.paused = bool(request.data)
+        was_paused, self.paused = self.paused, bool(request.data)
         response.success = True
         response.message = 'paused' if self.paused else 'running'
-        if not self.paused and self.mode == 'lockstep':
-            self._publish_sample(self._sim_stamp_ns())
+        if was_paused and not self.paused and self.mode == 'lockstep':
+            # The sample of step k goes out now; if it went out before the pause and is still
+            # unanswered, this is a resend of the same stamp (as the retry), never a new one.
+            self._publish_sample(self._sim_stamp_ns(), resend=self._outstanding)
         return response
 
     # --- commands ---------------------------------------------------------------------------
@@ -153,14 +169,16 @@ class PlantSim(Node):
         esc = np.asarray(msg.effort, dtype=np.float64)
         stamp = interface.stamp_to_ns(msg.header.stamp)
         if self.mode == 'lockstep':
-            if stamp != self._sim_stamp_ns() or self.paused:
+            if stamp != self._sim_stamp_ns() or not self._outstanding:
                 self.stale += 1
                 return
             self.stand.advance(esc)
             self.cmd[:] = esc
             self.k += 1
             self.steps += 1
-            self._publish_sample(self._sim_stamp_ns())
+            self._outstanding = False
+            if not self.paused:             # paused: step k completes, k + 1 waits for unpause
+                self._publish_sample(self._sim_stamp_ns())
             return
         now = self.get_clock().now().nanoseconds
         if stamp > 0:
@@ -198,7 +216,7 @@ class PlantSim(Node):
         return self.k * self.dt_ns
 
     def _on_watchdog(self):
-        if self.paused:
+        if self.paused or not self._outstanding:
             self._waiting_since = time.monotonic()
             return
         now = time.monotonic()
@@ -215,14 +233,18 @@ class PlantSim(Node):
     # --- output -----------------------------------------------------------------------------
     def _publish_sample(self, stamp_ns, resend=False):
         if self.mode == 'lockstep':
+            self._outstanding = True
             self._last_send = time.monotonic()
             if not resend:
                 self._waiting_since = self._last_send
                 if self._stalled:
                     self._stalled = False
                     self._publish_diagnostics()
-            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(stamp_ns, 10 ** 9)
-            self.pub_clock.publish(self._clock_msg)
+            if resend or self.k >= self._next_clock_k:
+                self._next_clock_k = self.k + self._clock_every
+                self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(stamp_ns,
+                                                                                  10 ** 9)
+                self.pub_clock.publish(self._clock_msg)
             if resend:
                 self.pub_att.publish(self._msg)
                 return
@@ -258,12 +280,16 @@ class PlantSim(Node):
 
 
 def _executor():
+    # rclpy's EventsExecutor (C++) costs ~1/3 of the CPU per lockstep step of the Python
+    # SingleThreadedExecutor, which rebuilds its wait set on every spin_once. Its spin() stops
+    # firing timers and ignores SIGINT in the Jazzy wheels here, so main() calls spin_once in a
+    # loop. QUAD_PLANT_EXECUTOR=single selects the SingleThreadedExecutor (for comparison).
     import os
-    if os.environ.get('QUAD_EVENTS_EXECUTOR') == '1':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()
-    from rclpy.executors import SingleThreadedExecutor
-    return SingleThreadedExecutor()
+    if os.environ.get('QUAD_PLANT_EXECUTOR', 'events') == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
 
 
 def main(args=None):
@@ -278,7 +304,8 @@ def main(args=None):
     executor = _executor()
     executor.add_node(node)
     try:
-        executor.spin()
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
