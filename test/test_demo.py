@@ -8,11 +8,11 @@ node processes behind.
 """
 import json
 import math
-import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,13 +21,19 @@ from quad_attitude_control import interface as itf
 from quad_tuning.bag import read_bag
 
 VARIANTS = 'it2_fopid,pid'
-NODE_EXES = ('lib/quad_plant_sim/plant_sim', 'lib/quad_attitude_control/controller')
 
 
-def run_demo(out, timeout=300):
+def demo_env(tag):
+    """The test's environment plus a tag that every process the demo starts inherits."""
+    env = dict(__import__('os').environ)
+    env['QUAD_DEMO_TEST_TAG'] = tag
+    return env
+
+
+def run_demo(out, tag, timeout=300):
     proc = subprocess.run(
         [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS, '--out', str(out)],
-        capture_output=True, text=True, timeout=timeout)
+        capture_output=True, text=True, timeout=timeout, env=demo_env(tag))
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return json.loads((out / 'report.json').read_text()), proc
 
@@ -58,15 +64,23 @@ def recompute_from_bag(bag_dir, duration_s, rate_hz):
             for i, axis in enumerate(itf.AXES)}
 
 
-def node_processes():
-    out = subprocess.run(['ps', '-eo', 'pid,args'], capture_output=True, text=True).stdout
-    return [line for line in out.splitlines() if any(exe in line for exe in NODE_EXES)
-            and str(os.getpid()) not in line]
+def tagged_processes(tag):
+    """Return the pids of live processes whose environment carries `tag` (the demo's nodes)."""
+    pids = []
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environ = (entry / 'environ').read_bytes()
+        except OSError:
+            continue
+        if f'QUAD_DEMO_TEST_TAG={tag}'.encode() in environ.split(b'\0'):
+            pids.append(int(entry.name))
+    return pids
 
 
 def test_demo_outputs_match_bags_and_repeat(tmp_path):
-    before = node_processes()
-    first, proc = run_demo(tmp_path / 'a')
+    first, proc = run_demo(tmp_path / 'a', 'repeat-a')
     out = tmp_path / 'a'
     for name in ('report.md', 'fig7_attitude.png', 'fig8_adaptive_gains.png',
                  'fig10_esc.png', 'fig11_errors.png'):
@@ -81,21 +95,25 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
             for metric in ('iae', 'mae', 'rmse'):
                 assert first['variants'][variant][axis][metric] == pytest.approx(
                     again[axis][metric], rel=1e-9, abs=1e-9), (variant, axis, metric)
-    second, _ = run_demo(tmp_path / 'b')
+    second, _ = run_demo(tmp_path / 'b', 'repeat-b')
     assert second['variants'] == first['variants']
-    assert node_processes() == before
+    assert tagged_processes('repeat-a') == [] and tagged_processes('repeat-b') == []
 
 
 def test_interrupted_demo_leaves_no_processes(tmp_path):
-    before = node_processes()
+    tag = f'interrupt-{time.monotonic_ns()}'
     proc = subprocess.Popen(
         [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS,
-         '--out', str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+         '--out', str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        env=demo_env(tag))
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(node_processes()) < len(before) + 2:
+    while time.monotonic() < deadline and len(tagged_processes(tag)) < 3:
         time.sleep(0.2)
-    assert len(node_processes()) >= len(before) + 2, 'the demo did not start its nodes'
+    assert len(tagged_processes(tag)) >= 3, 'the demo did not start its two nodes'
+    time.sleep(2.0)                       # mid-flight, not during start-up
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=30)
-    time.sleep(0.5)
-    assert node_processes() == before
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and tagged_processes(tag):
+        time.sleep(0.1)
+    assert tagged_processes(tag) == []

@@ -90,13 +90,25 @@ class GraphSession:
             self.executor.spin_once(timeout_sec=0.005)
         return True
 
-    def _call(self, client, request, what, timeout_s=5.0):
+    def _call(self, client, request, what, timeout_s=10.0, attempt_s=3.0):
+        """
+        Call a service and return its response, asking again every `attempt_s`.
+
+        Fast DDS can match a new client's request writer before the server has matched the
+        response reader, and then the first response is lost; every call made here is
+        idempotent (set parameters, reset, pause), so asking again is safe.
+        """
         if not client.wait_for_service(timeout_sec=timeout_s):
             raise GraphError(f'{client.srv_name} is not available: is the graph running?')
-        future = client.call_async(request)
-        if not self._spin_until(future.done, timeout_s):
-            raise GraphError(f'{what} ({client.srv_name}) did not answer in {timeout_s} s.')
-        return future.result()
+        deadline = time.monotonic() + timeout_s
+        while True:
+            future = client.call_async(request)
+            wait = min(attempt_s, max(0.0, deadline - time.monotonic()))
+            if self._spin_until(future.done, wait):
+                return future.result()
+            client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise GraphError(f'{what} ({client.srv_name}) did not answer in {timeout_s} s.')
 
     def wait_for_graph(self, timeout_s=20.0):
         """Wait for the controller's and the plant's services, then subscribe to /attitude."""
@@ -125,7 +137,9 @@ class GraphSession:
         """Set a whole parameter set on the controller; raise GraphError with its reasons."""
         request = SetParameters.Request(
             parameters=[to_parameter(k, v) for k, v in params.items()])
-        result = self._call(self._set_params, request, 'setting parameters')
+        # The first bulk set of a fresh controller builds its law (numba): allow for it.
+        result = self._call(self._set_params, request, 'setting parameters', timeout_s=60.0,
+                            attempt_s=10.0)
         failed = [f'{p.name}: {r.reason}' for p, r in zip(request.parameters, result.results)
                   if not r.successful]
         if failed:
