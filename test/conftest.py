@@ -16,9 +16,26 @@ ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / 'install'
 
 
+_DOMAIN_LOCK = None
+
+
 def _pick_domain():
-    # Unique per pytest process so concurrent runs on one machine do not hear each other.
-    return str(20 + os.getpid() % 80)
+    """Return a ROS domain no other test session on this machine holds (a lock file each)."""
+    global _DOMAIN_LOCK
+    import fcntl
+    start = os.getpid() % 80
+    for i in range(80):
+        domain = 20 + (start + i) % 80
+        fd = os.open(f'/tmp/quad_attitude_control_ros_domain_{domain}.lock',
+                     os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _DOMAIN_LOCK = fd          # held until this pytest process ends
+        return str(domain)
+    return str(20 + start)
 
 
 os.environ.setdefault('ROS_DOMAIN_ID', _pick_domain())
@@ -86,7 +103,7 @@ def start_node(tmp_path):
 
 @pytest.fixture
 def start_process(tmp_path):
-    """Start any command (e.g. a plain rclpy script under `sys.executable`); stopped at teardown."""
+    """Start any command (e.g. a plain rclpy script); stopped at teardown."""
     started = []
 
     def _start(*argv, env=None):
@@ -118,7 +135,7 @@ def rclpy_node():
 
 
 def spin_until(node, predicate, timeout=5.0):
-    """Spin the probe node until `predicate()` is true or `timeout` [s] passes; return the result."""
+    """Spin the probe node until `predicate()` holds or `timeout` [s] passes; return it."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():
