@@ -1,17 +1,18 @@
 """
 plant_sim in a real graph: real-time rate, lockstep speed and agreement, stall reporting.
 
-The controller is test/pd_controller.py (plain rclpy), standing in for attitude_controller so
-the plant is tested on its own; every node is a separate process on an isolated domain.
+The controller is the product's attitude_controller with config/controller/pid.yaml; every node
+is a separate process on an isolated domain. The probe keeps a deep best-effort queue for
+/attitude (at 20-30x real time a shallow one drops samples while the test process is busy) and
+the comparison skips grid points that fall in a gap of the recording.
 """
 import sys
 import time
 
-from conftest import PYTHON, ROOT, spin_until
+from conftest import ROOT, spin_until
 import numpy as np
-import pytest
 
-PD = str(ROOT / 'test' / 'pd_controller.py')
+PID_FILE = str(ROOT / 'config' / 'controller' / 'pid.yaml')
 PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
 SIM = ['--ros-args', '-p', 'use_sim_time:=true']
 
@@ -28,11 +29,17 @@ class Recorder:
         sys.path.insert(0, str(ROOT / 'src' / 'quad_attitude_control'))
         from quad_attitude_control import interface
         self.i = interface
-        self.att, self.setpoints, self.diag = [], [], []
-        node.create_subscription(Imu, '/attitude', self._att, qos_profile_sensor_data)
+        self.att, self.setpoints, self.diag, self.sp_arrival = [], [], [], []
+        deep = QoSProfile(depth=5000, reliability=qos_profile_sensor_data.reliability)
+        node.create_subscription(Imu, '/attitude', self._att, deep)
         node.create_subscription(Vector3Stamped, '/attitude_setpoint', self._sp, QoSProfile(
             depth=100, reliability=ReliabilityPolicy.RELIABLE))
         node.create_subscription(DiagnosticArray, '/diagnostics', self._diag, 10)
+
+    def clear(self):
+        """Forget everything recorded (the subscriptions stay)."""
+        for name in ('att', 'setpoints', 'diag', 'sp_arrival'):
+            getattr(self, name).clear()
 
     def _att(self, m):
         q = m.orientation
@@ -41,6 +48,7 @@ class Recorder:
 
     def _sp(self, m):
         self.setpoints.append(self.i.stamp_to_ns(m.header.stamp))
+        self.sp_arrival.append(time.monotonic())
 
     def _diag(self, m):
         for s in m.status:
@@ -64,96 +72,125 @@ def _plant(start_node, mode):
                       '-p', f'mode:={mode}', '-p', 'sensor.noise:=false')
 
 
-def test_realtime_keeps_50_hz(start_node, start_process, rclpy_node):
+def _controller(start_node, mode):
+    return start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file',
+                      PID_FILE, *(SIM[1:] if mode == 'lockstep' else []))
+
+
+def test_realtime_keeps_50_hz(start_node, rclpy_node):
     rec = Recorder(rclpy_node)
     _plant(start_node, 'realtime')
-    start_process(PYTHON, PD)
-    assert spin_until(rclpy_node, lambda: len(rec.att) > 20, timeout=15.0)
+    _controller(start_node, 'realtime')
+    assert spin_until(rclpy_node, lambda: len(rec.att) > 20, timeout=20.0)
+    t0 = time.monotonic()
+    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 2.0, timeout=3.0)   # warm-up
     n0, t0 = len(rec.att), time.monotonic()
     spin_until(rclpy_node, lambda: time.monotonic() - t0 > 5.0, timeout=6.0)
     rate = (len(rec.att) - n0) / (time.monotonic() - t0)
     assert 48.0 < rate < 52.0, rate
-    assert spin_until(rclpy_node, lambda: any('latency_p99_ms' in d for d in rec.diag), 3.0)
+    n = len(rec.diag)                                  # the next report covers the last 5 s
+    assert spin_until(rclpy_node, lambda: any('latency_p99_ms' in d for d in rec.diag[n:]), 3.0)
     lat = float([d for d in rec.diag if 'latency_p99_ms' in d][-1]['latency_p99_ms'])
     print(f'realtime: {rate:.2f} Hz, /attitude -> /esc_command latency p99 {lat:.3f} ms')
     assert lat < 20.0
 
 
 def _offline(phase_s, latency_s, duration_s):
-    # The loop of plant_sim + pd_controller re-simulated: samples at k dt + phase after the
-    # episode start, each command acting latency_s after its sample (sub-step resolution).
-    sys.path.insert(0, str(ROOT / 'test'))
-    from pd_controller import pd_esc
+    # The loop of plant_sim + attitude_controller (pid.yaml) re-simulated in-process: samples
+    # at k dt + phase after the episode start, each command acting latency_s after its sample
+    # (sub-step resolution), the setpoint of a sample the one stamped at or before it.
+    import yaml
+    from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
     from quad_tuning.scenario import load_scenario
+    params = yaml.safe_load(open(PID_FILE))['attitude_controller']['ros__parameters']
+    law = AttitudeLaw(params['variant'], params)
     sc = load_scenario('pulse')
     stand = Stand({'sensor.noise': False})
     lat_sub = int(round(latency_s / stand.h))
     cmd = np.full(4, 1000.0)
     t, out = [], []
     for k in range(int(duration_s * 50)):
-        tk = k * 0.02 + phase_s - 1.0           # the episode starts 1 s after the first sample
+        tk = k * 0.02 + phase_s - 1.0           # one second of hover before the episode
         att, rates = stand.measure()
         t.append(tk)
         out.append(att[0])
-        new = pd_esc(att[0], rates[0], sc.setpoints(np.array([max(tk, 0.0)]))[0])
+        new = law.step(sc.setpoints(np.array([max(tk, 0.0)]))[0], att[0], rates[0])[0]
         stand.advance(cmd, n_substeps=lat_sub)
-        cmd = new
+        cmd = np.array(new, dtype=float)
         stand.advance(cmd, n_substeps=20 - lat_sub)
     t, out = np.array(t), np.array(out)
     keep = t >= -0.1
     return t[keep], out[keep]
 
 
-def _rms_difference_deg(a, b, t_grid):
-    ya = np.stack([np.interp(t_grid, a[0], a[1][:, j]) for j in range(2)], axis=1)
-    yb = np.stack([np.interp(t_grid, b[0], b[1][:, j]) for j in range(2)], axis=1)
-    return float(np.degrees(np.sqrt(np.mean((ya - yb) ** 2))))
+def _rms_difference_deg(a, b, t_grid, max_gap_s=0.045):
+    # Grid points inside a gap of either recording (dropped best-effort samples) are skipped;
+    # returns (RMS roll/pitch [deg], fraction of the grid compared).
+    ok = np.ones(t_grid.size, bool)
+    for t, _ in (a, b):
+        i = np.clip(np.searchsorted(t, t_grid), 1, t.size - 1)
+        ok &= (t[i] - t[i - 1]) <= max_gap_s
+    g = t_grid[ok]
+    ya = np.stack([np.interp(g, a[0], a[1][:, j]) for j in range(2)], axis=1)
+    yb = np.stack([np.interp(g, b[0], b[1][:, j]) for j in range(2)], axis=1)
+    return float(np.degrees(np.sqrt(np.mean((ya - yb) ** 2)))), float(ok.mean())
 
 
-def test_lockstep_faster_and_matches_realtime(start_node, start_process, rclpy_node):
+def _fly(start_node, rclpy_node, rec, mode, duration):
+    # One Recorder for both runs: the player waits for 2 matched setpoint readers (the probe
+    # and the controller), so the probe must have exactly one.
+    rec.clear()
+    procs = [_plant(start_node, mode), _controller(start_node, mode)]
+    assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=20.0)
+    procs.append(start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',
+                            'scenario:=pulse', '-p', 'wait_for_subscribers:=2',
+                            *(SIM[1:] if mode == 'lockstep' else [])))
+    assert spin_until(rclpy_node, lambda: len(rec.setpoints) > 0, timeout=20.0)
+    start = min(rec.setpoints)
+    w0 = time.monotonic()
+    assert spin_until(rclpy_node, lambda: rec.att and rec.att[-1][0] > start + duration * 1e9,
+                      timeout=duration + 30)
+    wall = time.monotonic() - w0
+    assert len(rec.setpoints) == 13, rec.setpoints          # every breakpoint of `pulse`
+    stamps = np.array([a[0] for a in rec.att])
+    arrived = np.array([a[1] for a in rec.att])
+    late = [(st - start) / 1e9 for st, when in zip(rec.setpoints, rec.sp_arrival)
+            if np.any((stamps >= st) & (arrived < when))]
+    assert not late, f'{mode}: breakpoints arrived after samples of their stamps: {late}'
+    lat = [float(d['latency_p50_ms']) for d in rec.diag if 'latency_p50_ms' in d]
+    for p in reversed(procs):
+        p.stop()
+    traj = rec.trajectory(duration)
+    return traj, wall, lat[-1] if lat else 0.0, traj[0][0] % 0.02
+
+
+def test_lockstep_faster_and_matches_realtime(start_node, rclpy_node):
     duration = 30.0
-    runs = {}
-    for mode in ('lockstep', 'realtime'):
-        rec = Recorder(rclpy_node)
-        plant = _plant(start_node, mode)
-        pd = start_process(PYTHON, PD, *(SIM if mode == 'lockstep' else []))
-        assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=15.0)
-        player = start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',
-                            'scenario:=pulse', *(SIM[1:] if mode == 'lockstep' else []))
-        assert spin_until(rclpy_node, lambda: len(rec.setpoints) > 0, timeout=15.0)
-        start = min(rec.setpoints)
-        w0 = time.monotonic()
-        assert spin_until(rclpy_node, lambda: rec.att and rec.att[-1][0] > start + duration * 1e9,
-                          timeout=duration + 20)
-        wall = time.monotonic() - w0
-        lat = [float(d['latency_p50_ms']) for d in rec.diag if 'latency_p50_ms' in d]
-        runs[mode] = (rec.trajectory(duration), wall, lat[-1] if lat else 0.0,
-                      ((rec.att[0][0] - start) / 1e9) % 0.02)
-        for p in (player, pd, plant):
-            p.stop()
-    (ls_traj, ls_wall, _, _), (rt_traj, rt_wall, rt_lat_ms, rt_phase) = (runs['lockstep'],
-                                                                        runs['realtime'])
+    rec = Recorder(rclpy_node)
+    ls_traj, ls_wall, _, _ = _fly(start_node, rclpy_node, rec, 'lockstep', duration)
+    rt_traj, _, rt_lat_ms, rt_phase = _fly(start_node, rclpy_node, rec, 'realtime', duration)
     grid = np.arange(0.0, duration - 0.1, 0.005)
-    measured = _rms_difference_deg(ls_traj, rt_traj, grid)
-    explained = _rms_difference_deg(_offline(0.0, 0.0, duration + 1),
-                                    _offline(rt_phase, rt_lat_ms / 1e3, duration + 1), grid)
+    measured, covered = _rms_difference_deg(ls_traj, rt_traj, grid)
+    explained, _ = _rms_difference_deg(_offline(0.0, 0.0, duration + 1),
+                                       _offline(rt_phase, rt_lat_ms / 1e3, duration + 1), grid)
     print(f'lockstep: 30 s in {ls_wall:.2f} s wall ({duration / ls_wall:.1f}x real time); '
           f'realtime link latency p50 {rt_lat_ms:.3f} ms, sample phase {rt_phase * 1e3:.1f} ms; '
-          f'RMS(lockstep - realtime) roll/pitch = {measured:.4f} deg, explained by that latency '
-          f'and phase offline = {explained:.4f} deg')
+          f'RMS(lockstep - realtime) roll/pitch = {measured:.4f} deg over {covered:.0%} of the '
+          f'grid, explained by that latency and phase offline = {explained:.4f} deg')
     assert ls_wall < duration
+    assert covered > 0.9
     assert measured <= 2.0 * explained + 0.05
 
 
-def test_lockstep_reports_stall_when_controller_stops(start_node, start_process, rclpy_node):
+def test_lockstep_reports_stall_when_controller_stops(start_node, rclpy_node):
     rec = Recorder(rclpy_node)
     plant = _plant(start_node, 'lockstep')
-    pd = start_process(PYTHON, PD, *SIM)
-    assert spin_until(rclpy_node, lambda: len(rec.att) > 50, timeout=15.0)
-    pd.stop()
+    ctrl = _controller(start_node, 'lockstep')
+    assert spin_until(rclpy_node, lambda: len(rec.att) > 50, timeout=20.0)
+    ctrl.stop()
     assert spin_until(rclpy_node, lambda: any(d['message'].startswith('stalled')
-                                               for d in rec.diag), timeout=5.0)
+                                              for d in rec.diag), timeout=5.0)
     n = len(rec.att)
     assert spin_until(rclpy_node, lambda: len(rec.att) > n + 3, timeout=2.0)   # republishes
     assert plant.alive()

@@ -194,14 +194,16 @@ class PlantSim(Node):
         now = self.get_clock().now().nanoseconds
         if self._last_tick is not None:
             self.periods_ns.append(now - self._last_tick)
-        if not self.paused:
-            self._integrate_period()
+        if not self.paused and self._last_tick is not None:
+            self._integrate_period(now - self._last_tick)
         self._last_tick = now
         self.pending = []
         self._publish_sample(now)
 
-    def _integrate_period(self):
-        n = self.stand.substeps_per_step
+    def _integrate_period(self, elapsed_ns):
+        # Integrate the wall time that really elapsed (a late or skipped timer tick must not
+        # let the plant fall behind the stamps), at most 1 s after a long stall.
+        n = min(int(round(elapsed_ns / (self.stand.h * 1e9))), int(round(1.0 / self.stand.h)))
         done = 0
         for offset, esc in self.pending:
             offset = min(max(offset, done), n)
@@ -263,8 +265,10 @@ class PlantSim(Node):
         status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
         status.message = ('stalled: waiting for /esc_command' if stalled else
                           'paused' if self.paused else f'running ({self.mode})')
-        lat = np.array(self.latencies_ns[-3000:]) / 1e6
-        per = np.array(self.periods_ns[-3000:]) / 1e6
+        window = int(round(5.0 * self.stand.rate_hz))         # the figures cover the last 5 s
+        del self.latencies_ns[:-window], self.periods_ns[:-window]
+        lat = np.array(self.latencies_ns) / 1e6
+        per = np.array(self.periods_ns) / 1e6
         values = {'mode': self.mode, 'steps': self.steps, 'stalls': self.stalls,
                   'stale_commands': self.stale, 'sim_time_s': f'{self.stand.time:.3f}'}
         if lat.size:

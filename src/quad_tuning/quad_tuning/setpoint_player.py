@@ -4,7 +4,11 @@ The setpoint_player node: plays a scenario's setpoint schedule on /attitude_setp
 Each breakpoint (t, r) of the scenario is published `lead_s` ahead of time with
 header.stamp = episode start + t, so the controller switches exactly at that stamp (interface.py:
 a setpoint takes effect at its stamp). The episode starts `start_delay_s` after the node's clock
-first reads non-zero; with use_sim_time that clock is plant_sim's /clock (lockstep).
+first reads non-zero and `wait_for_subscribers` readers are matched; with use_sim_time that clock
+is plant_sim's /clock (lockstep). The default lead sends the whole schedule at once (the reliable
+depth-100 QoS keeps it): in lockstep a lead in simulated time would be a few ms of wall time and
+the breakpoints could arrive after their stamps; a reader that joins after the start misses them
+(volatile QoS), hence the wait.
 """
 from geometry_msgs.msg import Vector3Stamped
 from quad_attitude_control import interface
@@ -24,8 +28,12 @@ class SetpointPlayer(Node):
         super().__init__('setpoint_player')
         self.declare_parameter('scenario', 'pulse', ParameterDescriptor(
             description='Scenario name in config/scenarios or a YAML path.'))
-        self.declare_parameter('lead_s', 0.5, ParameterDescriptor(
-            description='Publish each breakpoint this long before it is due [s].'))
+        self.declare_parameter('lead_s', 3600.0, ParameterDescriptor(
+            description='Publish each breakpoint this long before it is due [s] (default: '
+                        'the whole schedule at the start).'))
+        self.declare_parameter('wait_for_subscribers', 1, ParameterDescriptor(
+            description='Start the episode only once this many readers of '
+                        '/attitude_setpoint are matched.'))
         self.declare_parameter('start_delay_s', 1.0, ParameterDescriptor(
             description='Start the episode this long after the clock starts [s].'))
         self.scenario = load_scenario(self.get_parameter('scenario').value)
@@ -43,6 +51,9 @@ class SetpointPlayer(Node):
         if now == 0:
             return                                   # sim time not received yet
         if self.start_ns is None:
+            if self.pub.get_subscription_count() < self.get_parameter(
+                    'wait_for_subscribers').value:
+                return                               # a late reader would miss breakpoints
             self.start_ns = now + int(self.get_parameter('start_delay_s').value * 1e9)
             self.get_logger().info(f"playing scenario '{self.scenario.name}' "
                                    f'({self.scenario.duration_s:g} s) from t = '
