@@ -1,48 +1,190 @@
 """
-Benchmark of the stand model: plant_candidate_steps_per_s (batch 900, 20 RK4 sub-steps each).
+Benchmark of the stand model and the simulated graph (DESIGN §10), from real processes.
 
-`python benchmarks/bench_plant.py --out F.json` prints the figure and writes
-{figure: {value, unit, target, runs}}. The graph figures (lockstep_real_time_factor,
-graph_latency_p99_ms, loop_jitter_p99_ms) are printed by test/test_plant_graph.py for now.
+`python benchmarks/bench_plant.py --out F.json [--quick]` prints and writes
+{figure: {value, unit, target, runs}}:
+- plant_candidate_steps_per_s: batch 900, 20 RK4 sub-steps per control step, 2 numba threads.
+- lockstep_real_time_factor: plant_sim (lockstep) + attitude_controller (config/controller/
+  pid.yaml), simulated seconds per wall second, from the plant's /diagnostics step counter
+  (the probe subscribes nothing else, so it adds no load to the loop).
+- lockstep_real_time_factor_pd: the same with test/pd_controller.py (plain rclpy) instead.
+- graph_latency_p99_ms: realtime, /attitude stamp -> /esc_command received by a probe
+  process [ms], 60 s (10 s with --quick).
+- loop_jitter_p99_ms: realtime, |period - 20 ms| of the /attitude stamps (the loop clock) [ms].
+Each graph runs on its own ROS domain (localhost only); every process is stopped at the end.
+The machine is shared: the load average is printed with the figures.
 """
-import argparse
-import json
+import os
+import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
+from benchlib import emit, figure, parse_args
 import numpy as np
 from quad_plant_sim import model
 
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'install'
+PLANT = [str(INSTALL / 'quad_plant_sim' / 'lib' / 'quad_plant_sim' / 'plant_sim'),
+         '--ros-args', '--params-file', str(ROOT / 'config' / 'plant_sim.yaml')]
+CONTROLLER = [str(INSTALL / 'quad_attitude_control' / 'lib' / 'quad_attitude_control' /
+                  'controller'), '--ros-args', '--params-file',
+              str(ROOT / 'config' / 'controller' / 'pid.yaml')]
+PD = [sys.executable, str(ROOT / 'test' / 'pd_controller.py'), '--ros-args']
+SIM = ['-p', 'use_sim_time:=true']
+
 
 def plant_steps_per_s(n=900, steps=500, block=150, runs=3):
-    """Return the best of `runs` candidate control steps per second over 2 numba threads."""
+    """Return (best, all) candidate control steps per second over 2 numba threads."""
     pp = model.pack_plant({}, n)
     esc = np.full((n, 4), float(model.hover_esc_us(pp)[0])) + np.linspace(0, 40, n)[:, None]
     dist = np.zeros((n, 3))
     x = model.initial_state(pp, np.zeros((n, 3)))
     model.plant_advance_parallel(pp, x, esc, dist, 20, 1e-3, block)
-    best = 0.0
+    rates = []
     for _ in range(runs):
         x = model.initial_state(pp, np.zeros((n, 3)))
         t0 = time.perf_counter()
         for _ in range(steps):
             model.plant_advance_parallel(pp, x, esc, dist, 20, 1e-3, block)
-        best = max(best, n * steps / (time.perf_counter() - t0))
-    return best, runs
+        rates.append(n * steps / (time.perf_counter() - t0))
+    return max(rates), rates
+
+
+class Graph:
+    """Node processes on a private ROS domain, stopped together (process groups)."""
+
+    def __init__(self, domain):
+        """Remember the environment every process of this graph gets."""
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.procs = []
+
+    def start(self, argv):
+        """Start one process (output discarded)."""
+        self.procs.append(subprocess.Popen(argv, env=self.env, stdout=subprocess.DEVNULL,
+                                           stderr=subprocess.DEVNULL, start_new_session=True))
+
+    def stop(self):
+        """SIGINT every process group, SIGKILL what is left after 5 s."""
+        for p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+        self.procs = []
+
+
+_PROBE = r'''
+import json, sys, time
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import Imu, JointState
+what, seconds, warmup = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+rclpy.init()
+node = rclpy.create_node('bench_probe')
+steps, lat, stamps = [], [], []
+ns = lambda s: s.sec * 1_000_000_000 + s.nanosec
+def on_diag(m):
+    for s in m.status:
+        if s.name == 'plant_sim':
+            steps.append((time.monotonic(), int({kv.key: kv.value for kv in s.values}['steps'])))
+def on_esc(m):
+    if ns(m.header.stamp) > 0:
+        lat.append(time.time_ns() - ns(m.header.stamp))
+if what == 'rtf':
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+else:
+    node.create_subscription(JointState, '/esc_command', on_esc,
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(Imu, '/attitude', lambda m: stamps.append(ns(m.header.stamp)),
+                             QoSProfile(depth=100, reliability=qos_profile_sensor_data.reliability))
+ex = EventsExecutor()
+ex.add_node(node)
+t0 = time.monotonic()
+while time.monotonic() - t0 < warmup:
+    ex.spin_once(timeout_sec=0.05)
+steps.clear(); lat.clear(); stamps.clear()
+t0 = time.monotonic()
+while time.monotonic() - t0 < seconds:
+    ex.spin_once(timeout_sec=0.05)
+print(json.dumps({'steps': steps, 'lat': lat, 'stamps': stamps}))
+'''
+
+
+def _probe(graph, what, seconds, warmup):
+    import json
+    out = subprocess.run([sys.executable, '-c', _PROBE, what, str(seconds), str(warmup)],
+                         env=graph.env, capture_output=True, text=True,
+                         timeout=seconds + warmup + 60)
+    if out.returncode != 0:
+        raise RuntimeError(f'the probe failed: {out.stderr.strip().splitlines()[-1:]}')
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def lockstep_real_time_factor(controller, seconds, domain):
+    """Return simulated s per wall s of plant_sim (lockstep) + `controller` (argv)."""
+    graph = Graph(domain)
+    try:
+        graph.start(PLANT + ['-p', 'mode:=lockstep'])
+        graph.start(controller + SIM)
+        data = _probe(graph, 'rtf', seconds, warmup=6.0)
+    finally:
+        graph.stop()
+    steps = [s for s in data['steps'] if s[1] > 0]
+    if len(steps) < 2:
+        raise RuntimeError('lockstep did not advance: no plant_sim step counts on /diagnostics')
+    (w0, s0), (w1, s1) = steps[0], steps[-1]
+    return (s1 - s0) / 50.0 / (w1 - w0)
+
+
+def realtime_latency_jitter(seconds, domain):
+    """Return (latency p99 [ms], jitter p99 [ms], samples) of the realtime graph."""
+    graph = Graph(domain)
+    try:
+        graph.start(PLANT + ['-p', 'mode:=realtime'])
+        graph.start(CONTROLLER)
+        data = _probe(graph, 'latency', seconds, warmup=6.0)
+    finally:
+        graph.stop()
+    lat = np.array(data['lat']) / 1e6
+    stamps = np.unique(np.array(data['stamps'], dtype=np.int64))
+    periods = np.diff(stamps) / 1e6
+    periods = periods[periods < 30.0]        # a sample the probe missed is not loop jitter
+    if lat.size < 10 or periods.size < 10:
+        raise RuntimeError('the realtime graph produced no data')
+    return (float(np.percentile(lat, 99)), float(np.percentile(np.abs(periods - 20.0), 99)),
+            int(lat.size))
 
 
 def main():
-    """Run the benchmark, print and write the figures."""
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
-    parser.add_argument('--out', default=None)
-    args = parser.parse_args()
-    value, runs = plant_steps_per_s()
-    figures = {'plant_candidate_steps_per_s': {
-        'value': value, 'unit': 'candidate-steps/s', 'target': '>= 5e6', 'runs': runs}}
-    for k, v in figures.items():
-        print(f"{k}: {v['value']:.3g} {v['unit']} (target {v['target']}, best of {v['runs']})")
-    if args.out:
-        with open(args.out, 'w') as f:
-            json.dump(figures, f, indent=2)
+    """Run the benchmarks, print and write the figures."""
+    args = parse_args(__doc__.split('\n')[1])
+    domain = 150 + os.getpid() % 50
+    load0 = os.getloadavg()[0]
+    best, rates = plant_steps_per_s(runs=3 if args.quick else 5)
+    print(f'plant_candidate_steps_per_s runs: {", ".join(f"{r:.3g}" for r in rates)}')
+    rtf_s = 8.0 if args.quick else 20.0
+    rtf = lockstep_real_time_factor(CONTROLLER, rtf_s, domain)
+    rtf_pd = lockstep_real_time_factor(PD, rtf_s, domain)
+    lat, jitter, n = realtime_latency_jitter(10.0 if args.quick else 60.0, domain)
+    print(f'load average (1 min) {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end '
+          f'(2 cores); realtime: {n} commands')
+    emit({
+        'plant_candidate_steps_per_s': figure(best, 'steps/s', '>= 5e6', len(rates)),
+        'lockstep_real_time_factor': figure(rtf, 'x', '>= 50', 1),
+        'lockstep_real_time_factor_pd': figure(rtf_pd, 'x', '>= 50', 1),
+        'graph_latency_p99_ms': figure(lat, 'ms', '<= 3', 1),
+        'loop_jitter_p99_ms': figure(jitter, 'ms', '<= 1', 1),
+    }, args.out)
 
 
 if __name__ == '__main__':
