@@ -105,8 +105,8 @@ if what == 'rtf':
 else:
     node.create_subscription(JointState, '/esc_command', on_esc,
                              QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
-    node.create_subscription(Imu, '/attitude', lambda m: stamps.append(ns(m.header.stamp)),
-                             QoSProfile(depth=100, reliability=qos_profile_sensor_data.reliability))
+    deep = QoSProfile(depth=100, reliability=qos_profile_sensor_data.reliability)
+    node.create_subscription(Imu, '/attitude', lambda m: stamps.append(ns(m.header.stamp)), deep)
 ex = EventsExecutor()
 ex.add_node(node)
 t0 = time.monotonic()
