@@ -2,13 +2,29 @@
 The plant_sim node: the simulated stand on /attitude and /esc_command, real time or lockstep.
 
 When a command takes effect (interface.py): the plant applies an /esc_command as soon as it
-arrives. realtime: a 50 Hz wall-clock timer integrates the last period, switching to each
-command at its arrival time (sub-step resolution, 1 ms), then publishes the sample stamped with
-the wall time; so a command acts at t_k + measured latency. lockstep: the node publishes /clock
-and the attitude of step k (stamp t_k) and integrates [t_k, t_k+1) only when the command
-stamped t_k arrives, so it acts at t_k exactly (zero latency, as the batch evaluator). Without
-an answer it republishes the sample every lockstep_retry_s and reports a stall on /diagnostics
-after lockstep_timeout_s; it never blocks.
+arrives. realtime: a 50 Hz wall-clock timer integrates the wall time elapsed since the last tick
+(a late tick does not let the plant fall behind the stamps), switching to each command at its
+arrival time (sub-step resolution, 1 ms), then publishes the sample stamped with the wall time;
+so a command acts at t_k + measured latency. lockstep: the node publishes the attitude of step
+k (stamp t_k = k / rate_hz) and integrates [t_k, t_k+1) only when the command stamped t_k
+arrives, so it acts at t_k exactly (zero latency, as the batch evaluator); /clock carries t_k
+on the first sample after start, reset and unpause and then every lockstep_clock_every steps
+(monotonic; nodes take the sample time from the stamps, not from /clock).
+
+Lockstep episode semantics (what GraphSession.run_episode relies on):
+- Every new sample has a strictly larger stamp than the one before. The only repetition is a
+  resend of the sample still waiting for its answer (every lockstep_retry_s without one, and
+  at unpause if it went out before the pause): same stamp, same values.
+- ~/pause true: the step in flight completes (the answer to the sample already out is still
+  applied), then nothing is published and no stall is counted until ~/pause false.
+- ~/reset: the stand goes back to its initial state and k advances by one, so answers to older
+  samples are stale (ignored, counted). While paused it publishes nothing: the unpause publishes
+  the first sample of the episode (t0 = its stamp, with /clock). While running it publishes
+  that sample at once.
+- A command whose stamp is not that of the sample waiting for its answer is ignored (counted
+  as stale_commands in /diagnostics).
+Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
+/diagnostics (WARN) after lockstep_timeout_s; it never blocks.
 """
 import time
 
