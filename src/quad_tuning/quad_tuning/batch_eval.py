@@ -20,6 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from quad_attitude_control import interface as itf
 from quad_attitude_control import packing
 from quad_attitude_control import variants as law
 from quad_plant_sim import disturbance, sensor
@@ -32,6 +33,19 @@ AXES = ('roll', 'pitch', 'yaw')
 PENALTY = metrics.PENALTY_COST   # [deg s], a candidate that leaves the envelope
 RAD2DEG = 180.0 / math.pi
 BLOCK = 150              # candidates per block (DESIGN §10: ~150 per block over 2 threads)
+
+
+# The attitude as the controller node receives it: /attitude carries a quaternion, so the
+# measured Euler angles pass euler -> quaternion -> euler (interface.py's own functions, compiled).
+_to_quaternion = njit(cache=True)(itf.euler_to_quaternion)
+_to_euler = njit(cache=True)(itf.quaternion_to_euler)
+
+
+@njit(cache=True)
+def _message_roundtrip(y, n):
+    for i in range(n):
+        x, q1, q2, w = _to_quaternion(y[i, 0], y[i, 1], y[i, 2])
+        y[i, 0], y[i, 1], y[i, 2] = _to_euler(x, q1, q2, w)
 
 
 @njit(cache=True, inline='always')
@@ -67,7 +81,7 @@ def _finish(i, acc, X, max_on_stop, bound, final):
 
 @njit(cache=True)
 def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max_on_stop,
-                   bound, check_every, out, status):
+                   bound, check_every, roundtrip, out, status):
     """
     Fly one block of candidates (rows owned by this call) through the episode.
 
@@ -93,6 +107,8 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
     na = m
     for k in range(K):
         sensor.sensor_sample(Pp[:na], X[:na], S[:na], rng[:na], y[:na], ydot[:na])
+        if roundtrip:
+            _message_roundtrip(y, na)
         for i in range(na):
             r[i, 0], r[i, 1], r[i, 2] = R[k, 0], R[k, 1], R[k, 2]
         law.law_step(variant, P[:na], M[:na], r[:na], y[:na], ydot[:na], esc[:na], sig[:na])
@@ -129,7 +145,7 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
 
 @njit(cache=True, parallel=True)
 def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, max_on_stop,
-                  bound, check_every, block, out, status):
+                  bound, check_every, block, roundtrip, out, status):
     """
     Fly N candidates through the setpoints R [K, 3] [rad]; write J [N] and status [N].
 
@@ -138,7 +154,8 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, m
     J is Eq. (38) [deg s]; PENALTY for a non-finite episode or more than `max_on_stop` samples
     with |roll| or |pitch| >= stop_rad (quad_tuning.metrics.in_envelope). bound [N] [deg s]:
     a candidate whose IAE so far exceeds it (checked every `check_every` steps) stops early
-    with that partial cost (status ST_BOUNDED); pass +inf for exact costs.
+    with that partial cost (status ST_BOUNDED); pass +inf for exact costs. roundtrip: pass
+    the measured angles through the /attitude quaternion as the controller node receives them.
     """
     n = P.shape[0]
     nb = (n + block - 1) // block
@@ -147,7 +164,8 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, m
         z = min(a + block, n)
         _episode_block(variant, P[a:z].copy(), Pp[a:z].copy(), Dp[a:z].copy(), X0[a:z].copy(),
                        S0[a:z].copy(), rng0[a:z].copy(), R, n_sub, h, ts, stop_rad,
-                       max_on_stop, bound[a:z], check_every, out[a:z], status[a:z])
+                       max_on_stop, bound[a:z], check_every, roundtrip, out[a:z],
+                       status[a:z])
 
 
 SET_INDEX = {'NL': 0, 'NM': 1, 'NS': 2, 'Z': 3, 'PS': 4, 'PM': 5, 'PL': 6}
@@ -209,12 +227,14 @@ def default_plant_params():
 class Episodes:
     """One scenario with its stand: setpoints and the plant's start state, shared by a batch."""
 
-    def __init__(self, scenario='pulse', plant_params=None, noise=None):
+    def __init__(self, scenario='pulse', plant_params=None, noise=None, roundtrip=True):
         """
         Load the scenario (name, path or Scenario) and build its stand (Stand, n = 1).
 
         The stand is config/plant_sim.yaml (what /plant_sim runs) unless `plant_params` (flat
         plant parameter names) is given, then the scenario's plant options, then `noise`.
+        `roundtrip` feeds the controller the angles as /attitude delivers them (through the
+        quaternion): the candidates' costs are then those the graph gives (DESIGN §7).
         """
         from quad_plant_sim.stand import Stand
         from .scenario import load_scenario
@@ -229,6 +249,7 @@ class Episodes:
         self.stand = Stand(params, n=1)
         self.R = np.ascontiguousarray(self.scenario.setpoints(self.scenario.sample_times()))
         self.ts = self.scenario.dt
+        self.roundtrip = bool(roundtrip)
         self.stop_rad = float(metrics.STOP_ANGLE_RAD - metrics.STOP_MARGIN_RAD)
         self.max_on_stop = metrics.MAX_TIME_ON_STOP_S / self.ts + 1e-9
 
@@ -243,7 +264,7 @@ class Episodes:
         episode_costs(variant_id, np.ascontiguousarray(P), rep(st.Pp), rep(st.Dp), rep(st.X),
                       rep(st.S), np.repeat(st.rng, n), self.R, st.substeps_per_step, st.h,
                       self.ts, self.stop_rad, self.max_on_stop, bound, check_every, block,
-                      out, status)
+                      self.roundtrip, out, status)
         return out, status
 
     def params_costs(self, variant, params_list, **kw):
@@ -261,10 +282,10 @@ class BatchEvaluator:
     accepts_bound = True
 
     def __init__(self, space, scenario='pulse', plant_params=None, noise=None, base=None,
-                 block=BLOCK, check_every=10):
+                 block=BLOCK, check_every=10, roundtrip=True):
         """Prepare the packer of `space` and the scenario's stand."""
         self.space = space
-        self.episodes = Episodes(scenario, plant_params, noise)
+        self.episodes = Episodes(scenario, plant_params, noise, roundtrip)
         base = dict(base or {})
         base['rate_hz'] = self.episodes.scenario.rate_hz
         self.packer = Packer(space, base)
@@ -279,7 +300,8 @@ class BatchEvaluator:
         return J
 
 
-def reference_episode(variant, params, scenario='pulse', plant_params=None, noise=None):
+def reference_episode(variant, params, scenario='pulse', plant_params=None, noise=None,
+                      roundtrip=True):
     """
     Fly one candidate sample by sample through the Python classes (AttitudeLaw + Stand).
 
@@ -298,6 +320,8 @@ def reference_episode(variant, params, scenario='pulse', plant_params=None, nois
     y = np.empty((K, 3))
     for k in range(K):
         att, rates = stand.measure()
+        if roundtrip:
+            att[0] = itf.quaternion_to_euler(*itf.euler_to_quaternion(*att[0]))
         y[k] = att[0]
         esc = ctrl.step(ep.R[k], att[0], rates[0])
         stand.advance(esc)
