@@ -26,6 +26,7 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
 /diagnostics (WARN) after lockstep_timeout_s; it never blocks.
 """
+import struct
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -36,6 +37,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
@@ -49,6 +51,57 @@ NODE_PARAMS = {
     'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
     'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
 }
+
+
+class SerializedTemplate:
+    """
+    A message serialized once (CDR) whose fixed-offset fields are then overwritten in place.
+
+    Publishing the bytes skips rclpy's per-message Python-to-C conversion (about 2/3 of the cost
+    of publishing an Imu here). `fields` maps a name to (struct format, marker values): the
+    marker values are set on `msg` before serializing and located in the bytes, so the offsets
+    come from the real serializer, not from a hand-written layout.
+    """
+
+    def __init__(self, msg, setters):
+        """Serialize `msg` after `setters` {name: (fmt, values, setter)} wrote the markers."""
+        for fmt, values, setter in setters.values():
+            setter(msg, values)
+        self._buf = bytearray(serialize_message(msg))
+        self._at = {}
+        for name, (fmt, values, _) in setters.items():
+            marker = struct.pack('<' + fmt, *values)
+            offset = self._buf.find(marker)
+            if offset < 0 or self._buf.find(marker, offset + 1) >= 0:
+                raise RuntimeError(f'cannot locate field {name} in the serialized message')
+            self._at[name] = (struct.Struct('<' + fmt), offset)
+        self.last = bytes(self._buf)
+
+    def fill(self, **values):
+        """Write the named fields (tuples) and return the message as bytes (also `last`)."""
+        for name, v in values.items():
+            st, offset = self._at[name]
+            st.pack_into(self._buf, offset, *v)
+        self.last = bytes(self._buf)
+        return self.last
+
+
+def _set_stamp(m, v):
+    m.header.stamp.sec, m.header.stamp.nanosec = v
+
+
+def _set_clock(m, v):
+    m.clock.sec, m.clock.nanosec = v
+
+
+def _set_orientation(m, v):
+    o = m.orientation
+    o.x, o.y, o.z, o.w = v
+
+
+def _set_rates(m, v):
+    a = m.angular_velocity
+    a.x, a.y, a.z = v
 
 
 def _descriptor(p):
@@ -103,10 +156,15 @@ class PlantSim(Node):
         self.stalls = 0
         self.stale = 0
         self.steps = 0
-        self._msg = Imu()
-        self._msg.header.frame_id = interface.FRAME_ID
-        self._msg.linear_acceleration_covariance[0] = -1.0
-        self._clock_msg = Clock()
+        imu = Imu()
+        imu.header.frame_id = interface.FRAME_ID
+        imu.linear_acceleration_covariance[0] = -1.0
+        self._imu_wire = SerializedTemplate(imu, {
+            'stamp': ('iI', (123456789, 987654321), _set_stamp),
+            'orientation': ('4d', (1.25e-3, 2.5e-3, 3.75e-3, 5.0e-3), _set_orientation),
+            'rates': ('3d', (6.25e-3, 7.5e-3, 8.75e-3), _set_rates)})
+        self._clock_wire = SerializedTemplate(Clock(), {
+            'clock': ('iI', (123456789, 987654321), _set_clock)})
         if self.mode == 'realtime':
             self._last_tick = None
             self.create_timer(1.0 / self.stand.rate_hz, self._on_tick)
@@ -260,20 +318,15 @@ class PlantSim(Node):
                     self._publish_diagnostics()
             if resend or self.k >= self._next_clock_k:
                 self._next_clock_k = self.k + self._clock_every
-                self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(stamp_ns,
-                                                                                  10 ** 9)
-                self.pub_clock.publish(self._clock_msg)
+                self.pub_clock.publish(self._clock_wire.fill(clock=divmod(stamp_ns, 10 ** 9)))
             if resend:
-                self.pub_att.publish(self._msg)
+                self.pub_att.publish(self._imu_wire.last)
                 return
         att, rates = self.stand.measure()
-        msg = self._msg
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
-        x, y, z, w = interface.euler_to_quaternion(*att[0])
-        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
-        av = msg.angular_velocity
-        av.x, av.y, av.z = float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2])
-        self.pub_att.publish(msg)
+        self.pub_att.publish(self._imu_wire.fill(
+            stamp=divmod(stamp_ns, 10 ** 9),
+            orientation=interface.euler_to_quaternion(*att[0]),
+            rates=(float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2]))))
 
     def _publish_diagnostics(self):
         status = DiagnosticStatus(name='plant_sim', hardware_id='simulated stand')
