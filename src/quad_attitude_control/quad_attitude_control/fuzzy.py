@@ -38,6 +38,9 @@ def consequents(halfwidth):
 # Work array layout of one evaluation (offsets into `wk`): firing, consequents, suffix sums.
 W_FU, W_FL, W_YL, W_YR, W_SUF = 0, 7, 14, 21, 28
 W_SIZE = W_SUF + 4 * (N_SETS + 1)
+# Block work rows: W_SIZE plus four prefix sums (km_block).
+W_PRE = W_SIZE
+W_BLOCK_SIZE = W_PRE + 4
 
 
 @njit(cache=True, inline='always')
@@ -191,3 +194,92 @@ def rule_firing(c1, su1, sl1, c2, su2, sl2, v1, v2):
     u1, l1 = mf(c1, su1, v1), mf(c1, sl1, v1)
     u2, l2 = mf(c2, su2, v2), mf(c2, sl2, v2)
     return np.outer(u1, u2).ravel(), np.outer(l1, l2).ravel()
+
+
+# Block (structure-of-arrays) forms for the batch kernel: rows of [., B] arrays, candidates
+# innermost, so LLVM vectorises across the candidates of a block (with error_model='numpy' in
+# the caller, or the unguarded division of km_block raises); per candidate the same operations
+# in the same order as the scalar functions above (bit-identical results).
+
+
+@njit(cache=True, inline='always')
+def mf_exponents_column(p, o, v1, v2, arg, r0, j):
+    """Write the 28 exponents of mf_exponents into column j, rows r0 .. r0 + 27, of arg."""
+    for i in range(N_SETS):
+        d = v1 - p[o + i]
+        d2 = d * d
+        arg[r0 + i, j] = -p[o + N_SETS + i] * d2
+        arg[r0 + N_SETS + i, j] = -p[o + 2 * N_SETS + i] * d2
+        d = v2 - p[o + 3 * N_SETS + i]
+        d2 = d * d
+        arg[r0 + 2 * N_SETS + i, j] = -p[o + 4 * N_SETS + i] * d2
+        arg[r0 + 3 * N_SETS + i, j] = -p[o + 5 * N_SETS + i] * d2
+
+
+@njit(cache=True, inline='always')
+def merged_firing_block(mem, wk, nb):
+    """Block form of merged_firing: memberships mem[0:28, :] -> wk rows W_FU.., W_FL.."""
+    for i in range(2 * N_SETS):
+        ra = i + (i // N_SETS) * N_SETS
+        rb = ra + N_SETS
+        for j in range(nb):
+            a = mem[ra, j]
+            b = mem[rb, j]
+            mem[ra, j] = max(a, b)
+            mem[rb, j] = min(a, b)
+    for k in range(N_SETS):
+        for j in range(nb):
+            wk[W_FU + k, j] = 0.0
+            wk[W_FL + k, j] = 0.0
+    for i in range(N_SETS):
+        for q in range(N_SETS):
+            k = min(max(i + q - 3, 0), 6)
+            for j in range(nb):
+                wk[W_FU + k, j] += mem[i, j] * mem[2 * N_SETS + q, j]
+                wk[W_FL + k, j] += mem[N_SETS + i, j] * mem[3 * N_SETS + q, j]
+
+
+@njit(cache=True, inline='always', error_model='numpy')
+def km_block(wk, wl, wr, nb):
+    """Block form of km_work(wk, 7): rows of wk [W_BLOCK_SIZE, B] (see W_*) -> rows wl, wr."""
+    n = N_SETS
+    s_fly = W_SUF
+    s_fl = W_SUF + n + 1
+    s_fuy = W_SUF + 2 * (n + 1)
+    s_fu = W_SUF + 3 * (n + 1)
+    for j in range(nb):
+        wk[s_fly + n, j] = 0.0
+        wk[s_fl + n, j] = 0.0
+        wk[s_fuy + n, j] = 0.0
+        wk[s_fu + n, j] = 0.0
+    for k in range(n - 1, -1, -1):
+        for j in range(nb):
+            wk[s_fly + k, j] = wk[s_fly + k + 1, j] + wk[W_FL + k, j] * wk[W_YL + k, j]
+            wk[s_fl + k, j] = wk[s_fl + k + 1, j] + wk[W_FL + k, j]
+            wk[s_fuy + k, j] = wk[s_fuy + k + 1, j] + wk[W_FU + k, j] * wk[W_YR + k, j]
+            wk[s_fu + k, j] = wk[s_fu + k + 1, j] + wk[W_FU + k, j]
+    for j in range(nb):
+        wl[j] = np.inf
+        wr[j] = -np.inf
+        wk[W_PRE, j] = 0.0
+        wk[W_PRE + 1, j] = 0.0
+        wk[W_PRE + 2, j] = 0.0
+        wk[W_PRE + 3, j] = 0.0
+    for cut in range(n + 1):
+        for j in range(nb):
+            den = wk[W_PRE + 1, j] + wk[s_fl + cut, j]
+            q = (wk[W_PRE, j] + wk[s_fly + cut, j]) / den
+            wl[j] = min(wl[j], q) if den > 0.0 else wl[j]
+            den = wk[W_PRE + 3, j] + wk[s_fu + cut, j]
+            q = (wk[W_PRE + 2, j] + wk[s_fuy + cut, j]) / den
+            wr[j] = max(wr[j], q) if den > 0.0 else wr[j]
+        if cut < n:
+            for j in range(nb):
+                wk[W_PRE, j] += wk[W_FU + cut, j] * wk[W_YL + cut, j]
+                wk[W_PRE + 1, j] += wk[W_FU + cut, j]
+                wk[W_PRE + 2, j] += wk[W_FL + cut, j] * wk[W_YR + cut, j]
+                wk[W_PRE + 3, j] += wk[W_FL + cut, j]
+    for j in range(nb):
+        if not (wl[j] <= wr[j]):
+            wl[j] = 0.0
+            wr[j] = 0.0

@@ -31,7 +31,8 @@ from numba import njit, prange
 from .adaptive import adapt_gains
 from .fopid import combine_linear, combine_nonlinear, fopid_terms
 from .fractional import MS_SIZE
-from .fuzzy import km_work, merged_firing, mf_exponents, W_SIZE, W_YL, W_YR
+from .fuzzy import (km_block, merged_firing_block, mf_exponents_column, W_BLOCK_SIZE,
+                    W_YL, W_YR)
 from .mixer import esc_pulse, rotor_speeds_sq
 from .pid import pid_step
 from .vexp import exp_inplace
@@ -118,28 +119,16 @@ def _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g):
 
 
 @njit(cache=True, inline='always')
-def _fuzzy_torque(variant, p, o, m, s, mem, a0, first, ts, zone, g, wk):
-    """Run steps 2 and 3/4 of DESIGN 4 on one axis from its memberships; return the torque."""
-    hw = p[o + A_HW]
-    for k in range(7):
-        wk[W_YL + k] = -1.0 + k / 3.0 - hw
-        wk[W_YR + k] = -1.0 + k / 3.0 + hw
-    merged_firing(mem, a0, wk)
-    wl, wr = km_work(wk, 7)
-    w = 0.5 * (wl + wr)
+def _fuzzy_torque(variant, p, o, m, s, w, first, ts, zone):
+    """Run step 3/4 of DESIGN 4 on one axis from the fuzzy output w; return the torque."""
     lim = p[o + A_TLIM]
     uprev = m[s + S_UPREV]
     hold = abs(uprev) >= lim and uprev * w > 0.0
     w, iw, dw = fopid_terms(p, o + A_OPD, o + A_OPI, m, s + S_OPD, s + S_OPI, w, first, ts,
                             p[o + A_ILIM], hold, p[o + A_DCOEF], s + S_DLP)
     if variant == 1 or variant == 3:
-        u = combine_nonlinear(w, iw, dw, p, o + A_NL, zone)
-    else:
-        u = combine_linear(w, iw, dw, p[o + A_K1], p[o + A_K2], p[o + A_K3])
-    g[4] = w
-    g[5] = wl
-    g[6] = wr
-    return u
+        return combine_nonlinear(w, iw, dw, p, o + A_NL, zone)
+    return combine_linear(w, iw, dw, p[o + A_K1], p[o + A_K2], p[o + A_K3])
 
 
 @njit(cache=True, inline='always')
@@ -167,38 +156,64 @@ def _safe(p, esc, g):
     g[SIG_FAILSAFE] = 1.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model='numpy')
 def law_step(variant, P, M, r, y, ydot, esc_us, sig):
     """
     Advance N candidates by one sample in place (see the module docstring for the arrays).
 
-    Three passes over each block of BLOCK candidates (kept in cache): errors, adaptive gains and
-    fuzzy inputs; the 84 Gaussian exponentials of the block at once (vectorised); fuzzy
-    inference, FOPID and mixer.
+    Three passes over each block of BLOCK candidates (kept in cache). 1, per candidate:
+    errors, adaptive gains, fuzzy inputs and the 84 Gaussian exponents, written column-major
+    (exponent rows x candidates). 2, candidates innermost (vectorised across the block): the
+    exponentials, merged firing and exact KM of the three axes. 3, per candidate: FOPID (or
+    PID), bumpless offset, mixer. Per candidate the operations and their order are those of
+    the scalar functions (fuzzy.py, ...), so the result does not depend on the blocking.
     """
     nc = P.shape[0]
+    if nc == 0:
+        return
     fuzzy = variant != V_PID
-    mem = np.empty(BLOCK * 84)
-    bits = np.empty(BLOCK * 84, dtype=np.int64)
-    ok = np.empty(BLOCK, dtype=np.bool_)
-    wk = np.empty(W_SIZE)
+    b = min(BLOCK, nc)
+    mem1 = np.zeros(84 * b)
+    mem = mem1.reshape((84, b))
+    bits = np.empty(84 * b, dtype=np.int64)
+    hw = np.zeros((3, b))
+    wk = np.zeros((W_BLOCK_SIZE, b))
+    fz = np.zeros((9, b))
+    ok = np.empty(b, dtype=np.bool_)
     tq = np.empty(3)
-    for a in range(0, nc, BLOCK):
-        z = min(a + BLOCK, nc)
-        for n in range(a, z):
-            ok[n - a] = _inputs(variant, P[n], M[n], r, y, ydot, n, sig[n], mem, n - a)
+    for a in range(0, nc, b):
+        nb = min(b, nc - a)
+        for j in range(nb):
+            n = a + j
+            ok[j] = _inputs(variant, P[n], M[n], r, y, ydot, n, sig[n], mem, j, hw)
         if fuzzy:
-            exp_inplace(mem[:(z - a) * 84], bits)
-        for n in range(a, z):
-            if ok[n - a]:
-                _outputs(variant, P[n], M[n], sig[n], mem, n - a, wk, tq, esc_us[n])
+            exp_inplace(mem1, bits)
+            for ax in range(3):
+                _fuzzy_block(mem[ax * 28:ax * 28 + 28], hw[ax], wk, fz[3 * ax:3 * ax + 3], nb)
+        for j in range(nb):
+            n = a + j
+            if ok[j]:
+                _outputs(variant, P[n], M[n], sig[n], fz, j, tq, esc_us[n])
             else:
                 _safe(P[n], esc_us[n], sig[n])
 
 
 @njit(cache=True, inline='always')
-def _inputs(variant, p, m, r, y, ydot, n, g, mem, j):
-    """First pass on candidate n: errors and fuzzy inputs; False on non-finite input."""
+def _fuzzy_block(mem, hw, wk, out, nb):
+    """Step 2 of DESIGN 4 for one axis of a block: memberships -> rows w, w_l, w_r of out."""
+    for k in range(7):
+        for j in range(nb):
+            wk[W_YL + k, j] = -1.0 + k / 3.0 - hw[j]
+            wk[W_YR + k, j] = -1.0 + k / 3.0 + hw[j]
+    merged_firing_block(mem, wk, nb)
+    km_block(wk, out[1], out[2], nb)
+    for j in range(nb):
+        out[0, j] = 0.5 * (out[1, j] + out[2, j])
+
+
+@njit(cache=True, inline='always')
+def _inputs(variant, p, m, r, y, ydot, n, g, mem, j, hw):
+    """First pass on candidate n (column j): errors and fuzzy inputs; False on bad input."""
     g[:] = 0.0
     for ax in range(3):
         if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
@@ -227,13 +242,14 @@ def _inputs(variant, p, m, r, y, ydot, n, g, mem, j):
         g[go + 1] = edot
         if variant != V_PID:
             _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g[go:go + NSA])
-            mf_exponents(p, o + A_MF, g[go + 2], g[go + 3], mem, j * 84 + ax * 28)
+            mf_exponents_column(p, o + A_MF, g[go + 2], g[go + 3], mem, ax * 28, j)
+            hw[ax, j] = p[o + A_HW]
     return True
 
 
 @njit(cache=True, inline='always')
-def _outputs(variant, p, m, g, mem, n, wk, tq, esc):
-    """Last pass on candidate n: fuzzy inference + FOPID (or PID), bumpless offset, mixer."""
+def _outputs(variant, p, m, g, fz, j, tq, esc):
+    """Last pass on candidate n (column j): FOPID (or PID), bumpless offset, mixer."""
     first = m[M_FIRST] > 0.5
     switch = m[M_SWITCH] > 0.5
     ts = p[G_TS]
@@ -249,8 +265,11 @@ def _outputs(variant, p, m, g, mem, n, wk, tq, esc):
             g[go + 7] = p[o + A_PKP]
             g[go + 8] = p[o + A_PKD]
         else:
-            u = _fuzzy_torque(variant, p, o, m, s, mem, n * 84 + ax * 28, first or switch,
-                              ts, p[G_ZONE], g[go:go + NSA], wk)
+            w = fz[3 * ax, j]
+            u = _fuzzy_torque(variant, p, o, m, s, w, first or switch, ts, p[G_ZONE])
+            g[go + 4] = w
+            g[go + 5] = fz[3 * ax + 1, j]
+            g[go + 6] = fz[3 * ax + 2, j]
         u = min(max(u, -lim), lim)
         u = min(max(u + _offset(p, m, s, u, first, switch), -lim), lim)
         m[s + S_UPREV] = u
