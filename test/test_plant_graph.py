@@ -83,9 +83,9 @@ def test_realtime_keeps_50_hz(start_node, rclpy_node):
     _controller(start_node, 'realtime')
     assert spin_until(rclpy_node, lambda: len(rec.att) > 20, timeout=20.0)
     t0 = time.monotonic()
-    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 2.0, timeout=3.0)   # warm-up
+    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 1.0, timeout=2.0)   # warm-up
     n0, t0 = len(rec.att), time.monotonic()
-    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 5.0, timeout=6.0)
+    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 4.0, timeout=5.0)
     rate = (len(rec.att) - n0) / (time.monotonic() - t0)
     assert 48.0 < rate < 52.0, rate
     n = len(rec.diag)                                  # the next report covers the last 5 s

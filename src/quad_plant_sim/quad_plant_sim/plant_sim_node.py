@@ -308,25 +308,27 @@ class PlantSim(Node):
 
     # --- output -----------------------------------------------------------------------------
     def _publish_sample(self, stamp_ns, resend=False):
-        if self.mode == 'lockstep':
-            self._outstanding = True
-            self._last_send = time.monotonic()
-            if not resend:
-                self._waiting_since = self._last_send
-                if self._stalled:
-                    self._stalled = False
-                    self._publish_diagnostics()
-            if resend or self.k >= self._next_clock_k:
-                self._next_clock_k = self.k + self._clock_every
-                self.pub_clock.publish(self._clock_wire.fill(clock=divmod(stamp_ns, 10 ** 9)))
-            if resend:
-                self.pub_att.publish(self._imu_wire.last)
-                return
-        att, rates = self.stand.measure()
-        self.pub_att.publish(self._imu_wire.fill(
-            stamp=divmod(stamp_ns, 10 ** 9),
-            orientation=interface.euler_to_quaternion(*att[0]),
-            rates=(float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2]))))
+        if resend:
+            self.pub_att.publish(self._imu_wire.last)
+        else:
+            att, rates = self.stand.measure()
+            self.pub_att.publish(self._imu_wire.fill(
+                stamp=divmod(stamp_ns, 10 ** 9),
+                orientation=interface.euler_to_quaternion(*att[0]),
+                rates=(float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2]))))
+        if self.mode != 'lockstep':
+            return
+        # /clock after the sample: a node reading t_k from its clock has the sample on its way.
+        if resend or self.k >= self._next_clock_k:
+            self._next_clock_k = self.k + self._clock_every
+            self.pub_clock.publish(self._clock_wire.fill(clock=divmod(stamp_ns, 10 ** 9)))
+        self._outstanding = True
+        self._last_send = time.monotonic()
+        if not resend:
+            self._waiting_since = self._last_send
+            if self._stalled:
+                self._stalled = False
+                self._publish_diagnostics()
 
     def _publish_diagnostics(self):
         status = DiagnosticStatus(name='plant_sim', hardware_id='simulated stand')
