@@ -35,7 +35,10 @@ def _candidates(space, n, seed):
 def test_batch_and_graph_costs_agree_within_one_percent(start_node, rclpy_node):
     start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
                '-p', 'mode:=lockstep', '-p', 'sensor.noise:=false')
-    start_node('quad_attitude_control', 'controller', '--ros-args', '-p', 'use_sim_time:=true')
+    # the controller's watchdog runs on the steady clock: on a loaded machine a lockstep round
+    # trip can exceed its 0.1 s default and reset the law mid-episode, so it is widened here
+    start_node('quad_attitude_control', 'controller', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'watchdog_s:=10.0')
     graph = None
     checked = 0
     for variant, n in (('pid', 2), ('adaptive_it2_nl_fopid', 2), ('it2_fopid', 1)):

@@ -185,7 +185,7 @@ def summary_of(summaries, costs=None, command=''):
             'total_wall_time_s': round(sum(s['wall_time_s'] for s in summaries.values()), 3)}
 
 
-def merge(out_dir, variants, command=''):
+def merge(out_dir, variants, command='', note=''):
     """Write summary.json and convergence.png across the variants' outputs in out_dir."""
     import csv
     out_dir = Path(out_dir)
@@ -200,6 +200,8 @@ def merge(out_dir, variants, command=''):
         runs = [i for i, h in enumerate(rows[0]) if h.startswith('run_')]
         curves[v] = np.array([[float(r[i]) for r in rows[1:]] for i in runs])
     total = summary_of(summaries, command=command)
+    if note:
+        total['note'] = note
     outputs.write_json(out_dir / 'summary.json', total)
     outputs.plot_curves(out_dir / 'convergence.png', curves,
                         f'GWO convergence on {total["scenario"]}: median and IQR over '
@@ -224,6 +226,7 @@ def build_parser():
     p.add_argument('--out', default=None, help='output folder (default config/tuned)')
     p.add_argument('--merge', action='store_true',
                    help='only write summary.json (Wilcoxon) from the variants already in --out')
+    p.add_argument('--note', default='', help='a note stored in summary.json (with --merge)')
     return p
 
 
@@ -241,7 +244,7 @@ def main(argv=None):
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
         if args.merge:
             from quad_attitude_control.paths import config_dir
-            total = merge(args.out or config_dir() / 'tuned', variants, command)
+            total = merge(args.out or config_dir() / 'tuned', variants, command, args.note)
             print(json.dumps(total['wilcoxon_ranksum_p'], indent=1))
             return 0
         total = run(variants, args.agents, args.iterations, args.runs, args.seed,
