@@ -109,6 +109,11 @@ else:
     node.create_subscription(Imu, '/attitude', lambda m: stamps.append(ns(m.header.stamp)), deep)
 ex = EventsExecutor()
 ex.add_node(node)
+# Warm-up: until the loop runs (a cold numba cache costs the controller 10+ s), then warmup s.
+t0 = time.monotonic()
+running = lambda: (steps and steps[-1][1] > 0) if what == 'rtf' else len(lat) > 0
+while not running() and time.monotonic() - t0 < 180.0:
+    ex.spin_once(timeout_sec=0.05)
 t0 = time.monotonic()
 while time.monotonic() - t0 < warmup:
     ex.spin_once(timeout_sec=0.05)
@@ -124,7 +129,7 @@ def _probe(graph, what, seconds, warmup):
     import json
     out = subprocess.run([sys.executable, '-c', _PROBE, what, str(seconds), str(warmup)],
                          env=graph.env, capture_output=True, text=True,
-                         timeout=seconds + warmup + 60)
+                         timeout=seconds + warmup + 240)
     if out.returncode != 0:
         raise RuntimeError(f'the probe failed: {out.stderr.strip().splitlines()[-1:]}')
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -136,7 +141,7 @@ def lockstep_real_time_factor(controller, seconds, domain):
     try:
         graph.start(PLANT + ['-p', 'mode:=lockstep'])
         graph.start(controller + SIM)
-        data = _probe(graph, 'rtf', seconds, warmup=6.0)
+        data = _probe(graph, 'rtf', seconds, warmup=2.0)
     finally:
         graph.stop()
     steps = [s for s in data['steps'] if s[1] > 0]
@@ -152,7 +157,7 @@ def realtime_latency_jitter(seconds, domain):
     try:
         graph.start(PLANT + ['-p', 'mode:=realtime'])
         graph.start(CONTROLLER)
-        data = _probe(graph, 'latency', seconds, warmup=6.0)
+        data = _probe(graph, 'latency', seconds, warmup=2.0)
     finally:
         graph.stop()
     lat = np.array(data['lat']) / 1e6
