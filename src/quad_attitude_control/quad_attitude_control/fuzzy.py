@@ -202,21 +202,7 @@ def rule_firing(c1, su1, sl1, c2, su2, sl2, v1, v2):
 # in the same order as the scalar functions above (bit-identical results).
 
 
-@njit(cache=True, inline='always')
-def mf_exponents_column(p, o, v1, v2, arg, r0, j):
-    """Write the 28 exponents of mf_exponents into column j, rows r0 .. r0 + 27, of arg."""
-    for i in range(N_SETS):
-        d = v1 - p[o + i]
-        d2 = d * d
-        arg[r0 + i, j] = -p[o + N_SETS + i] * d2
-        arg[r0 + N_SETS + i, j] = -p[o + 2 * N_SETS + i] * d2
-        d = v2 - p[o + 3 * N_SETS + i]
-        d2 = d * d
-        arg[r0 + 2 * N_SETS + i, j] = -p[o + 4 * N_SETS + i] * d2
-        arg[r0 + 3 * N_SETS + i, j] = -p[o + 5 * N_SETS + i] * d2
-
-
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def merged_firing_block(mem, wk, nb):
     """Block form of merged_firing: memberships mem[0:28, :] -> wk rows W_FU.., W_FL.."""
     for i in range(2 * N_SETS):
@@ -239,7 +225,7 @@ def merged_firing_block(mem, wk, nb):
                 wk[W_FL + k, j] += mem[N_SETS + i, j] * mem[3 * N_SETS + q, j]
 
 
-@njit(cache=True, inline='always', error_model='numpy')
+@njit(cache=True, error_model='numpy')
 def km_block(wk, wl, wr, nb):
     """Block form of km_work(wk, 7): rows of wk [W_BLOCK_SIZE, B] (see W_*) -> rows wl, wr."""
     n = N_SETS

@@ -29,11 +29,12 @@ import numpy as np
 from numba import njit, prange
 
 from .adaptive import adapt_gains
-from .fopid import combine_linear, combine_nonlinear, fopid_terms
-from .fractional import MS_SIZE
-from .fuzzy import (km_block, merged_firing_block, mf_exponents_column, W_BLOCK_SIZE,
-                    W_YL, W_YR)
+from .fopid import combine_linear
+from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_PREV, MS_RING, MS_SIZE, MS_X0,
+                         MS_Z, OP_B, OP_N, OP_R, OP_SCALE, OP_W)
+from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
 from .mixer import esc_pulse, rotor_speeds_sq
+from .nonlinear import nonlinear_term
 from .pid import pid_step
 from .vexp import exp_inplace
 
@@ -101,72 +102,20 @@ def _wrap(a):
     return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
 
 
-@njit(cache=True, inline='always')
-def _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g):
-    """Run steps 5 and 1 of DESIGN 4 on one axis (adaptive gains, input scaling)."""
-    kp = p[o + A_KP]
-    kd = p[o + A_KD]
-    if variant == 2 or variant == 3:
-        kp, kd = adapt_gains(m[s + S_KP], m[s + S_KD], e, edot, ts, p[o + A_GP], p[o + A_GD],
-                             p[o + A_LS], p[o + A_ASIGN], p[o + A_KPMIN], p[o + A_KPMAX],
-                             p[o + A_KDMIN], p[o + A_KDMAX])
-        m[s + S_KP] = kp
-        m[s + S_KD] = kd
-    g[2] = min(max(kp * e, -1.0), 1.0)
-    g[3] = min(max(kd * edot, -1.0), 1.0)
-    g[7] = kp
-    g[8] = kd
-
-
-@njit(cache=True, inline='always')
-def _fuzzy_torque(variant, p, o, m, s, w, first, ts, zone):
-    """Run step 3/4 of DESIGN 4 on one axis from the fuzzy output w; return the torque."""
-    lim = p[o + A_TLIM]
-    uprev = m[s + S_UPREV]
-    hold = abs(uprev) >= lim and uprev * w > 0.0
-    w, iw, dw = fopid_terms(p, o + A_OPD, o + A_OPI, m, s + S_OPD, s + S_OPI, w, first, ts,
-                            p[o + A_ILIM], hold, p[o + A_DCOEF], s + S_DLP)
-    if variant == 1 or variant == 3:
-        return combine_nonlinear(w, iw, dw, p, o + A_NL, zone)
-    return combine_linear(w, iw, dw, p[o + A_K1], p[o + A_K2], p[o + A_K3])
-
-
-@njit(cache=True, inline='always')
-def _offset(p, m, s, u, first, switch):
-    """Return the bumpless-transfer offset u0 (1 + t/tau) exp(-t/tau): zero slope at the switch."""
-    if first or p[G_BUMPT] <= 0.0:
-        m[s + S_UOFF] = 0.0
-        return 0.0
-    if switch:
-        m[s + S_UOFF] = m[s + S_UPREV] - u
-        m[s + S_UE] = 1.0
-        m[s + S_UT] = 0.0
-    elif m[s + S_UOFF] != 0.0:
-        m[s + S_UE] *= p[G_BUMP]
-        m[s + S_UT] += p[G_BUMPT]
-        if m[s + S_UT] > 40.0:
-            m[s + S_UOFF] = 0.0
-    return m[s + S_UOFF] * (1.0 + m[s + S_UT]) * m[s + S_UE]
-
-
-@njit(cache=True, inline='always')
-def _safe(p, esc, g):
-    for i in range(4):
-        esc[i] = p[G_USSTOP]
-    g[SIG_FAILSAFE] = 1.0
-
-
 @njit(cache=True, nogil=True, error_model='numpy')
 def law_step(variant, P, M, r, y, ydot, esc_us, sig):
     """
     Advance N candidates by one sample in place (see the module docstring for the arrays).
 
-    Three passes over each block of BLOCK candidates (kept in cache). 1, per candidate:
-    errors, adaptive gains, fuzzy inputs and the 84 Gaussian exponents, written column-major
-    (exponent rows x candidates). 2, candidates innermost (vectorised across the block): the
-    exponentials, merged firing and exact KM of the three axes. 3, per candidate: FOPID (or
-    PID), bumpless offset, mixer. Per candidate the operations and their order are those of
-    the scalar functions (fuzzy.py, ...), so the result does not depend on the blocking.
+    Three passes over each block of BLOCK candidates (kept in cache). 1 (_pass_inputs, per
+    candidate): errors, adaptive gains, fuzzy inputs and the 84 Gaussian exponents, written
+    column-major (exponent rows x candidates). 2, candidates innermost (vectorised across the
+    block): the exponentials, merged firing and exact KM of the three axes. 3 (_pass_outputs,
+    per candidate): FOPID or PID, bumpless offset, mixer. Per candidate the operations and
+    their order are those of the scalar functions (fuzzy.py, fractional.py, fopid.py, ...), so
+    the result is bit-identical to them and independent of the blocking. P, M, esc_us and sig
+    are read through flat views and no array is passed per candidate: each such pass cost two
+    atomic reference-count updates, which were most of the step time before.
     """
     nc = P.shape[0]
     if nc == 0:
@@ -180,25 +129,23 @@ def law_step(variant, P, M, r, y, ydot, esc_us, sig):
     wk = np.zeros((W_BLOCK_SIZE, b))
     fz = np.zeros((9, b))
     ok = np.empty(b, dtype=np.bool_)
-    tq = np.empty(3)
+    # Flat views (the arrays are C-contiguous): per-candidate row views would cost two atomic
+    # reference-count updates each, which dominated the step before.
+    pf = P.reshape(P.size)
+    mf = M.reshape(M.size)
+    sf = sig.reshape(sig.size)
+    ef = esc_us.reshape(esc_us.size)
     for a in range(0, nc, b):
         nb = min(b, nc - a)
-        for j in range(nb):
-            n = a + j
-            ok[j] = _inputs(variant, P[n], M[n], r, y, ydot, n, sig[n], mem, j, hw)
+        _pass_inputs(variant, pf, mf, r, y, ydot, sf, mem, hw, ok, a, nb)
         if fuzzy:
             exp_inplace(mem1, bits)
             for ax in range(3):
                 _fuzzy_block(mem[ax * 28:ax * 28 + 28], hw[ax], wk, fz[3 * ax:3 * ax + 3], nb)
-        for j in range(nb):
-            n = a + j
-            if ok[j]:
-                _outputs(variant, P[n], M[n], sig[n], fz, j, tq, esc_us[n])
-            else:
-                _safe(P[n], esc_us[n], sig[n])
+        _pass_outputs(variant, pf, mf, sf, ef, fz, ok, a, nb)
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def _fuzzy_block(mem, hw, wk, out, nb):
     """Step 2 of DESIGN 4 for one axis of a block: memberships -> rows w, w_l, w_r of out."""
     for k in range(7):
@@ -211,86 +158,226 @@ def _fuzzy_block(mem, hw, wk, out, nb):
         out[0, j] = 0.5 * (out[1, j] + out[2, j])
 
 
-@njit(cache=True, inline='always')
-def _inputs(variant, p, m, r, y, ydot, n, g, mem, j, hw):
-    """First pass on candidate n (column j): errors and fuzzy inputs; False on bad input."""
-    g[:] = 0.0
-    for ax in range(3):
-        if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
-                and math.isfinite(ydot[n, ax])):
-            return False
-    first = m[M_FIRST] > 0.5
-    switch = m[M_SWITCH] > 0.5
-    ts = p[G_TS]
-    for ax in range(3):
-        o = NG + ax * NA
-        s = MG + ax * MA
-        go = ax * NSA
-        if switch and not first:
-            _restart_axis(p, o, m, s)
-        e = r[n, ax] - y[n, ax]
-        dr = r[n, ax] - m[s + S_PREV_R]
-        if ax == 2:
-            e = _wrap(e)
-            dr = _wrap(dr)
-        rdot = dr / ts
-        if first or abs(rdot) > p[o + A_RDMAX]:
-            rdot = 0.0
-        m[s + S_PREV_R] = r[n, ax]
-        edot = rdot - ydot[n, ax]
-        g[go] = e
-        g[go + 1] = edot
-        if variant != V_PID:
-            _fuzzy_inputs(variant, p, o, m, s, e, edot, ts, g[go:go + NSA])
-            mf_exponents_column(p, o + A_MF, g[go + 2], g[go + 3], mem, ax * 28, j)
-            hw[ax, j] = p[o + A_HW]
-    return True
+@njit(cache=True, nogil=True, error_model='numpy')
+def _pass_inputs(variant, pf, mf, r, y, ydot, sf, mem, hw, ok, a, nb):
+    """Pass 1 over candidates a .. a + nb - 1: errors, adaptive gains, fuzzy inputs, exponents."""
+    for j in range(nb):
+        n = a + j
+        po = n * NP
+        mo = n * NM
+        gb = n * NSIG
+        for i in range(NSIG):
+            sf[gb + i] = 0.0
+        good = True
+        for ax in range(3):
+            if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
+                    and math.isfinite(ydot[n, ax])):
+                good = False
+        ok[j] = good
+        if not good:
+            continue
+        first = mf[mo + M_FIRST] > 0.5
+        switch = mf[mo + M_SWITCH] > 0.5
+        ts = pf[po + G_TS]
+        for ax in range(3):
+            o = po + NG + ax * NA
+            s = mo + MG + ax * MA
+            go = gb + ax * NSA
+            if switch and not first:
+                for k in range(S_DLP, MA):
+                    if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
+                        mf[s + k] = 0.0
+                mf[s + S_KP] = pf[o + A_KP]
+                mf[s + S_KD] = pf[o + A_KD]
+            e = r[n, ax] - y[n, ax]
+            dr = r[n, ax] - mf[s + S_PREV_R]
+            if ax == 2:
+                e = _wrap(e)
+                dr = _wrap(dr)
+            rdot = dr / ts
+            if first or abs(rdot) > pf[o + A_RDMAX]:
+                rdot = 0.0
+            mf[s + S_PREV_R] = r[n, ax]
+            edot = rdot - ydot[n, ax]
+            sf[go] = e
+            sf[go + 1] = edot
+            if variant == V_PID:
+                continue
+            # Steps 5 and 1 of DESIGN 4: adaptive gains (Eqs. 20-22), input scaling.
+            kp = pf[o + A_KP]
+            kd = pf[o + A_KD]
+            if variant == 2 or variant == 3:
+                kp, kd = adapt_gains(mf[s + S_KP], mf[s + S_KD], e, edot, ts, pf[o + A_GP],
+                                     pf[o + A_GD], pf[o + A_LS], pf[o + A_ASIGN],
+                                     pf[o + A_KPMIN], pf[o + A_KPMAX], pf[o + A_KDMIN],
+                                     pf[o + A_KDMAX])
+                mf[s + S_KP] = kp
+                mf[s + S_KD] = kd
+            v1 = min(max(kp * e, -1.0), 1.0)
+            v2 = min(max(kd * edot, -1.0), 1.0)
+            sf[go + 2] = v1
+            sf[go + 3] = v2
+            sf[go + 7] = kp
+            sf[go + 8] = kd
+            # The 28 Gaussian exponents of fuzzy.mf_exponents, one column per candidate.
+            om = o + A_MF
+            r0 = ax * 28
+            for i in range(7):
+                d = v1 - pf[om + i]
+                d2 = d * d
+                mem[r0 + i, j] = -pf[om + 7 + i] * d2
+                mem[r0 + 7 + i, j] = -pf[om + 14 + i] * d2
+                d = v2 - pf[om + 21 + i]
+                d2 = d * d
+                mem[r0 + 14 + i, j] = -pf[om + 28 + i] * d2
+                mem[r0 + 21 + i, j] = -pf[om + 35 + i] * d2
+            hw[ax, j] = pf[o + A_HW]
 
 
-@njit(cache=True, inline='always')
-def _outputs(variant, p, m, g, fz, j, tq, esc):
-    """Last pass on candidate n (column j): FOPID (or PID), bumpless offset, mixer."""
-    first = m[M_FIRST] > 0.5
-    switch = m[M_SWITCH] > 0.5
-    ts = p[G_TS]
-    for ax in range(3):
-        o = NG + ax * NA
-        s = MG + ax * MA
-        go = ax * NSA
-        lim = p[o + A_TLIM]
-        if variant == V_PID:
-            u, m[s + S_PINT], m[s + S_PDLP] = pid_step(
-                g[go], g[go + 1], m[s + S_PINT], m[s + S_PDLP], ts, p[o + A_PKP],
-                p[o + A_PKI], p[o + A_PKD], p[o + A_PDCOEF], p[o + A_PILIM], lim)
-            g[go + 7] = p[o + A_PKP]
-            g[go + 8] = p[o + A_PKD]
-        else:
-            w = fz[3 * ax, j]
-            u = _fuzzy_torque(variant, p, o, m, s, w, first or switch, ts, p[G_ZONE])
-            g[go + 4] = w
-            g[go + 5] = fz[3 * ax + 1, j]
-            g[go + 6] = fz[3 * ax + 2, j]
-        u = min(max(u, -lim), lim)
-        u = min(max(u + _offset(p, m, s, u, first, switch), -lim), lim)
-        m[s + S_UPREV] = u
-        tq[ax] = u
-        g[go + 9] = u
-    m[M_FIRST] = 0.0
-    m[M_SWITCH] = 0.0
-    _mix(p, tq, esc, g)
+@njit(cache=True, nogil=True, error_model='numpy')
+def _pass_outputs(variant, pf, mf, sf, ef, fz, ok, a, nb):
+    """
+    Pass 3 over candidates a .. a + nb - 1: FOPID (or PID), bumpless offset, mixer.
 
-
-@njit(cache=True, inline='always')
-def _mix(p, tq, esc, g):
-    s1, s2, s3, s4 = rotor_speeds_sq(p[G_U1], tq[0], tq[1], tq[2], p[G_ARM], p[G_B], p[G_D])
-    ok = True
-    for i, w2 in enumerate((s1, s2, s3, s4)):
-        esc[i] = esc_pulse(w2, p[G_D], p[G_KTM], p[G_KEM], p[G_RM], p[G_VBAT], p[G_US0],
-                           p[G_US1], p[G_USMIN], p[G_USMAX])
-        if not math.isfinite(esc[i]):
-            ok = False
-    if not ok:
-        _safe(p, esc, g)
+    The operations of fopid.fopid_terms / fractional.derivative_step, integral_step, gl_step,
+    _offset and mixer.py written out on the flat arrays (same order, same results).
+    """
+    for j in range(nb):
+        n = a + j
+        po = n * NP
+        mo = n * NM
+        gb = n * NSIG
+        eo = n * 4
+        if not ok[j]:
+            for i in range(4):
+                ef[eo + i] = pf[po + G_USSTOP]
+            sf[gb + SIG_FAILSAFE] = 1.0
+            continue
+        first = mf[mo + M_FIRST] > 0.5
+        switch = mf[mo + M_SWITCH] > 0.5
+        ts = pf[po + G_TS]
+        tq0 = tq1 = tq2 = 0.0
+        for ax in range(3):
+            o = po + NG + ax * NA
+            s = mo + MG + ax * MA
+            go = gb + ax * NSA
+            lim = pf[o + A_TLIM]
+            if variant == V_PID:
+                u, mf[s + S_PINT], mf[s + S_PDLP] = pid_step(
+                    sf[go], sf[go + 1], mf[s + S_PINT], mf[s + S_PDLP], ts, pf[o + A_PKP],
+                    pf[o + A_PKI], pf[o + A_PKD], pf[o + A_PDCOEF], pf[o + A_PILIM], lim)
+                sf[go + 7] = pf[o + A_PKP]
+                sf[go + 8] = pf[o + A_PKD]
+            else:
+                w = fz[3 * ax, j]
+                uprev = mf[s + S_UPREV]
+                hold = abs(uprev) >= lim and uprev * w > 0.0
+                dw = 0.0
+                iw = 0.0
+                for op in range(2):
+                    if op == 0:
+                        # D^mu: Caputo (x(0) subtracted) or one difference first.
+                        oo = o + A_OPD
+                        ss = s + S_OPD
+                        if first or switch:
+                            mf[ss + MS_X0] = w
+                            mf[ss + MS_PREV] = w
+                        if pf[oo + OP_N] > 0.5:
+                            x = (w - mf[ss + MS_PREV]) / ts
+                        else:
+                            x = w - mf[ss + MS_X0]
+                        mf[ss + MS_PREV] = w
+                    else:
+                        # I^lambda: 1 or 2 clamped integrators, frozen while `hold`.
+                        oo = o + A_OPI
+                        ss = s + S_OPI
+                        i1 = mf[ss + MS_INT1]
+                        i2 = mf[ss + MS_INT2]
+                        ilim = pf[o + A_ILIM]
+                        if not hold:
+                            i1 = min(max(i1 + ts * w, -ilim), ilim)
+                            if pf[oo + OP_N] > 1.5:
+                                i2 = min(max(i2 + ts * i1, -ilim), ilim)
+                        mf[ss + MS_INT1] = i1
+                        mf[ss + MS_INT2] = i2
+                        x = i2 if pf[oo + OP_N] > 1.5 else i1
+                    # Grunwald-Letnikov part (fractional.gl_step).
+                    yv = pf[oo + OP_W] * x
+                    for k in range(1, K_EXACT):
+                        yv += pf[oo + OP_W + k] * mf[ss + MS_RING + k - 1]
+                    xk = mf[ss + MS_RING + K_EXACT - 1]
+                    for q in range(J_EXP):
+                        z = pf[oo + OP_R + q] * mf[ss + MS_Z + q] + xk
+                        mf[ss + MS_Z + q] = z
+                        yv += pf[oo + OP_B + q] * z
+                    for k in range(K_EXACT - 1, 0, -1):
+                        mf[ss + MS_RING + k] = mf[ss + MS_RING + k - 1]
+                    mf[ss + MS_RING] = x
+                    yv = yv * pf[oo + OP_SCALE]
+                    if op == 0:
+                        dw = yv
+                        d_coef = pf[o + A_DCOEF]
+                        if d_coef > 0.0:
+                            dw = mf[s + S_DLP] + d_coef * (dw - mf[s + S_DLP])
+                            mf[s + S_DLP] = dw
+                    else:
+                        iw = yv
+                if variant == 1 or variant == 3:
+                    on = o + A_NL
+                    zone = pf[po + G_ZONE]
+                    u = (nonlinear_term(w, pf[on], pf[on + 1], pf[on + 2], pf[on + 3], zone)
+                         + nonlinear_term(iw, pf[on + 4], pf[on + 5], pf[on + 6], pf[on + 7],
+                                          zone)
+                         + nonlinear_term(dw, pf[on + 8], pf[on + 9], pf[on + 10],
+                                          pf[on + 11], zone))
+                else:
+                    u = combine_linear(w, iw, dw, pf[o + A_K1], pf[o + A_K2], pf[o + A_K3])
+                sf[go + 4] = w
+                sf[go + 5] = fz[3 * ax + 1, j]
+                sf[go + 6] = fz[3 * ax + 2, j]
+            u = min(max(u, -lim), lim)
+            # Bumpless-transfer offset u0 (1 + t/tau) exp(-t/tau): zero slope at the switch.
+            if first or pf[po + G_BUMPT] <= 0.0:
+                mf[s + S_UOFF] = 0.0
+                off = 0.0
+            else:
+                if switch:
+                    mf[s + S_UOFF] = mf[s + S_UPREV] - u
+                    mf[s + S_UE] = 1.0
+                    mf[s + S_UT] = 0.0
+                elif mf[s + S_UOFF] != 0.0:
+                    mf[s + S_UE] *= pf[po + G_BUMP]
+                    mf[s + S_UT] += pf[po + G_BUMPT]
+                    if mf[s + S_UT] > 40.0:
+                        mf[s + S_UOFF] = 0.0
+                off = mf[s + S_UOFF] * (1.0 + mf[s + S_UT]) * mf[s + S_UE]
+            u = min(max(u + off, -lim), lim)
+            mf[s + S_UPREV] = u
+            if ax == 0:
+                tq0 = u
+            elif ax == 1:
+                tq1 = u
+            else:
+                tq2 = u
+            sf[go + 9] = u
+        mf[mo + M_FIRST] = 0.0
+        mf[mo + M_SWITCH] = 0.0
+        # Mixer (Eqs. 3-6) and the ESC map; non-finite -> the stop command.
+        d = pf[po + G_D]
+        s1, s2, s3, s4 = rotor_speeds_sq(pf[po + G_U1], tq0, tq1, tq2, pf[po + G_ARM],
+                                         pf[po + G_B], d)
+        good = True
+        for i in range(4):
+            w2 = s1 if i == 0 else (s2 if i == 1 else (s3 if i == 2 else s4))
+            ef[eo + i] = esc_pulse(w2, d, pf[po + G_KTM], pf[po + G_KEM], pf[po + G_RM],
+                                   pf[po + G_VBAT], pf[po + G_US0], pf[po + G_US1],
+                                   pf[po + G_USMIN], pf[po + G_USMAX])
+            if not math.isfinite(ef[eo + i]):
+                good = False
+        if not good:
+            for i in range(4):
+                ef[eo + i] = pf[po + G_USSTOP]
+            sf[gb + SIG_FAILSAFE] = 1.0
 
 
 @njit(cache=True, parallel=True)
