@@ -4,14 +4,17 @@ Controller benchmarks: step time per variant, batch throughput, IT2 vs pyit2fls,
     python benchmarks/bench_controller.py --out results/bench_controller.json
 Figures (flat JSON, see docs/TEAM_NOTES.md): controller_step_us_<variant> (median, batch of
 one, 3 axes, through AttitudeLaw.step as the node calls it), controller_candidate_steps_per_s
-(batch of 900, law_step_parallel on all threads), it2_eval_us (one 49-rule exact evaluation
-inside compiled code) and it2_eval_call_us (the same called from Python), the pyit2fls speedups
-(pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as a subprocess;
-its KM_algorithm output is first checked equal to ours to 1e-12 on random interval sets), and
-the fractional operators' measured errors. A figure that cannot be measured is null with the
-reason. Measured here: on the real system's firing intervals pyit2fls's KM_algorithm is off the
-brute-force oracle by up to 8e-9 (its iteration stops on isclose(abs_tol=1e-6)), ours by 6e-16;
-pyit2fls_own_path_max_abs_diff shows it.
+(batch of 900, law_step_parallel on all threads, one call per step from Python: includes the
+thread start/join of every step, which dominates on a loaded machine),
+controller_candidate_steps_per_s_episode (the tuner's shape: blocks of 150 candidates on all
+threads, each block stepping law_step 200 times inside compiled code), it2_eval_us (one 49-rule
+exact evaluation inside compiled code) and it2_eval_call_us (the same called from Python), the
+pyit2fls speedups (pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as
+a subprocess; its KM_algorithm output is first checked equal to ours to 1e-12 on random
+interval sets), and the fractional operators' measured errors. A figure that cannot be measured
+is null with the reason. Measured here: on the real system's firing intervals pyit2fls's
+KM_algorithm is off the brute-force oracle by up to 8e-9 (its iteration stops on
+isclose(abs_tol=1e-6)), ours by 6e-16; pyit2fls_own_path_max_abs_diff shows it.
 """
 import argparse
 import json
@@ -28,7 +31,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'src' / 'quad_attitude_control'))
 
-from numba import njit  # noqa: E402
+from numba import njit, prange  # noqa: E402
 import yaml  # noqa: E402
 
 from quad_attitude_control import fractional as fr  # noqa: E402
@@ -99,6 +102,36 @@ def batch_throughput(variant, n=900, steps=200, repeats=3, parallel=True):
         for k in range(steps):
             y[:, 0] = 0.1 * math.sin(0.05 * k)
             run()
+        best = max(best, n * steps / (time.perf_counter() - t0))
+    return best
+
+
+@njit(cache=True, parallel=True)
+def _episodes(vid, P, M, r, y, yd, esc, sig, block, steps):
+    n = P.shape[0]
+    for b in prange((n + block - 1) // block):
+        a = b * block
+        z = min(a + block, n)
+        for k in range(steps):
+            for i in range(a, z):
+                y[i, 0] = 0.1 * math.sin(0.05 * k)
+            v.law_step(vid, P[a:z], M[a:z], r[a:z], y[a:z], yd[a:z], esc[a:z], sig[a:z])
+
+
+def episode_throughput(variant, n=900, steps=200, repeats=3, block=150):
+    """Return the best candidate-steps/s of whole multi-step episodes per block (tuner shape)."""
+    rng = np.random.default_rng(0)
+    vid, P = pack_params(variant, [preset(variant)] * n)
+    M = new_memory(P)
+    esc, sig = new_outputs(n)
+    r = rng.normal(0, 0.2, (n, 3))
+    y = np.zeros((n, 3))
+    yd = np.zeros((n, 3))
+    _episodes(vid, P, M, r, y, yd, esc, sig, block, 2)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _episodes(vid, P, M, r, y, yd, esc, sig, block, steps)
         best = max(best, n * steps / (time.perf_counter() - t0))
     return best
 
@@ -330,7 +363,11 @@ def main():
     figures['controller_candidate_steps_per_s'] = fig(tput, 'candidate-steps/s', '>= 3e6', 3)
     figures['controller_candidate_steps_per_s_serial'] = fig(
         batch_throughput('adaptive_it2_nl_fopid', parallel=False), 'candidate-steps/s', '', 3)
-    figures['controller_paper_protocol_s'] = fig(5.4e8 / tput, 's (controller only)', '', 3)
+    ep = episode_throughput('adaptive_it2_nl_fopid')
+    figures['controller_candidate_steps_per_s_episode'] = fig(
+        ep, 'candidate-steps/s', '>= 3e6', 3, f'load average {os.getloadavg()[0]:.1f}')
+    figures['controller_paper_protocol_s'] = fig(5.4e8 / max(tput, ep), 's (controller only)',
+                                                 '', 3)
     packed, arrays = system()
     xs = np.random.default_rng(3).uniform(-1, 1, (100000, 2))
     kernel_us, call_us = it2_times(packed, xs)
