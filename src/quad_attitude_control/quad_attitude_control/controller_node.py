@@ -18,16 +18,17 @@ import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
+from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
 from . import interface as itf
 from . import params as prm
 from .law import AttitudeLaw
+from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
 
 # /controller/state: the law's signals, then the ESC command of the same sample [us].
@@ -107,6 +108,10 @@ class AttitudeController(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.01, self._watchdog, clock=steady)
         self.create_timer(1.0, self._diagnostics, clock=steady)
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        if self._sim_time:
+            self.get_logger().info('use_sim_time: the attitude watchdog is off (the simulator '
+                                   'reports stalls)')
         self._last_rx = None
         self._last_stop = 0.0
         self._stale = False
@@ -193,6 +198,10 @@ class AttitudeController(Node):
         self.esc_pub.publish(out)
 
     def _watchdog(self):
+        # Under simulated time the simulator owns time: a slow lockstep step is plant_sim's
+        # stall to report, not a dead stand, and the law must not be reset mid-episode.
+        if self._sim_time:
+            return
         limit = self._watchdog_s
         now = time.monotonic()
         if self._last_rx is None or now - self._last_rx < limit:
@@ -202,7 +211,8 @@ class AttitudeController(Node):
                 self.get_logger().warn(f'no /attitude for {limit:g} s: stop command')
             self._stale = True
             self._last_stop = now
-            self._publish_esc(self.get_clock().now().to_msg(), self.law.stop_command())
+            # Stamp zero: the stop answers no sample (a lockstep plant never takes it for one).
+            self._publish_esc(Time().to_msg(), self.law.stop_command())
             self._diagnostics()
 
     def _on_reset(self, request, response):
@@ -238,11 +248,8 @@ class AttitudeController(Node):
 def main(args=None):
     """Run the node until shut down."""
     rclpy.init(args=args)
-    node = AttitudeController()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_until_shutdown(AttitudeController())
+
+
+if __name__ == '__main__':
+    main()

@@ -32,6 +32,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from quad_attitude_control import interface
+from quad_attitude_control.spinning import spin_until_shutdown
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -354,19 +355,6 @@ class PlantSim(Node):
         self.pub_diag.publish(msg)
 
 
-def _executor():
-    # rclpy's EventsExecutor (C++) costs ~1/3 of the CPU per lockstep step of the Python
-    # SingleThreadedExecutor, which rebuilds its wait set on every spin_once. Its spin() stops
-    # firing timers and ignores SIGINT in the Jazzy wheels here, so main() calls spin_once in a
-    # loop. QUAD_PLANT_EXECUTOR=single selects the SingleThreadedExecutor (for comparison).
-    import os
-    if os.environ.get('QUAD_PLANT_EXECUTOR', 'events') == 'single':
-        from rclpy.executors import SingleThreadedExecutor
-        return SingleThreadedExecutor()
-    from rclpy.experimental import EventsExecutor
-    return EventsExecutor()
-
-
 def main(args=None):
     """Run the plant_sim node until Ctrl-C."""
     rclpy.init(args=args)
@@ -376,16 +364,7 @@ def main(args=None):
         print(f'plant_sim: {exc}')
         rclpy.try_shutdown()
         raise SystemExit(2)
-    executor = _executor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_until_shutdown(node)
 
 
 if __name__ == '__main__':

@@ -92,6 +92,24 @@ def start_graph(procs, plant_file, scenario, mode='lockstep'):
     procs.start('quad_attitude_control', 'controller', sim)
 
 
+def fly_complete(session, scenario, params, progress, progress_out, attempts=3):
+    """
+    Fly one episode; fly it again (lockstep is deterministic) if the recorder lost a sample.
+
+    Now and then Fast DDS loses one reliable /attitude sample to the recorder here (the plant
+    and controller, which wait for each other, lose none); the episode is then flown again
+    rather than reported from incomplete data.
+    """
+    from quad_tuning.graph_session import IncompleteEpisode
+    for attempt in range(1, attempts + 1):
+        try:
+            return session.run_episode(scenario, params=params, progress=progress)
+        except IncompleteEpisode as exc:
+            if attempt == attempts:
+                raise
+            progress_out.write(f'  {exc} Flying it again.\n')
+
+
 def fly_all(session, scenario, variants, progress_out=sys.stderr):
     """Fly each variant once; return ({variant: run}, {variant: (file, tuned?)})."""
     runs, sources = {}, {}
@@ -112,7 +130,7 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
                                    f'{scenario.duration_s:.0f} s simulated{tail}')
                 progress_out.flush()
 
-        runs[variant] = session.run_episode(scenario, params=params, progress=progress)
+        runs[variant] = fly_complete(session, scenario, params, progress, progress_out)
         note = '' if tuned else ' (untuned preset: no config/tuned file)'
         head = '\r' if progress_out.isatty() else ''
         progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} done in '

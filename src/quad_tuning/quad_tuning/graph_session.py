@@ -10,6 +10,7 @@ episode start + t), and the episode is read back from /attitude, /esc_command an
 service there: the episode starts at the next sample).
 """
 import math
+import struct
 import time
 
 import numpy as np
@@ -22,14 +23,18 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
-from quad_tuning.bag import BagBuffer
+from quad_tuning.bag import BagBuffer, TYPESTORE, exact_cdr
 
 
-RECORD_QUEUE_DEPTH = 3000
+RECORD_QUEUE_DEPTH = 20000
 
 
 class GraphError(RuntimeError):
     """A graph step failed (service missing, parameter rejected, no data): one sentence."""
+
+
+class IncompleteEpisode(GraphError):
+    """The episode flew, but the recorder did not receive every /attitude sample."""
 
 
 def to_parameter(name, value):
@@ -69,13 +74,17 @@ class GraphSession:
         self.setpoint_pub = node.create_publisher(Vector3Stamped, itf.SETPOINT_TOPIC, reliable)
         self._recording = None
         self._last_stamp_ns = None
+        self._max_seen_ns = -1
+        self._floor_ns = -1
         # Deep reader queues: lockstep runs as fast as plant and controller exchange messages,
         # and a recorder that falls behind must buffer, not drop (best effort keeps `depth`).
         deep = RECORD_QUEUE_DEPTH
         self._attitude_sub = None
         self._attitude_reliable = None
-        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep)
-        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep)
+        # Raw (CDR) callbacks: the recorder only notes the stamp and keeps the bytes, so it
+        # keeps pace with lockstep; decoding happens once the episode is over.
+        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep, raw=True)
+        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep, raw=True)
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
         self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
@@ -131,7 +140,7 @@ class GraphSession:
                          history=HistoryPolicy.KEEP_LAST, depth=RECORD_QUEUE_DEPTH)
         self._attitude_reliable = reliable
         self._attitude_sub = self.node.create_subscription(
-            Imu, itf.ATTITUDE_TOPIC, self._on_attitude, qos)
+            Imu, itf.ATTITUDE_TOPIC, self._on_attitude, qos, raw=True)
 
     def set_parameters(self, params):
         """Set a whole parameter set on the controller; raise GraphError with its reasons."""
@@ -160,31 +169,53 @@ class GraphSession:
             self._call(self._pause, SetBool.Request(data=paused), 'pause')
 
     # -- recording -------------------------------------------------------------------------
-    def _record(self, topic, msgtype, msg):
-        if self._recording is not None:
-            stamp = itf.stamp_to_ns(msg.header.stamp)
-            self._recording['bag'].add(topic, msgtype, stamp, serialize_message(msg))
-        return self._recording
+    @staticmethod
+    def _stamp_of(data):
+        # header.stamp leads every stamped message: CDR encapsulation (4 bytes), sec, nanosec.
+        sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+        return sec * 1_000_000_000 + nanosec
 
-    def _on_attitude(self, msg):
-        self._last_stamp_ns = itf.stamp_to_ns(msg.header.stamp)
-        rec = self._record(itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, msg)
-        if rec is None:
+    def _on_attitude(self, data):
+        stamp = self._stamp_of(data)
+        self._max_seen_ns = max(self._max_seen_ns, stamp)
+        if stamp <= self._floor_ns:        # in flight before the episode (paused and reset)
             return
-        q = msg.orientation
-        rec['attitude'][self._last_stamp_ns] = (
-            itf.quaternion_to_euler(q.x, q.y, q.z, q.w),
-            (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z))
+        self._last_stamp_ns = stamp
+        if self._recording is not None:
+            self._recording['attitude'][stamp] = data
 
-    def _on_esc(self, msg):
-        rec = self._record(itf.ESC_TOPIC, itf.ESC_TYPE, msg)
-        if rec is not None:
-            rec['esc'][itf.stamp_to_ns(msg.header.stamp)] = tuple(msg.effort)
+    def _on_esc(self, data):
+        stamp = self._stamp_of(data)
+        if self._recording is not None and stamp > self._floor_ns:
+            self._recording['esc'][stamp] = data
 
-    def _on_state(self, msg):
-        rec = self._record(itf.STATE_TOPIC, itf.STATE_TYPE, msg)
-        if rec is not None:
-            rec['signals'][itf.stamp_to_ns(msg.header.stamp)] = dict(zip(msg.name, msg.position))
+    def _on_state(self, data):
+        stamp = self._stamp_of(data)
+        if self._recording is not None and stamp > self._floor_ns:
+            self._recording['signals'][stamp] = data
+
+    @staticmethod
+    def _decode(rec):
+        """Turn the raw records into values and fill the bag (once, after the episode)."""
+        bag = rec['bag']
+        for topic, msgtype, key in ((itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, 'attitude'),
+                                    (itf.ESC_TOPIC, itf.ESC_TYPE, 'esc'),
+                                    (itf.STATE_TOPIC, itf.STATE_TYPE, 'signals')):
+            decoded = {}
+            for stamp, data in rec[key].items():
+                data = exact_cdr(msgtype, data)
+                bag.records.append((topic, msgtype, stamp, data))
+                msg = TYPESTORE.deserialize_cdr(data, msgtype)
+                if key == 'attitude':
+                    q, w = msg.orientation, msg.angular_velocity
+                    decoded[stamp] = (itf.quaternion_to_euler(q.x, q.y, q.z, q.w),
+                                      (w.x, w.y, w.z))
+                elif key == 'esc':
+                    decoded[stamp] = tuple(msg.effort)
+                else:
+                    decoded[stamp] = dict(zip(msg.name, msg.position))
+            rec[key] = decoded
+        return rec
 
     def _publish_setpoint(self, stamp_ns, r):
         msg = Vector3Stamped()
@@ -192,7 +223,9 @@ class GraphSession:
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
         msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in r)
         self.setpoint_pub.publish(msg)
-        self._record(itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE, msg)
+        if self._recording is not None:
+            self._recording['bag'].add(itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE, stamp_ns,
+                                       serialize_message(msg))
 
     # -- the episode -----------------------------------------------------------------------
     def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None):
@@ -207,12 +240,13 @@ class GraphSession:
         if params:
             self.set_parameters(params)
         self.reset()
+        self._spin_until(lambda: False, 0.1)           # samples still in flight arrive now
+        self._floor_ns = self._max_seen_ns             # ... and everything up to them is stale
         changes = scenario.setpoint_changes()
         self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {}}
         self._publish_setpoint(0, changes[0][1])      # zero stamp: in effect now
         self._spin_until(lambda: False, 0.05)          # let the reliable setpoint arrive
         self._last_stamp_ns = None
-        self._recording['attitude'].clear()
         self.pause(False)
         if not self._spin_until(lambda: self._last_stamp_ns is not None, 10.0):
             raise GraphError('no /attitude arrived after the plant was released.')
@@ -236,16 +270,29 @@ class GraphSession:
             self.pause(True)
             raise GraphError(f'the episode did not finish within {timeout_s} s of wall time.')
         self.pause(True)
+        # A reliable sample dropped on the way (shared-memory queue full) is repaired after the
+        # writer's next heartbeat, up to ~3 s later: wait for the episode to be complete.
+        rec = self._recording
+
+        def complete():
+            return sum(t0 <= s <= end_ns for s in rec['attitude']) >= scenario.n_samples
+
+        self._spin_until(complete, 0.2 if self.max_missing_fraction else 6.0)
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
-        return self._assemble(rec, scenario, t0, end_ns)
+        return self._assemble(self._decode(rec), scenario, t0, end_ns)
 
     def _assemble(self, rec, scenario, t0, end_ns):
         stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
         missing = scenario.n_samples - len(stamps)
         if missing > self.max_missing_fraction * scenario.n_samples:
-            raise GraphError(f'{missing} of {scenario.n_samples} /attitude samples were not '
-                             'received; the metrics would be wrong.')
+            period = round(1e9 / scenario.rate_hz)
+            have = {round((s - t0) / period) for s in stamps}
+            gaps = sorted(set(range(scenario.n_samples)) - have)[:5]
+            raise IncompleteEpisode(
+                f'{missing} of {scenario.n_samples} /attitude samples were not received '
+                f'(samples {gaps} of the episode, counted from its first); the metrics would '
+                'be wrong.')
         t = (np.array(stamps, dtype=np.int64) - t0) / 1e9
         y = np.array([rec['attitude'][s][0] for s in stamps])
         rates = np.array([rec['attitude'][s][1] for s in stamps])
