@@ -17,10 +17,11 @@ def load_plant_file(path):
     doc = yaml.safe_load(Path(path).read_text()) or {}
     for key in ('plant_sim', '/plant_sim', '/**'):
         if isinstance(doc.get(key), dict) and 'ros__parameters' in doc[key]:
-            params = dict(doc[key]['ros__parameters'])
-            for node_only in ('mode', 'lockstep_retry_s', 'lockstep_timeout_s', 'use_sim_time'):
-                params.pop(node_only, None)
-            return params
+            # Keep the stand's parameters (groups and known names); node-only settings such as
+            # mode and lockstep_* belong to plant_sim, not to the stand model.
+            from quad_plant_sim.params import BY_NAME
+            return {k: v for k, v in doc[key]['ros__parameters'].items()
+                    if isinstance(v, dict) or k in BY_NAME}
     raise ValueError(f'{path} has no `plant_sim: ros__parameters:` section.')
 
 
