@@ -228,13 +228,14 @@ class GraphSession:
                                        serialize_message(msg))
 
     # -- the episode -----------------------------------------------------------------------
-    def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None):
+    def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None, stall_s=10.0):
         """
         Fly `scenario` once (optionally with `params` first); return the recorded episode.
 
         Returns a dict: t [K] s from the episode start, r [K,3] rad (the setpoint in effect at
         each sample), y [K,3] rad and rates [K,3] rad/s (as published on /attitude),
         esc [K,4] us, signals {name: [K]}, bag (a BagBuffer of every message).
+        No new /attitude for `stall_s` of wall time raises IncompleteEpisode (fly it again).
         """
         self.pause(True)
         if params:
@@ -258,7 +259,13 @@ class GraphSession:
         end_ns = t0 + round(scenario.duration_s * 1e9) - period_ns // 2
         last_report = [0.0]
 
+        moved = [self._last_stamp_ns, time.monotonic()]
+
         def done():
+            if self._last_stamp_ns != moved[0]:
+                moved[:] = [self._last_stamp_ns, time.monotonic()]
+            elif time.monotonic() - moved[1] > stall_s:
+                return True
             if progress and self._last_stamp_ns is not None:
                 now = (self._last_stamp_ns - t0) / 1e9
                 if now - last_report[0] >= 1.0:
@@ -266,8 +273,14 @@ class GraphSession:
                     progress(now)
             return self._last_stamp_ns is not None and self._last_stamp_ns >= end_ns
 
-        if not self._spin_until(done, timeout_s):
+        finished = self._spin_until(done, timeout_s)
+        if not finished or self._last_stamp_ns < end_ns:
             self.pause(True)
+            self._recording = None
+            at = (self._last_stamp_ns - t0) / 1e9
+            if finished:
+                raise IncompleteEpisode(f'no /attitude for {stall_s:.0f} s of wall time at '
+                                        f't = {at:.2f} s of the episode (stalled graph).')
             raise GraphError(f'the episode did not finish within {timeout_s} s of wall time.')
         self.pause(True)
         # A reliable sample dropped on the way (shared-memory queue full) is repaired after the
