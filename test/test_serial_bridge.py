@@ -83,10 +83,22 @@ class Graph:
         spin_until(self.node, lambda: False, timeout=seconds)
 
     def diagnostics(self):
-        """Wait for the next /diagnostics message; return its key/values as a dict."""
+        """Wait for the bridge's next /diagnostics status; return its key/values as a dict."""
         n = len(self.diag)
-        assert spin_until(self.node, lambda: len(self.diag) > n, timeout=3.0)
-        return {kv.key: kv.value for kv in self.diag[-1].status[0].values}
+
+        def mine():
+            return next((s for m in self.diag[n:] for s in m.status
+                         if s.name == 'serial_bridge: link'), None)
+        assert spin_until(self.node, lambda: mine() is not None, timeout=3.0), \
+            'no /diagnostics from serial_bridge in 3 s'
+        return {kv.key: kv.value for kv in mine().values}
+
+    def assert_alone(self, ours):
+        """Fail with one sentence when nodes of another session share this ROS domain."""
+        names = {n for n, _ in self.node.get_node_names_and_namespaces()}
+        foreign = sorted(names - set(ours) - {self.node.get_name()})
+        assert not foreign, (f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} is shared with "
+                             f'nodes of another session {foreign}: results would be cross-talk.')
 
     def fault(self, line):
         with open(self.control, 'w') as fifo:
@@ -109,6 +121,7 @@ def _start_all(start_node, start_process, graph, tmp_path):
     bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
                         f'port:={graph.link}')
     assert spin_until(graph.node, lambda: len(graph.attitude) > 10, timeout=20.0), bridge.log()
+    graph.assert_alone({'serial_bridge'})
     return board, bridge
 
 

@@ -16,7 +16,7 @@ import time
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor, FloatingPointRange, SetParametersResult
@@ -119,7 +119,14 @@ class SerialBridge(Node):
             if data:
                 now = time.monotonic()
                 with self.lock:
+                    was_armed = self.link.armed
                     telemetry = self.link.receive(data, now)
+                    reason = self.link.disarm_reason if was_armed and not self.link.armed \
+                        else None
+                if reason:
+                    # The firmware's own watchdog (or a HELLO) disarmed: say so, as _tick does.
+                    self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
+                                              'Call ~/arm to re-arm.')
                 for msg in telemetry:
                     self._publish_attitude(msg)
 
@@ -188,9 +195,13 @@ class SerialBridge(Node):
             else:
                 ok, reason = self.link.request_arm(time.monotonic())
         if ok and request.data and not self.link.armed:
+            # One executor thread: _tick cannot run while this waits, so send the arming edge
+            # (and its 10 ms repeats) here; the serial thread sees the firmware confirm it.
             deadline = time.monotonic() + self.arm_timeout_s
             while time.monotonic() < deadline and self.link.arming:
-                time.sleep(0.005)
+                with self.lock:
+                    self._write(self.link.tick(time.monotonic())[0])
+                time.sleep(0.01)
             ok = self.link.armed
             reason = 'armed' if ok else f'the firmware did not arm: {self.link.disarm_reason}' \
                 if not self.link.arming else 'the firmware did not confirm the arming in time'
@@ -243,7 +254,10 @@ def main(args=None):
     """Run the node until Ctrl-C."""
     rclpy.init(args=args)
     node = SerialBridge()
-    executor = MultiThreadedExecutor(num_threads=3)
+    # One thread: the MultiThreadedExecutor cost ~30-50 % of a core at 50 Hz and let the 10 ms
+    # timer and /esc_command wait up to ~110 ms on a loaded 2-core machine (longer than the
+    # firmware's 100 ms watchdog); the serial port keeps its own thread.
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin()
