@@ -6,7 +6,6 @@ cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
 source scripts/env.sh
 mkdir -p log results
-export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$((30 + $$ % 60))}
 
 echo "== colcon test (package tests) =="
 rm -rf build/*/pytest.xml
