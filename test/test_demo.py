@@ -83,7 +83,7 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
     first, proc = run_demo(tmp_path / 'a', 'repeat-a')
     out = tmp_path / 'a'
     for name in ('report.md', 'fig7_attitude.png', 'fig8_adaptive_gains.png',
-                 'fig10_esc.png', 'fig11_errors.png'):
+                 'fig10_esc.png', 'fig11_errors.png', 'gwo_convergence.png'):
         assert (out / name).stat().st_size > 0, name
     assert 'IT2-FLC+FOPID' in proc.stdout and '101.38' in proc.stdout
     settings = first['settings']

@@ -166,10 +166,10 @@ def write_outputs(out, runs, sources, scenario_name, settings):
 
 
 def load_convergence(variants):
-    """Return {variant: (it, median, q25, q75)} from config/tuned/<v>_convergence.csv, if any."""
+    """Return {variant: (it, median, q25, q75)} from config/tuned/<v>.curves.csv, if any."""
     curves = {}
     for variant in variants:
-        path = config_dir() / 'tuned' / f'{variant}_convergence.csv'
+        path = config_dir() / 'tuned' / f'{variant}.curves.csv'
         if not path.exists():
             continue
         data = np.genfromtxt(path, delimiter=',', names=True)
