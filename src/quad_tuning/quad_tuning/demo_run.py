@@ -21,30 +21,8 @@ import yaml
 from quad_attitude_control.paths import config_dir, results_dir
 from quad_tuning import figures, report
 from quad_tuning.metrics import axis_metrics
+from quad_tuning.outputs import load_parameter_file
 from quad_tuning.scenario import load_scenario
-
-CONTROLLER_NODE = 'attitude_controller'
-
-
-def flatten(tree, prefix=''):
-    """Return a nested parameter dict as flat dotted names (ROS parameter file semantics)."""
-    flat = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, dict):
-            flat.update(flatten(value, name + '.'))
-        else:
-            flat[name] = value
-    return flat
-
-
-def load_parameter_file(path, node=CONTROLLER_NODE):
-    """Return the flat parameters of `node` in a ROS parameter file (`node: ros__parameters:`)."""
-    doc = yaml.safe_load(Path(path).read_text()) or {}
-    for key in (node, '/' + node, '/**'):
-        if key in doc and 'ros__parameters' in doc[key]:
-            return flatten(doc[key]['ros__parameters'])
-    raise ValueError(f'{path} has no `{node}: ros__parameters:` section.')
 
 
 def gains_file(variant):
@@ -92,24 +70,6 @@ def start_graph(procs, plant_file, scenario, mode='lockstep'):
     procs.start('quad_attitude_control', 'controller', sim)
 
 
-def fly_complete(session, scenario, params, progress, progress_out, attempts=3):
-    """
-    Fly one episode; fly it again (lockstep is deterministic) if the recorder lost a sample.
-
-    Now and then Fast DDS loses one reliable /attitude sample to the recorder here (the plant
-    and controller, which wait for each other, lose none); the episode is then flown again
-    rather than reported from incomplete data.
-    """
-    from quad_tuning.graph_session import IncompleteEpisode
-    for attempt in range(1, attempts + 1):
-        try:
-            return session.run_episode(scenario, params=params, progress=progress)
-        except IncompleteEpisode as exc:
-            if attempt == attempts:
-                raise
-            progress_out.write(f'  {exc} Flying it again.\n')
-
-
 def fly_all(session, scenario, variants, progress_out=sys.stderr):
     """Fly each variant once; return ({variant: run}, {variant: (file, tuned?)})."""
     runs, sources = {}, {}
@@ -130,7 +90,9 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
                                    f'{scenario.duration_s:.0f} s simulated{tail}')
                 progress_out.flush()
 
-        runs[variant] = fly_complete(session, scenario, params, progress, progress_out)
+        runs[variant] = session.run_episode(
+            scenario, params=params, progress=progress,
+            on_retry=lambda exc: progress_out.write(f'  {exc} Flying it again.\n'))
         note = '' if tuned else ' (untuned preset: no config/tuned file)'
         head = '\r' if progress_out.isatty() else ''
         progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} done in '

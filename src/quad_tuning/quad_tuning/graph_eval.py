@@ -59,11 +59,14 @@ class GraphEvaluator:
         after the release of the plant, every one of them (IncompleteEpisode otherwise: a lost
         sample would bias the IAE low).
         """
-        run = self._retry(lambda: self.session.run_episode(self.scenario, params=params,
-                                                           timeout_s=self.timeout_s))
+        run = self._retry(lambda: self.session.run_episode(
+            self.scenario, params=params, timeout_s=self.timeout_s, on_retry=self._count_retry))
         err = run['r'] - run['y']
         err[:, 2] = (err[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
         return {'t': run['t'], 'r': run['r'], 'err': err}
+
+    def _count_retry(self, exc):
+        self.retries += 1
 
     def _retry(self, call, attempts=6):
         """Call `call()`, retrying when a service did not answer in time (a busy node)."""
@@ -75,17 +78,9 @@ class GraphEvaluator:
                 if 'did not answer' not in str(exc) or attempt == attempts - 1:
                     raise
 
-    def params_cost(self, params, attempts=3):
-        """Fly one full controller parameter dict; return its J [deg s] (retry lost samples)."""
-        from .graph_session import IncompleteEpisode
-        for attempt in range(attempts):
-            try:
-                run = self.fly(params)
-                break
-            except IncompleteEpisode:
-                if attempt == attempts - 1:
-                    raise
-                self.retries += 1
+    def params_cost(self, params):
+        """Fly one full controller parameter dict; return its J [deg s]."""
+        run = self.fly(params)
         self.episodes += 1
         return episode_cost(run, self.scenario.dt)
 

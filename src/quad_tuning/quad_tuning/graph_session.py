@@ -228,15 +228,30 @@ class GraphSession:
                                        serialize_message(msg))
 
     # -- the episode -----------------------------------------------------------------------
-    def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None, stall_s=10.0):
+    def run_episode(self, scenario, params=None, timeout_s=120.0, progress=None, stall_s=10.0,
+                    attempts=3, on_retry=None):
         """
-        Fly `scenario` once (optionally with `params` first); return the recorded episode.
+        Fly `scenario` (optionally with `params` first); return the recorded episode.
 
         Returns a dict: t [K] s from the episode start, r [K,3] rad (the setpoint in effect at
         each sample), y [K,3] rad and rates [K,3] rad/s (as published on /attitude),
         esc [K,4] us, signals {name: [K]}, bag (a BagBuffer of every message).
-        No new /attitude for `stall_s` of wall time raises IncompleteEpisode (fly it again).
+        An episode the recorder saw incomplete (Fast DDS now and then loses one reliable
+        /attitude sample to it; the plant and controller, which wait for each other, lose none)
+        or that stalled (no new /attitude for `stall_s` of wall time) is flown again, up to
+        `attempts` times in all (`on_retry(exc)` is told each time); lockstep is
+        deterministic, so a re-flown episode is the same episode.
         """
+        for attempt in range(1, attempts + 1):
+            try:
+                return self._fly_once(scenario, params, timeout_s, progress, stall_s)
+            except IncompleteEpisode as exc:
+                if attempt == attempts:
+                    raise
+                if on_retry:
+                    on_retry(exc)
+
+    def _fly_once(self, scenario, params, timeout_s, progress, stall_s):
         self.pause(True)
         if params:
             self.set_parameters(params)

@@ -22,7 +22,8 @@ from quad_plant_sim import disturbance, model, sensor
 from quad_tuning import figures, report
 from quad_tuning.batch_eval import (BLOCK, ST_DONE, ST_NONFINITE, ST_PINNED, Episodes,
                                     episode_costs)
-from quad_tuning.demo_run import gains_file, load_parameter_file
+from quad_tuning.demo_run import gains_file
+from quad_tuning.outputs import load_parameter_file
 
 
 def trial_plants(episodes, trials, uncertainty, gust_nm, seed):
