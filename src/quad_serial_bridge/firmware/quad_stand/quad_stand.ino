@@ -7,7 +7,8 @@
 // Safety: boots disarmed with every ESC at the stop pulse; arms only on a 0 -> 1 edge of the
 // command's arm flag, with the IMU working and all four pulses at or below ESC_ARM_MAX_US;
 // a comms watchdog outputs the stop pulse and latches disarmed when no valid command arrives
-// for COMMS_TIMEOUT_US (re-arming needs a new edge); an IMU read failure disarms; the AVR
+// for COMMS_TIMEOUT_US (re-arming needs a new edge; its pulse half lives in the Timer1
+// interrupt, so it also stops the motors while the loop hangs); an IMU read failure disarms; the AVR
 // hardware watchdog resets the board if the loop hangs (e.g. a stuck I2C bus).
 #include <Arduino.h>
 #include <Wire.h>
@@ -34,6 +35,11 @@
 #define ESC_STOP_US 1000U
 #define ESC_ARM_MAX_US 1100U
 #define ESC_MASK 0xF0
+// The comms watchdog also runs in the Timer1 interrupt, so it holds even when the loop hangs
+// (until the hardware watchdog resets the board): a period starting COMMS_TIMEOUT_PERIODS or
+// more periods after the last valid command outputs the stop pulse, i.e. the pins carry the
+// stop pulse no later than COMMS_TIMEOUT_US after that command.
+#define COMMS_TIMEOUT_PERIODS (COMMS_TIMEOUT_US / ESC_PERIOD_US)
 
 // MPU6050 registers and scales (+-500 deg/s, +-4 g, DLPF 44 Hz).
 #define MPU_ADDR 0x68
@@ -59,15 +65,20 @@ static uint16_t fall_ticks[4];
 static uint8_t fall_mask[4];
 static uint8_t n_fall, i_fall;
 static uint16_t esc_out_us[4];
+static volatile uint8_t periods_since_cmd = 255;   // ESC periods begun since the last command
 
 ISR(TIMER1_COMPA_vect)
 {
   // Period start: every output high, then schedule the falling edges in time order.
   uint16_t t[4];
-  uint8_t m[4], i, j;
+  uint8_t m[4], i, j, stale;
   PORTD |= ESC_MASK;
+  if (periods_since_cmd < 255) {
+    periods_since_cmd++;
+  }
+  stale = periods_since_cmd >= COMMS_TIMEOUT_PERIODS;
   for (i = 0; i < 4; i++) {
-    uint16_t v = esc_pending_ticks[i];
+    uint16_t v = stale ? 2 * ESC_STOP_US : esc_pending_ticks[i];
     uint8_t b = ESC_BIT[i];
     for (j = i; j > 0 && t[j - 1] > v; j--) {
       t[j] = t[j - 1];
@@ -247,6 +258,7 @@ static void disarm(void)
 static void handle_command(const qp_command *c, uint8_t seq, uint32_t now)
 {
   uint8_t i, low = 1;
+  periods_since_cmd = 0;
   last_cmd_us = now;
   link_timeout = 0;
   cmd_seq = seq;
