@@ -2,9 +2,10 @@
 plant_sim in a real graph: real-time rate, lockstep speed and agreement, stall reporting.
 
 The controller is the product's attitude_controller with config/controller/pid.yaml; every node
-is a separate process on an isolated domain. The probe keeps a deep best-effort queue for
-/attitude (at 20-30x real time a shallow one drops samples while the test process is busy) and
-the comparison skips grid points that fall in a gap of the recording.
+is a separate process on an isolated domain. The probe reads /attitude as CDR bytes (wire.py),
+reliably in lockstep (plant_sim offers a reliable 20000-deep history there: at 50-80x real time
+a best-effort reader in a busy test process drops samples) and as sensor data in real time; the
+comparison skips grid points that fall in a gap of the recording.
 """
 import sys
 import time
@@ -24,27 +25,37 @@ class Recorder:
         """Create the subscriptions."""
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Vector3Stamped
-        from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import Imu
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
         sys.path.insert(0, str(ROOT / 'src' / 'quad_attitude_control'))
-        from quad_attitude_control import interface
-        self.i = interface
+        from quad_attitude_control import interface, wire
+        self.i, self.wire, self.node, self._att_sub = interface, wire, node, None
         self.att, self.setpoints, self.diag, self.sp_arrival = [], [], [], []
-        deep = QoSProfile(depth=5000, reliability=qos_profile_sensor_data.reliability)
-        node.create_subscription(Imu, '/attitude', self._att, deep)
+        self.subscribe_attitude('realtime')
         node.create_subscription(Vector3Stamped, '/attitude_setpoint', self._sp, QoSProfile(
             depth=100, reliability=ReliabilityPolicy.RELIABLE))
         node.create_subscription(DiagnosticArray, '/diagnostics', self._diag, 10)
+
+    def subscribe_attitude(self, mode):
+        """(Re)subscribe /attitude as plant_sim offers it in `mode`, as raw CDR bytes."""
+        from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import Imu
+        if self._att_sub is not None:
+            self.node.destroy_subscription(self._att_sub)
+        reliability = (ReliabilityPolicy.RELIABLE if mode == 'lockstep'
+                       else qos_profile_sensor_data.reliability)
+        self._att_sub = self.node.create_subscription(
+            Imu, '/attitude', self._att, QoSProfile(depth=20000, reliability=reliability),
+            raw=True)
 
     def clear(self):
         """Forget everything recorded (the subscriptions stay)."""
         for name in ('att', 'setpoints', 'diag', 'sp_arrival'):
             getattr(self, name).clear()
 
-    def _att(self, m):
-        q = m.orientation
-        self.att.append((self.i.stamp_to_ns(m.header.stamp), time.monotonic(),
-                         self.i.quaternion_to_euler(q.x, q.y, q.z, q.w)))
+    def _att(self, data):
+        (sec, nanosec), q, _ = self.wire.read_imu(data)
+        self.att.append((sec * 1_000_000_000 + nanosec, time.monotonic(),
+                         self.i.quaternion_to_euler(*q)))
 
     def _sp(self, m):
         self.setpoints.append(self.i.stamp_to_ns(m.header.stamp))
@@ -141,6 +152,7 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     # One Recorder for both runs: the player waits for 2 matched setpoint readers (the probe
     # and the controller), so the probe must have exactly one.
     rec.clear()
+    rec.subscribe_attitude(mode)
     procs = [_plant(start_node, mode), _controller(start_node, mode)]
     assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=20.0)
     procs.append(start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',

@@ -8,6 +8,9 @@ applied at its stamp, zero stamp = now); publishes /esc_command (sensor_msgs/Joi
 it runs in lockstep simulated time as in real time. Parameters come from params.py; `variant`
 switches bumplessly in flight. A steady-clock watchdog publishes the stop command when no
 attitude arrived for watchdog_s (0.1 s); so does any non-finite input.
+
+Per sample the node reads /attitude as CDR bytes and publishes both answers from pre-serialized
+templates (wire.py): rclpy's message conversions were most of a lockstep step.
 """
 import math
 import time
@@ -21,12 +24,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
-from rclpy.time import Time
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
 from . import interface as itf
 from . import params as prm
+from . import wire
 from .law import AttitudeLaw
 from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
@@ -46,6 +50,29 @@ def descriptor(spec):
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi))]
     return d
+
+
+def _set_stamp(m, v):
+    m.header.stamp.sec, m.header.stamp.nanosec = v
+
+
+def _answer_templates():
+    """Return the CDR templates of /esc_command (stamp, effort) and /controller/state."""
+    esc = JointState(name=list(itf.ESC_NAMES))
+    esc.header.frame_id = itf.FRAME_ID
+    n = len(STATE_NAMES)
+    state = JointState(name=STATE_NAMES)
+    state.header.frame_id = itf.FRAME_ID
+    stamp = ('iI', (123456789, 987654321), _set_stamp)
+    return (
+        wire.SerializedTemplate(esc, {
+            'stamp': stamp,
+            'effort': ('4d', (1.25e-3, 2.5e-3, 3.75e-3, 5.0e-3),
+                       lambda m, v: setattr(m, 'effort', list(v)))}, serialize_message),
+        wire.SerializedTemplate(state, {
+            'stamp': stamp,
+            'position': (f'{n}d', tuple(1e-3 * (i + 1.125) for i in range(n)),
+                         lambda m, v: setattr(m, 'position', list(v)))}, serialize_message))
 
 
 class SetpointSchedule:
@@ -100,7 +127,9 @@ class AttitudeController(Node):
         sensor_qos = QoSProfile(depth=itf.ATTITUDE_QOS_DEPTH,
                                 reliability=qos_profile_sensor_data.reliability,
                                 durability=qos_profile_sensor_data.durability)
-        self.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, sensor_qos)
+        self.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, sensor_qos,
+                                 raw=True)
+        self._esc_wire, self._state_wire = _answer_templates()
         self.create_subscription(
             Vector3Stamped, itf.SETPOINT_TOPIC, self._on_setpoint,
             QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable))
@@ -154,35 +183,35 @@ class AttitudeController(Node):
         v = msg.vector
         self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
 
-    def _on_attitude(self, msg):
+    def _on_attitude(self, data):
         t0 = time.perf_counter()
+        sample = wire.read_imu(data)
+        if sample is None:                  # not little-endian CDR: let rclpy decode it
+            m = deserialize_message(data, Imu)
+            o, a = m.orientation, m.angular_velocity
+            sample = ((m.header.stamp.sec, m.header.stamp.nanosec), (o.x, o.y, o.z, o.w),
+                      (a.x, a.y, a.z))
+        stamp, q, w = sample
         if self._stale:
             self.law.reset()
             self.get_logger().info('attitude back after the watchdog stop; memories cleared')
         self._stale = False
         self._last_rx = time.monotonic()
-        q = msg.orientation
-        y = itf.quaternion_to_euler(q.x, q.y, q.z, q.w) if all(
-            math.isfinite(c) for c in (q.x, q.y, q.z, q.w)) else (math.nan,) * 3
-        w = msg.angular_velocity
-        stamp_ns = itf.stamp_to_ns(msg.header.stamp)
+        y = itf.quaternion_to_euler(*q) if all(
+            math.isfinite(c) for c in q) else (math.nan,) * 3
+        stamp_ns = stamp[0] * 1_000_000_000 + stamp[1]
         if stamp_ns == self._last_stamp and self._last_esc is not None:
             # A re-sent sample (lockstep retry over best effort): answer it again, do not step
             # the law twice on one sample.
-            self._publish_esc(msg.header.stamp, self._last_esc)
+            self._publish_esc(stamp, self._last_esc)
             return
         r = self.setpoints.at(stamp_ns)
-        esc = self.law.step(r, y, (w.x, w.y, w.z))[0]
-        self._last_esc = esc.copy()
+        esc = self.law.step(r, y, w)[0]
+        self._last_esc = esc = tuple(esc.tolist())
         sig = self.law.signal_row()
         self._nonfinite = bool(sig[-1] > 0.5)
-        self._publish_esc(msg.header.stamp, esc)
-        state = JointState()
-        state.header.stamp = msg.header.stamp
-        state.header.frame_id = itf.FRAME_ID
-        state.name = STATE_NAMES
-        state.position = sig.tolist() + [float(e) for e in esc]
-        self.state_pub.publish(state)
+        self._publish_esc(stamp, esc)
+        self.state_pub.publish(self._state_wire.fill(stamp=stamp, position=(*sig.tolist(), *esc)))
         if self._last_stamp is not None:
             self._periods.append((stamp_ns - self._last_stamp) * 1e-9)
         self._last_stamp = stamp_ns
@@ -190,12 +219,8 @@ class AttitudeController(Node):
         self._computes.append(time.perf_counter() - t0)
 
     def _publish_esc(self, stamp, esc):
-        out = JointState()
-        out.header.stamp = stamp
-        out.header.frame_id = itf.FRAME_ID
-        out.name = list(itf.ESC_NAMES)
-        out.effort = [float(e) for e in esc]
-        self.esc_pub.publish(out)
+        """Publish /esc_command: `esc` [us] (4 floats) answering the sample (sec, nanosec)."""
+        self.esc_pub.publish(self._esc_wire.fill(stamp=stamp, effort=esc))
 
     def _watchdog(self):
         # Under simulated time the simulator owns time: a slow lockstep step is plant_sim's
@@ -212,7 +237,7 @@ class AttitudeController(Node):
             self._stale = True
             self._last_stop = now
             # Stamp zero: the stop answers no sample (a lockstep plant never takes it for one).
-            self._publish_esc(Time().to_msg(), self.law.stop_command())
+            self._publish_esc((0, 0), tuple(float(e) for e in self.law.stop_command()))
             self._diagnostics()
 
     def _on_reset(self, request, response):

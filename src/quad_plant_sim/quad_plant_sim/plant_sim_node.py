@@ -26,19 +26,18 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
 /diagnostics (WARN) after lockstep_timeout_s; it never blocks.
 """
-import struct
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from quad_attitude_control import interface
+from quad_attitude_control import interface, wire
 from quad_attitude_control.spinning import spin_until_shutdown
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
@@ -46,45 +45,24 @@ from std_srvs.srv import SetBool, Trigger
 from .params import ALL_PARAMS, BY_NAME, check
 from .stand import Stand
 
+# The pre-serialized /attitude and /clock (wire.py): publishing bytes skips rclpy's
+# Python-to-C conversion (about 2/3 of the cost of publishing an Imu here).
+
+
+class SerializedTemplate(wire.SerializedTemplate):
+    """A wire.SerializedTemplate serialized by rclpy (fields overwritten in place)."""
+
+    def __init__(self, msg, setters):
+        """Serialize `msg` after `setters` {name: (fmt, values, setter)} wrote the markers."""
+        super().__init__(msg, setters, serialize_message)
+
+
 NODE_PARAMS = {
     'mode': ('realtime', 'realtime (wall clock) or lockstep (publishes /clock).'),
     'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
     'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
     'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
 }
-
-
-class SerializedTemplate:
-    """
-    A message serialized once (CDR) whose fixed-offset fields are then overwritten in place.
-
-    Publishing the bytes skips rclpy's per-message Python-to-C conversion (about 2/3 of the cost
-    of publishing an Imu here). `fields` maps a name to (struct format, marker values): the
-    marker values are set on `msg` before serializing and located in the bytes, so the offsets
-    come from the real serializer, not from a hand-written layout.
-    """
-
-    def __init__(self, msg, setters):
-        """Serialize `msg` after `setters` {name: (fmt, values, setter)} wrote the markers."""
-        for fmt, values, setter in setters.values():
-            setter(msg, values)
-        self._buf = bytearray(serialize_message(msg))
-        self._at = {}
-        for name, (fmt, values, _) in setters.items():
-            marker = struct.pack('<' + fmt, *values)
-            offset = self._buf.find(marker)
-            if offset < 0 or self._buf.find(marker, offset + 1) >= 0:
-                raise RuntimeError(f'cannot locate field {name} in the serialized message')
-            self._at[name] = (struct.Struct('<' + fmt), offset)
-        self.last = bytes(self._buf)
-
-    def fill(self, **values):
-        """Write the named fields (tuples) and return the message as bytes (also `last`)."""
-        for name, v in values.items():
-            st, offset = self._at[name]
-            st.pack_into(self._buf, offset, *v)
-        self.last = bytes(self._buf)
-        return self.last
 
 
 def _set_stamp(m, v):
@@ -144,7 +122,8 @@ class PlantSim(Node):
                                reliability=ReliabilityPolicy.RELIABLE)
         self.pub_clock = self.create_publisher(Clock, interface.CLOCK_TOPIC, reliable1)
         self.pub_diag = self.create_publisher(DiagnosticArray, interface.DIAGNOSTICS_TOPIC, 10)
-        self.create_subscription(JointState, interface.ESC_TOPIC, self._on_command, reliable1)
+        self.create_subscription(JointState, interface.ESC_TOPIC, self._on_command, reliable1,
+                                 raw=True)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
 
@@ -237,12 +216,17 @@ class PlantSim(Node):
         return response
 
     # --- commands ---------------------------------------------------------------------------
-    def _on_command(self, msg):
-        if len(msg.effort) != 4:
+    def _on_command(self, data):
+        command = wire.read_joint_state_effort(data)
+        if command is None:                 # not little-endian CDR: let rclpy decode it
+            m = deserialize_message(data, JointState)
+            command = (m.header.stamp.sec, m.header.stamp.nanosec), tuple(m.effort)
+        (sec, nanosec), effort = command
+        if len(effort) != 4:
             self.stale += 1
             return
-        esc = np.asarray(msg.effort, dtype=np.float64)
-        stamp = interface.stamp_to_ns(msg.header.stamp)
+        esc = np.array(effort, dtype=np.float64)
+        stamp = sec * 1_000_000_000 + nanosec
         if self.mode == 'lockstep':
             if stamp != self._sim_stamp_ns() or not self._outstanding:
                 self.stale += 1

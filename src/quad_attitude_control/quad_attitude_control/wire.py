@@ -1,0 +1,116 @@
+"""
+The graph's hot messages as CDR bytes: pre-serialized templates out, direct field reads in.
+
+rclpy converts every message between Python and C on publish and take; for sensor_msgs/Imu
+and JointState that conversion is most of a lockstep step (measured: deserializing an Imu
+~40 us, a 4-name JointState ~20 us, publishing a JointState ~12 us, against ~4 us to publish
+bytes). The nodes therefore publish bytes from `SerializedTemplate` and subscribe with
+`raw=True`, reading the few fields they use with `read_imu` / `read_joint_state_effort`.
+
+The readers follow the XCDR1 little-endian layout that rmw_fastrtps writes for these types
+(4-byte encapsulation header, then each field aligned to its size, counted from the end of
+that header); any other encapsulation returns None so the caller can fall back to rclpy's
+`deserialize_message`. Pure: no rclpy import (the templates take rclpy's serializer as an
+argument).
+"""
+import struct
+
+_LE_CDR = b'\x00\x01'                    # the CDR_LE (XCDR1) encapsulation identifier
+_BASE = 4                                 # alignment counts from the end of the header
+_STAMP = struct.Struct('<iI')
+_U32 = struct.Struct('<I')
+_QUAT_RATES = struct.Struct('<4d72x3d')   # orientation, covariance[9] skipped, rates
+
+
+class SerializedTemplate:
+    """
+    A message serialized once (CDR) whose fixed-offset fields are then overwritten in place.
+
+    Publishing the bytes skips rclpy's per-message Python-to-C conversion. `setters` maps a
+    name to (struct format, marker values, setter): the marker values are set on `msg` before
+    serializing and located in the bytes, so the offsets come from the real serializer, not
+    from a hand-written layout.
+    """
+
+    def __init__(self, msg, setters, serialize):
+        """Serialize `msg` with `serialize` after the setters wrote their marker values."""
+        for fmt, values, setter in setters.values():
+            setter(msg, values)
+        self._buf = bytearray(serialize(msg))
+        self._at = {}
+        for name, (fmt, values, _) in setters.items():
+            marker = struct.pack('<' + fmt, *values)
+            offset = self._buf.find(marker)
+            if offset < 0 or self._buf.find(marker, offset + 1) >= 0:
+                raise RuntimeError(f'cannot locate field {name} in the serialized message')
+            self._at[name] = (struct.Struct('<' + fmt), offset)
+        self.last = bytes(self._buf)
+
+    def fill(self, **values):
+        """Write the named fields (tuples) and return the message as bytes (also `last`)."""
+        for name, v in values.items():
+            st, offset = self._at[name]
+            st.pack_into(self._buf, offset, *v)
+        self.last = bytes(self._buf)
+        return self.last
+
+
+def _align(offset, size):
+    rel = offset - _BASE
+    return offset + (-rel) % size
+
+
+def _skip_header(data):
+    # std_msgs/Header: stamp (int32 sec, uint32 nanosec), then the frame_id string.
+    (n,) = _U32.unpack_from(data, 12)
+    return 16 + n
+
+
+def read_stamp(data):
+    """Return (sec, nanosec) of the header.stamp of stamped CDR bytes, or None if not LE."""
+    if data[:2] != _LE_CDR:
+        return None
+    return _STAMP.unpack_from(data, 4)
+
+
+def read_imu(data):
+    """
+    Return ((sec, nanosec), (qx, qy, qz, qw), (p, q, r)) from sensor_msgs/Imu CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    """
+    if data[:2] != _LE_CDR:
+        return None
+    stamp = _STAMP.unpack_from(data, 4)
+    v = _QUAT_RATES.unpack_from(data, _align(_skip_header(data), 8))
+    return stamp, v[:4], v[4:]
+
+
+def read_joint_state_effort(data):
+    """
+    Return ((sec, nanosec), effort tuple) from sensor_msgs/JointState CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    """
+    if data[:2] != _LE_CDR:
+        return None
+    stamp = _STAMP.unpack_from(data, 4)
+    at = _align(_skip_header(data), 4)
+    (names,) = _U32.unpack_from(data, at)
+    at += 4
+    for _ in range(names):
+        at = _align(at, 4)
+        (n,) = _U32.unpack_from(data, at)
+        at += 4 + n
+    for _ in range(2):                    # position, velocity: skip
+        at = _align(at, 4)
+        (n,) = _U32.unpack_from(data, at)
+        at += 4
+        if n:
+            at = _align(at, 8) + 8 * n
+    at = _align(at, 4)
+    (n,) = _U32.unpack_from(data, at)
+    at += 4
+    if n:
+        at = _align(at, 8)
+    return stamp, struct.unpack_from(f'<{n}d', data, at)

@@ -1,0 +1,79 @@
+"""The CDR readers and templates of wire.py agree with rclpy's own serializer."""
+import math
+
+from hypothesis import given, settings, strategies as st
+from quad_attitude_control import wire
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import Imu, JointState
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+names = st.text(alphabet='abcdefghijklmnopqrstuvwxyz_0123456789', max_size=13)
+doubles = st.lists(finite, max_size=7)
+
+
+@settings(max_examples=200, deadline=None)
+@given(frame=names, sec=st.integers(-2 ** 31, 2 ** 31 - 1), nsec=st.integers(0, 2 ** 32 - 1),
+       q=st.tuples(finite, finite, finite, finite), w=st.tuples(finite, finite, finite),
+       cov=finite)
+def test_read_imu_returns_the_fields_rclpy_serialized(frame, sec, nsec, q, w, cov):
+    m = Imu()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = q
+    m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = w
+    m.orientation_covariance[8] = cov
+    m.angular_velocity_covariance[0] = cov
+    m.linear_acceleration.x = 7.0
+    stamp, quat, rates = wire.read_imu(serialize_message(m))
+    assert stamp == (sec, nsec)
+    assert quat == q and rates == w
+
+
+@settings(max_examples=200, deadline=None)
+@given(frame=names, sec=st.integers(0, 2 ** 31 - 1), nsec=st.integers(0, 999_999_999),
+       joint_names=st.lists(names, max_size=6), pos=doubles, vel=doubles, eff=doubles)
+def test_read_joint_state_effort_returns_what_rclpy_serialized(
+        frame, sec, nsec, joint_names, pos, vel, eff):
+    m = JointState(name=joint_names, position=pos, velocity=vel, effort=eff)
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    stamp, effort = wire.read_joint_state_effort(serialize_message(m))
+    assert stamp == (sec, nsec)
+    assert effort == tuple(eff)
+
+
+def test_readers_refuse_other_encapsulations():
+    data = bytearray(serialize_message(Imu()))
+    data[1] = 0                      # CDR big-endian
+    assert wire.read_imu(bytes(data)) is None
+    assert wire.read_joint_state_effort(bytes(data)) is None
+    assert wire.read_stamp(bytes(data)) is None
+
+
+def _set_effort(m, v):
+    m.effort = list(v)
+
+
+def _set_stamp(m, v):
+    m.header.stamp.sec, m.header.stamp.nanosec = v
+
+
+def test_joint_state_template_bytes_are_rclpy_bytes():
+    t = wire.SerializedTemplate(JointState(name=['esc1', 'esc2', 'esc3', 'esc4']), {
+        'stamp': ('iI', (123456789, 987654321), _set_stamp),
+        'effort': ('4d', (1.25e-3, 2.5e-3, 3.75e-3, 5.0e-3), _set_effort)}, serialize_message)
+    esc = (1100.5, 1200.25, 1999.0, math.pi)
+    m = deserialize_message(t.fill(stamp=(3, 40), effort=esc), JointState)
+    assert tuple(m.effort) == esc and (m.header.stamp.sec, m.header.stamp.nanosec) == (3, 40)
+    assert list(m.name) == ['esc1', 'esc2', 'esc3', 'esc4']
+    assert wire.read_joint_state_effort(t.last) == ((3, 40), esc)
+
+
+def test_a_marker_that_is_not_unique_is_refused():
+    try:
+        wire.SerializedTemplate(JointState(effort=[0.5, 0.5]), {
+            'effort': ('d', (0.5,), lambda m, v: None)}, serialize_message)
+    except RuntimeError as exc:
+        assert 'effort' in str(exc)
+    else:
+        raise AssertionError('a repeated marker was accepted')
