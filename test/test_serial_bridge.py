@@ -3,7 +3,9 @@
 Real processes on an isolated ROS domain (conftest). The controller is a small plain-rclpy
 PD script (the project's controller node had no executable module when this was written);
 the virtual Arduino's event log (time.monotonic() stamps, same clock as this process) shows
-what the board's outputs did and when.
+what the board's outputs did and when. Fail-safe delays are measured on the board's own
+timeline (frames and faults when it read them, watchdog trips at the firmware's deadline), not
+from this process's clock: on a loaded machine the board may read a fault request late.
 """
 import json
 import os
@@ -168,7 +170,8 @@ def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_proc
                   and max(e['esc_us']) <= 1000)
     assert stop is not None
     silent_to_stop_ms = (stop['t'] - last_cmd['t']) * 1e3
-    print(f'silent controller: stop pulse {silent_to_stop_ms:.1f} ms after the last command')
+    print(f'silent controller: stop pulse {silent_to_stop_ms:.1f} ms after the last command '
+          f'({stop["event"]})')
     assert silent_to_stop_ms <= 100.0 + 25.0   # 100 ms timeout + one 10 ms bridge tick + slack
     assert graph.diagnostics()['armed'] == 'False'
     # WHEN the port disappears and comes back THEN the bridge reconnects, disarmed.
@@ -207,10 +210,15 @@ def test_faults_are_counted_and_a_dead_link_stops_the_motors(graph, start_node, 
     t_fault = graph.fault('stall 1.0')
     graph.spin(1.5)
     events = graph.read_events()
-    trip = _first(events, t_fault, lambda e: e['event'] == 'watchdog_trip')
+    stall = _first(events, t_fault, lambda e: e['event'] == 'fault' and e['kind'] == 'stall')
+    assert stall is not None, 'the board never started the stall'
+    trip = _first(events, stall['t'], lambda e: e['event'] == 'watchdog_trip')
     assert trip is not None
-    dead_to_stop_ms = (trip['t'] - t_fault) * 1e3
-    print(f'dead link: stop pulse {dead_to_stop_ms:.1f} ms after the link died')
+    assert not [e for e in events if e['event'] == 'command' and stall['t'] < e['t'] < trip['t']]
+    dead_to_stop_ms = (trip['t'] - stall['t']) * 1e3
+    print(f'dead link: stop pulse {dead_to_stop_ms:.1f} ms after the link died (board read '
+          f'the fault {1e3 * (stall["t"] - t_fault):.1f} ms after it was sent; the trip was '
+          f'seen {1e3 * (trip["noticed_t"] - trip["t"]):.1f} ms after its deadline)')
     assert dead_to_stop_ms <= 100.0 + 5.0
     d = graph.diagnostics()
     assert d['armed'] == 'False' and d['link_state'] == 'up' and bridge.alive()

@@ -22,32 +22,6 @@ ATTEMPTS = 2
 NICE = ('nice', '-n', '-10')
 
 
-class DeepRecorder:
-    """/attitude by stamp, with a reader history deep enough for a whole lockstep episode."""
-
-    def __init__(self, node):
-        from quad_attitude_control import interface as itf
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import Imu
-        self.itf = itf
-        self.samples = {}
-        qos = QoSProfile(depth=4000, reliability=ReliabilityPolicy.BEST_EFFORT)
-        node.create_subscription(Imu, itf.ATTITUDE_TOPIC, self._on_attitude, qos)
-
-    def _on_attitude(self, msg):
-        q = msg.orientation
-        self.samples[self.itf.stamp_to_ns(msg.header.stamp)] = \
-            self.itf.quaternion_to_euler(q.x, q.y, q.z, q.w)
-
-    def episode(self, run, scenario):
-        """Return (t [K] s, y [K, 3] rad) of the episode `run` (GraphSession's t0_ns)."""
-        t0 = run['t0_ns']
-        end = t0 + round(scenario.duration_s * 1e9) - round(0.5e9 / scenario.rate_hz)
-        stamps = sorted(s for s in self.samples if t0 <= s <= end)
-        return ((np.array(stamps, dtype=np.int64) - t0) / 1e9,
-                np.array([self.samples[s] for s in stamps]))
-
-
 def _cost(t, y, scenario):
     """
     Return (J [deg s] of Eq. 38, IAE per axis [deg s], fraction of the samples recorded).
@@ -68,7 +42,8 @@ def _stand_session(node, executor):
 
     GraphSession._assemble demands every one of the K stamps in the episode window (right for
     lockstep); a real-time stand's wall-clock stamps jitter and a serial frame can be lost, so
-    here the episode keeps what arrived and DeepRecorder's cost averages over it.
+    here the episode keeps what arrived (from GraphSession's reliable recorder) and _cost
+    averages over it.
     """
     from quad_tuning.graph_session import GraphSession
 
@@ -78,12 +53,13 @@ def _stand_session(node, executor):
             stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
             nan4 = (np.nan,) * 4
             return {'t0_ns': t0, 't': (np.array(stamps, dtype=np.int64) - t0) / 1e9,
+                    'y': np.array([rec['attitude'][s][0] for s in stamps]).reshape(-1, 3),
                     'esc': np.array([rec['esc'].get(s, nan4) for s in stamps])}
 
     return StandSession(node, executor, plant='/serial_bridge')
 
 
-def _set_parameters(session, params, timeout_s=60.0):
+def _set_parameters(session, params, timeout_s=180.0):
     """Set the controller's parameters, retrying while a loaded machine makes it answer late."""
     from quad_tuning.graph_session import GraphError
     deadline = time.monotonic() + timeout_s
@@ -109,11 +85,11 @@ def _arm(node, client, bridge):
     raise AssertionError(f'arming refused: {response.message}\n{bridge.log()}')
 
 
-def _fly(session, recorder, scenario, params, what):
+def _fly(session, scenario, params, what):
     if params:
         _set_parameters(session, params)     # the first call compiles the variant's law
     run = session.run_episode(scenario, params=params, timeout_s=90.0)
-    t, y = recorder.episode(run, scenario)
+    t, y = run['t'], run['y']      # GraphSession's reliable recorder (history 20000)
     j, iae, coverage = _cost(t, y, scenario)
     print(f'{what}: cost (Eq. 38) {j:.2f} deg s (IAE roll {iae[0]:.2f}, pitch {iae[1]:.2f}, '
           f'yaw {iae[2]:.2f}); {len(t)} samples ({100 * coverage:.1f} %; GraphSession '
@@ -135,7 +111,6 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
     params = load_parameter_file(ROOT / 'config' / 'controller' / 'pid.yaml')
     plant_file = ROOT / 'config' / 'plant_sim.yaml'
     executor = rclpy_node.executor_for_test
-    recorder = DeepRecorder(rclpy_node)
 
     # Reference: plant_sim (lockstep) + controller, as the demo flies it.
     procs = GraphProcesses(tmp_path / 'sim_logs')
@@ -143,7 +118,7 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
         start_graph(procs, plant_file, scenario)
         sim = GraphSession(rclpy_node, executor)
         sim.wait_for_graph(timeout_s=30.0)
-        cost_sim, _ = _fly(sim, recorder, scenario, params, 'plant_sim (lockstep)')
+        cost_sim, _ = _fly(sim, scenario, params, 'plant_sim (lockstep)')
         procs.check_alive()
     finally:
         procs.stop()
@@ -180,7 +155,7 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
         _arm(rclpy_node, arm, bridge)
         before = disarms()
         # Parameters are set already: setting them again mid-flight may stall the controller.
-        cost_serial, run = _fly(stand, recorder, scenario, None,
+        cost_serial, run = _fly(stand, scenario, None,
                                 f'virtual Arduino + serial_bridge (attempt {attempt})')
         if disarms() == before:
             break

@@ -29,7 +29,9 @@ Faults, by line on the control FIFO (--control PATH) or at random rates from the
   disconnect S   the port disappears for S seconds, then comes back at the same link path
                  (the board restarts: HELLO, disarmed)
 Events (outputs changed, watchdog trips, faults, HELLO) go to --events as JSON lines with
-time.monotonic() stamps, so a test can see when the motors got the stop pulse.
+time.monotonic() stamps, so a test can see when the motors got the stop pulse: a frame or a
+fault at the moment this process read it, a watchdog trip at the firmware's deadline (100 ms
+after the last command; `noticed_t` is when this process got to it).
 """
 import argparse
 import collections
@@ -161,10 +163,10 @@ class VirtualArduino:
         self.t0 = time.monotonic()
         self.logic = FirmwareLogic(self.t0)
 
-    def log(self, event, **fields):
-        """Append one JSON event line (monotonic time t [s])."""
+    def log(self, event, t=None, **fields):
+        """Append one JSON event line (monotonic time t [s], now unless given)."""
         if self.events:
-            fields.update(t=time.monotonic(), event=event)
+            fields.update(t=time.monotonic() if t is None else t, event=event)
             self.events.write(json.dumps(fields) + '\n')
             self.events.flush()
 
@@ -247,10 +249,15 @@ class VirtualArduino:
         self.log('sim_reset', resets=self.resets, esc_us=list(self.logic.esc_us))
 
     def _watchdog(self, now):
+        # The firmware's watchdog fires at its deadline (simavr: 99 ms after the last command);
+        # this process may wake later on a loaded machine, so the stop pulse is applied to the
+        # stand, and logged (t; noticed_t is when it was seen), at the deadline, not at `now`.
+        deadline = self.logic.deadline_s()
         if self.logic.check(now):
-            self._segments.append((now, self.logic.esc_us))
-            self.log('watchdog_trip', esc_us=list(self.logic.esc_us), armed=False,
-                     last_command_t=self.logic.last_cmd_s)
+            at = min(now, deadline)
+            self._segments.append((at, self.logic.esc_us))
+            self.log('watchdog_trip', t=at, esc_us=list(self.logic.esc_us), armed=False,
+                     last_command_t=self.logic.last_cmd_s, noticed_t=now)
 
     def _integrate(self, now):
         """Advance the stand one period with the outputs as they were (see --apply)."""
