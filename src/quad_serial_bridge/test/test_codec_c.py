@@ -12,8 +12,10 @@ HERE = Path(__file__).resolve().parent
 PKG = HERE.parent
 FIRMWARE = PKG / 'firmware' / 'quad_stand'
 VECTORS = PKG / 'quad_serial_bridge' / 'test_vectors.json'
-TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TYPE_HELLO}
+TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TYPE_HELLO,
+         'sim_reset': P.TYPE_SIM_RESET}
 RAW_ORDER = {
+    'sim_reset': [],
     'telemetry': ['t_us', 'roll', 'pitch', 'yaw', 'p', 'q', 'r', 'flags', 'cmd_seq', 'esc_us'],
     'command': ['esc_us', 'arm'],
     'hello': ['protocol', 'fw_major', 'fw_minor', 'reset_flags', 'telemetry_hz'],
@@ -56,6 +58,8 @@ def harness(tmp_path_factory):
 
 def test_c_codec_passes_every_vector(harness):
     lines = _harness_input()
+    # Every message type the Python codec knows is exercised here too.
+    assert {int(x.split()[1]) for x in lines if x.startswith('F ')} == set(P.PAYLOAD_LEN)
     run = subprocess.run([str(harness)], input='\n'.join(lines) + '\n', capture_output=True,
                          text=True, timeout=30)
     assert run.returncode == 0, run.stdout + run.stderr

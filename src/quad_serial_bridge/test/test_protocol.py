@@ -26,15 +26,33 @@ def test_crc_matches_the_catalogue(case):
     assert P.crc16(case['ascii'].encode()) == int(case['crc16'], 16)
 
 
+TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TYPE_HELLO,
+         'sim_reset': P.TYPE_SIM_RESET}
+
+
+def test_every_message_type_has_a_frame_vector():
+    assert set(TYPES.values()) == set(P.PAYLOAD_LEN)
+    assert {TYPES[f['type']] for f in VECTORS['frames']} == set(P.PAYLOAD_LEN)
+
+
 @pytest.mark.parametrize('vector', VECTORS['frames'], ids=lambda v: v['name'])
 def test_encode_gives_the_vector_bytes(vector):
-    assert P.encode(_message(vector), vector['seq']).hex().upper() == vector['hex']
+    if vector['type'] == 'sim_reset':
+        frame = P.sim_reset_frame(vector['seq'])
+    else:
+        frame = P.encode(_message(vector), vector['seq'])
+    assert frame.hex().upper() == vector['hex']
 
 
 @pytest.mark.parametrize('vector', VECTORS['frames'], ids=lambda v: v['name'])
 def test_decode_gives_the_vector_values(vector):
     frames = P.Parser().feed(bytes.fromhex(vector['hex']))
     assert len(frames) == 1 and frames[0].seq == vector['seq']
+    assert frames[0].type == TYPES[vector['type']]
+    assert len(frames[0].payload) == P.PAYLOAD_LEN[frames[0].type]
+    if vector['type'] == 'sim_reset':     # no payload, no message class: the type is all
+        assert P.decode(frames[0]) is None and vector['values'] == {}
+        return
     msg = P.decode(frames[0])
     for key, want in vector['values'].items():
         got = getattr(msg, key)

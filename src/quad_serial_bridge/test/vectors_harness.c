@@ -52,6 +52,9 @@ static uint8_t pack(int type, const long *raw, uint8_t *payload)
     qp_pack_command(&c, payload);
     return QP_COMMAND_LEN;
   }
+  if (type == QP_TYPE_SIM_RESET) {
+    return QP_SIM_RESET_LEN;
+  }
   {
     qp_hello h = {(uint8_t)raw[0], (uint8_t)raw[1], (uint8_t)raw[2], (uint8_t)raw[3],
                   (uint16_t)raw[4]};
@@ -82,6 +85,9 @@ static int unpack_matches(int type, const qp_parser *p, const long *raw)
       if (c.esc_us[i] != raw[i]) return 0;
     }
     return c.flags == raw[4];
+  }
+  if (type == QP_TYPE_SIM_RESET) {
+    return p->len == QP_SIM_RESET_LEN;
   }
   {
     qp_hello h;

@@ -23,10 +23,12 @@ extern "C" {
 #define QP_TYPE_TELEMETRY 0x01
 #define QP_TYPE_COMMAND 0x02
 #define QP_TYPE_HELLO 0x03
+#define QP_TYPE_SIM_RESET 0x10   /* PC -> virtual Arduino only; the firmware ignores it */
 
 #define QP_TELEMETRY_LEN 26
 #define QP_COMMAND_LEN 9
 #define QP_HELLO_LEN 6
+#define QP_SIM_RESET_LEN 0
 
 #define QP_FLAG_ARMED 0x01
 #define QP_FLAG_IMU_OK 0x02
