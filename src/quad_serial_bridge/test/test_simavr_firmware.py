@@ -201,3 +201,32 @@ def test_harness_reads_a_tilt_it_was_given(board):
     sim = board(0.8, mpu_tilt_rad=(-0.3, 0.2))
     _, m = sim.messages(P.Telemetry)[-1]
     assert math.isclose(m.roll, -0.3, abs_tol=3e-3) and math.isclose(m.pitch, 0.2, abs_tol=3e-3)
+
+
+def test_garbage_and_corrupted_frames_are_never_applied(board):
+    # Flying at FLY_US, with garbage bursts, bit-flipped and truncated command frames asking
+    # for 1900 us in between: the pins never carry 1900 us and the valid commands keep going.
+    import random
+    rng = random.Random(11)
+    fly = _arm_then_fly(0.3, 0.5, 0.6, 1.6)
+    bad, n_bad = [], 0
+    for k in range(40):
+        t = 0.61 + 0.02 * k + 0.008                      # between two valid commands
+        frame = bytearray(P.encode(P.Command((1900,) * 4, True), 60 + k))
+        if k % 3 == 0:
+            frame[rng.randrange(2, len(frame))] ^= 1 << rng.randrange(8)
+        elif k % 3 == 1:
+            frame = frame[:rng.randrange(3, len(frame) - 1)]
+        else:
+            frame = bytes(rng.getrandbits(8) for _ in range(40)) + bytes(frame[:-2])
+        bad.append((t, bytes(frame)))
+        n_bad += 1
+    sim = board(1.8, sorted(fly + bad, key=lambda x: x[0]), mpu_tilt_rad=LEVEL)
+    assert sim.resets == [] and n_bad == 40
+    tel = sim.messages(P.Telemetry, 0.65, 1.6)
+    assert len(tel) >= 45 and all(m.flags & P.FLAG_ARMED and m.esc_us == FLY_US
+                                  for _, m in tel)
+    assert all(100 <= m.cmd_seq < 150 for _, m in tel)   # bad frames carry SEQ 60..99
+    for pin, want in enumerate(FLY_US):
+        widths = sim.pulse_widths(pin, 0.61, 1.6)
+        assert _all_near(widths, want) and max(widths) < 1800
