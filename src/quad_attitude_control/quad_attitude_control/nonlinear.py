@@ -7,17 +7,21 @@ exp(-z) / (1 + exp(-z)) with z = alpha x^2 >= 0, which never overflows. For beta
 |x|^beta is infinite at 0 (chattering around the set point), so inside |x| < zone (parameter
 nl_linear_zone, default 1e-3) |x|^beta is replaced by the chord zone^beta |x| / zone, which is
 continuous at the zone's edge.
-"""
-import math
 
+exp and the power are vexp.exp1 / vexp.pow_pos (within 1e-14 relative of libm), so the term
+vectorises inside the batch kernel's loop over candidates; this scalar function is the same
+code the kernel inlines.
+"""
 from numba import njit
+
+from .vexp import exp1, pow_pos
 
 
 @njit(cache=True, inline='always')
 def kappa(x, k1, k2, alpha):
     """Return the nonlinear gain K1 + K2/(1 + exp(alpha x^2)) of Eq. (23), overflow-free."""
     z = alpha * x * x
-    ez = math.exp(-z)
+    ez = exp1(-z)
     return k1 + k2 * ez / (1.0 + ez)
 
 
@@ -25,12 +29,8 @@ def kappa(x, k1, k2, alpha):
 def nonlinear_term(x, k1, k2, alpha, beta, zone):
     """Return F(x) = kappa(x) |x|^beta sign(x) of Eq. (23) with the linear zone for beta < 1."""
     ax = abs(x)
-    if beta < 1.0 and ax < zone:
-        mag = zone ** beta * ax / zone
-    elif ax == 0.0:
-        mag = 0.0
-    else:
-        mag = ax ** beta
-    if x < 0.0:
-        mag = -mag
+    lin = beta < 1.0 and ax < zone
+    mag = pow_pos(zone if lin else ax, beta)
+    mag = mag * ax / zone if lin else mag
+    mag = -mag if x < 0.0 else mag
     return kappa(x, k1, k2, alpha) * mag

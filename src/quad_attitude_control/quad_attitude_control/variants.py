@@ -9,8 +9,11 @@ Kernel contract (all float64, C-contiguous, N candidates; built by packing.py):
     variant int, P [N, NP] parameters, M [N, NM] memory (advanced in place), r/y/ydot [N, 3]
     setpoint / measured attitude [rad] / measured rates [rad/s] (roll, pitch, yaw),
     esc_us [N, 4] output pulse widths [us], sig [N, NSIG] output signals (SIGNAL_NAMES).
-It is @njit, serial over candidates and callable from other @njit code (the tuner fuses it
-with the plant); `law_step_parallel` runs it over blocks of candidates on all threads.
+It is @njit, serial over candidates and callable from other @njit code; `law_step_parallel`
+runs it over blocks of candidates on all threads. The work is done by `law_step_t`, the same
+step on the transposed (candidate-innermost) arrays PT [NP, N], MT [NM, N], sigT [NSIG, N]:
+law_step transposes in and out; the batch evaluator keeps the transposed arrays for a whole
+episode and calls law_step_t directly (every loop then vectorises across candidates).
 
 Signals. e = r - y (yaw wrapped to (-pi, pi]). edot = rdot - ydot with ydot the measured rate
 and rdot the setpoint derivative: the backward difference (r_k - r_{k-1}) / Ts when its size is
@@ -107,42 +110,19 @@ def law_step(variant, P, M, r, y, ydot, esc_us, sig):
     """
     Advance N candidates by one sample in place (see the module docstring for the arrays).
 
-    Three passes over each block of BLOCK candidates (kept in cache). 1 (_pass_inputs, per
-    candidate): errors, adaptive gains, fuzzy inputs and the 84 Gaussian exponents, written
-    column-major (exponent rows x candidates). 2, candidates innermost (vectorised across the
-    block): the exponentials, merged firing and exact KM of the three axes. 3 (_pass_outputs,
-    per candidate): FOPID or PID, bumpless offset, mixer. Per candidate the operations and
-    their order are those of the scalar functions (fuzzy.py, fractional.py, fopid.py, ...), so
-    the result is bit-identical to them and independent of the blocking. P, M, esc_us and sig
-    are read through flat views and no array is passed per candidate: each such pass cost two
-    atomic reference-count updates, which were most of the step time before.
+    Row-major entry point (the node, AttitudeLaw, tests): transposes P, M and sig into the
+    candidate-innermost layout of `law_step_t`, steps, and copies M and sig back. Loops that
+    step many samples (the batch evaluator) keep the transposed arrays and call `law_step_t`.
     """
     nc = P.shape[0]
     if nc == 0:
         return
-    fuzzy = variant != V_PID
-    b = min(BLOCK, nc)
-    mem1 = np.zeros(84 * b)
-    mem = mem1.reshape((84, b))
-    bits = np.empty(84 * b, dtype=np.int64)
-    hw = np.zeros((3, b))
-    wk = np.zeros((W_BLOCK_SIZE, b))
-    fz = np.zeros((9, b))
-    ok = np.empty(b, dtype=np.bool_)
-    # Flat views (the arrays are C-contiguous): per-candidate row views would cost two atomic
-    # reference-count updates each, which dominated the step before.
-    pf = P.reshape(P.size)
-    mf = M.reshape(M.size)
-    sf = sig.reshape(sig.size)
-    ef = esc_us.reshape(esc_us.size)
-    for a in range(0, nc, b):
-        nb = min(b, nc - a)
-        _pass_inputs(variant, pf, mf, r, y, ydot, sf, mem, hw, ok, a, nb)
-        if fuzzy:
-            exp_inplace(mem1, bits)
-            for ax in range(3):
-                _fuzzy_block(mem[ax * 28:ax * 28 + 28], hw[ax], wk, fz[3 * ax:3 * ax + 3], nb)
-        _pass_outputs(variant, pf, mf, sf, ef, fz, ok, a, nb)
+    PT = np.ascontiguousarray(P.T)
+    MT = np.ascontiguousarray(M.T)
+    sigT = np.empty((NSIG, nc))
+    law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, True)
+    M[:, :] = MT.T
+    sig[:, :] = sigT.T
 
 
 @njit(cache=True)
@@ -159,225 +139,304 @@ def _fuzzy_block(mem, hw, wk, out, nb):
 
 
 @njit(cache=True, nogil=True, error_model='numpy')
-def _pass_inputs(variant, pf, mf, r, y, ydot, sf, mem, hw, ok, a, nb):
-    """Pass 1 over candidates a .. a + nb - 1: errors, adaptive gains, fuzzy inputs, exponents."""
+def _nl_cols(PT, on, w, iw, dw, out, a, nb):
+    """F1(w) + F2(I w) + F3(D w) of Eq. (23) (fopid.combine_nonlinear) for columns a .. a+nb-1."""
+    zone = PT[G_ZONE]
+    for t in range(3):
+        xs = w if t == 0 else (iw if t == 1 else dw)
+        k1 = PT[on + 4 * t]         # one row view per parameter: the loop below vectorises
+        k2 = PT[on + 4 * t + 1]
+        alpha = PT[on + 4 * t + 2]
+        beta = PT[on + 4 * t + 3]
+        for j in range(nb):
+            c = a + j
+            f = nonlinear_term(xs[j], k1[c], k2[c], alpha[c], beta[c], zone[c])
+            out[j] = f if t == 0 else out[j] + f
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def _gl_cols(PT, oo, MT, ss, x, out, a, nb):
+    """fractional.gl_step for columns a .. a + nb - 1: inputs x[:nb] -> out[:nb] (same order)."""
     for j in range(nb):
-        n = a + j
-        po = n * NP
-        mo = n * NM
-        gb = n * NSIG
-        for i in range(NSIG):
-            sf[gb + i] = 0.0
-        good = True
+        out[j] = PT[oo + OP_W, a + j] * x[j]
+    for k in range(1, K_EXACT):
+        for j in range(nb):
+            out[j] += PT[oo + OP_W + k, a + j] * MT[ss + MS_RING + k - 1, a + j]
+    for q in range(J_EXP):
+        for j in range(nb):
+            z = PT[oo + OP_R + q, a + j] * MT[ss + MS_Z + q, a + j] + MT[
+                ss + MS_RING + K_EXACT - 1, a + j]
+            MT[ss + MS_Z + q, a + j] = z
+            out[j] += PT[oo + OP_B + q, a + j] * z
+    for k in range(K_EXACT - 1, 0, -1):
+        for j in range(nb):
+            MT[ss + MS_RING + k, a + j] = MT[ss + MS_RING + k - 1, a + j]
+    for j in range(nb):
+        MT[ss + MS_RING, a + j] = x[j]
+        out[j] = out[j] * PT[oo + OP_SCALE, a + j]
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
+    """
+    Advance candidates 0 .. nc - 1 by one sample, candidate-innermost layout.
+
+    PT [NP, N'] parameters and MT [NM, N'] memory (advanced in place) hold one candidate per
+    column (N' >= nc; the transposes of law_step's P and M); r, y, ydot [>= nc, 3] and
+    esc_us [>= nc, 4] are row-major as in law_step; sigT [NSIG, N'] receives the signals when
+    `signals` is true (the tuner passes False and a [NSIG, 1] dummy). Every loop runs over the
+    candidates of a block of BLOCK columns innermost, so LLVM vectorises the whole step (inputs
+    and adaptive gains, the 84 Gaussian exponents, merged firing and exact KM, the six GL
+    operators, the nonlinear terms, the bumpless offset and the mixer). Per candidate the
+    operations and their order are those of the scalar functions (fuzzy.py, fractional.py,
+    fopid.py, nonlinear.py, adaptive.py, pid.py, mixer.py), so a candidate's result does not
+    depend on the blocking or on the other candidates. A candidate with a non-finite input
+    keeps its memory (restored after the block), gets esc_stop_us on all four ESCs and
+    signal `failsafe` = 1 (its other signals 0).
+    """
+    if nc == 0:
+        return
+    fuzzy = variant != V_PID
+    adaptive = variant == 2 or variant == 3
+    nonlin = variant == 1 or variant == 3
+    b = min(BLOCK, nc)
+    mem1 = np.zeros(84 * b)
+    mem = mem1.reshape((84, b))
+    bits = np.empty(84 * b, dtype=np.int64)
+    hw = np.zeros((3, b))
+    wk = np.zeros((W_BLOCK_SIZE, b))
+    fz = np.zeros((9, b))
+    ev = np.empty((3, b))
+    edv = np.empty((3, b))
+    x = np.empty(b)
+    dwv = np.empty(b)
+    iwv = np.empty(b)
+    tq = np.empty((3, b))
+    ok = np.empty(b, dtype=np.bool_)
+    fi = np.empty(b, dtype=np.bool_)
+    sw = np.empty(b, dtype=np.bool_)
+    stash = np.empty((NM, b))
+    for a in range(0, nc, b):
+        nb = min(b, nc - a)
+        # Non-finite inputs: keep that candidate's memory as it was (restored at the end).
+        bad = 0
+        for j in range(nb):
+            good = True
+            for ax in range(3):
+                good = good and (math.isfinite(r[a + j, ax]) and math.isfinite(y[a + j, ax])
+                                 and math.isfinite(ydot[a + j, ax]))
+            ok[j] = good
+            if not good:
+                bad += 1
+                for i in range(NM):
+                    stash[i, j] = MT[i, a + j]
+        for j in range(nb):
+            fi[j] = MT[M_FIRST, a + j] > 0.5
+            sw[j] = MT[M_SWITCH, a + j] > 0.5
+        if signals:
+            for i in range(NSIG):
+                for j in range(nb):
+                    sigT[i, a + j] = 0.0
+        # Pass 1: errors, adaptive gains (step 5), fuzzy inputs and exponents (step 1).
         for ax in range(3):
-            if not (math.isfinite(r[n, ax]) and math.isfinite(y[n, ax])
-                    and math.isfinite(ydot[n, ax])):
-                good = False
-        ok[j] = good
-        if not good:
-            continue
-        first = mf[mo + M_FIRST] > 0.5
-        switch = mf[mo + M_SWITCH] > 0.5
-        ts = pf[po + G_TS]
-        for ax in range(3):
-            o = po + NG + ax * NA
-            s = mo + MG + ax * MA
-            go = gb + ax * NSA
-            if switch and not first:
-                for k in range(S_DLP, MA):
-                    if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
-                        mf[s + k] = 0.0
-                mf[s + S_KP] = pf[o + A_KP]
-                mf[s + S_KD] = pf[o + A_KD]
-            e = r[n, ax] - y[n, ax]
-            dr = r[n, ax] - mf[s + S_PREV_R]
-            if ax == 2:
-                e = _wrap(e)
-                dr = _wrap(dr)
-            rdot = dr / ts
-            if first or abs(rdot) > pf[o + A_RDMAX]:
-                rdot = 0.0
-            mf[s + S_PREV_R] = r[n, ax]
-            edot = rdot - ydot[n, ax]
-            sf[go] = e
-            sf[go + 1] = edot
-            if variant == V_PID:
+            o = NG + ax * NA
+            s = MG + ax * MA
+            go = ax * NSA
+            for j in range(nb):
+                if sw[j] and not fi[j]:
+                    c = a + j
+                    for k in range(S_DLP, MA):
+                        if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
+                            MT[s + k, c] = 0.0
+                    MT[s + S_KP, c] = PT[o + A_KP, c]
+                    MT[s + S_KD, c] = PT[o + A_KD, c]
+            for j in range(nb):
+                c = a + j
+                e = r[c, ax] - y[c, ax]
+                dr = r[c, ax] - MT[s + S_PREV_R, c]
+                if ax == 2:
+                    e = _wrap(e)
+                    dr = _wrap(dr)
+                rdot = dr / PT[G_TS, c]
+                rdot = 0.0 if (fi[j] or abs(rdot) > PT[o + A_RDMAX, c]) else rdot
+                MT[s + S_PREV_R, c] = r[c, ax]
+                ev[ax, j] = e
+                edv[ax, j] = rdot - ydot[c, ax]
+            if signals:
+                for j in range(nb):
+                    sigT[go, a + j] = ev[ax, j]
+                    sigT[go + 1, a + j] = edv[ax, j]
+            if not fuzzy:
                 continue
-            # Steps 5 and 1 of DESIGN 4: adaptive gains (Eqs. 20-22), input scaling.
-            kp = pf[o + A_KP]
-            kd = pf[o + A_KD]
-            if variant == 2 or variant == 3:
-                kp, kd = adapt_gains(mf[s + S_KP], mf[s + S_KD], e, edot, ts, pf[o + A_GP],
-                                     pf[o + A_GD], pf[o + A_LS], pf[o + A_ASIGN],
-                                     pf[o + A_KPMIN], pf[o + A_KPMAX], pf[o + A_KDMIN],
-                                     pf[o + A_KDMAX])
-                mf[s + S_KP] = kp
-                mf[s + S_KD] = kd
-            v1 = min(max(kp * e, -1.0), 1.0)
-            v2 = min(max(kd * edot, -1.0), 1.0)
-            sf[go + 2] = v1
-            sf[go + 3] = v2
-            sf[go + 7] = kp
-            sf[go + 8] = kd
+            for j in range(nb):
+                c = a + j
+                e = ev[ax, j]
+                edot = edv[ax, j]
+                kp = PT[o + A_KP, c]
+                kd = PT[o + A_KD, c]
+                if adaptive:
+                    kp, kd = adapt_gains(MT[s + S_KP, c], MT[s + S_KD, c], e, edot, PT[G_TS, c],
+                                         PT[o + A_GP, c], PT[o + A_GD, c], PT[o + A_LS, c],
+                                         PT[o + A_ASIGN, c], PT[o + A_KPMIN, c],
+                                         PT[o + A_KPMAX, c], PT[o + A_KDMIN, c],
+                                         PT[o + A_KDMAX, c])
+                    MT[s + S_KP, c] = kp
+                    MT[s + S_KD, c] = kd
+                v1 = min(max(kp * e, -1.0), 1.0)
+                v2 = min(max(kd * edot, -1.0), 1.0)
+                ev[ax, j] = v1          # e, edot are no longer needed by the fuzzy variants
+                edv[ax, j] = v2
+                hw[ax, j] = PT[o + A_HW, c]
+                if signals:
+                    sigT[go + 2, c] = v1
+                    sigT[go + 3, c] = v2
+                    sigT[go + 7, c] = kp
+                    sigT[go + 8, c] = kd
             # The 28 Gaussian exponents of fuzzy.mf_exponents, one column per candidate.
             om = o + A_MF
             r0 = ax * 28
             for i in range(7):
-                d = v1 - pf[om + i]
-                d2 = d * d
-                mem[r0 + i, j] = -pf[om + 7 + i] * d2
-                mem[r0 + 7 + i, j] = -pf[om + 14 + i] * d2
-                d = v2 - pf[om + 21 + i]
-                d2 = d * d
-                mem[r0 + 14 + i, j] = -pf[om + 28 + i] * d2
-                mem[r0 + 21 + i, j] = -pf[om + 35 + i] * d2
-            hw[ax, j] = pf[o + A_HW]
-
-
-@njit(cache=True, nogil=True, error_model='numpy')
-def _pass_outputs(variant, pf, mf, sf, ef, fz, ok, a, nb):
-    """
-    Pass 3 over candidates a .. a + nb - 1: FOPID (or PID), bumpless offset, mixer.
-
-    The operations of fopid.fopid_terms / fractional.derivative_step, integral_step, gl_step,
-    _offset and mixer.py written out on the flat arrays (same order, same results).
-    """
-    for j in range(nb):
-        n = a + j
-        po = n * NP
-        mo = n * NM
-        gb = n * NSIG
-        eo = n * 4
-        if not ok[j]:
-            for i in range(4):
-                ef[eo + i] = pf[po + G_USSTOP]
-            sf[gb + SIG_FAILSAFE] = 1.0
-            continue
-        first = mf[mo + M_FIRST] > 0.5
-        switch = mf[mo + M_SWITCH] > 0.5
-        ts = pf[po + G_TS]
-        tq0 = tq1 = tq2 = 0.0
+                for j in range(nb):
+                    d = ev[ax, j] - PT[om + i, a + j]
+                    d2 = d * d
+                    mem[r0 + i, j] = -PT[om + 7 + i, a + j] * d2
+                    mem[r0 + 7 + i, j] = -PT[om + 14 + i, a + j] * d2
+                    d = edv[ax, j] - PT[om + 21 + i, a + j]
+                    d2 = d * d
+                    mem[r0 + 14 + i, j] = -PT[om + 28 + i, a + j] * d2
+                    mem[r0 + 21 + i, j] = -PT[om + 35 + i, a + j] * d2
+        # Pass 2 (step 2): memberships, merged firing, exact KM of the three axes.
+        if fuzzy:
+            exp_inplace(mem1, bits)
+            for ax in range(3):
+                _fuzzy_block(mem[ax * 28:ax * 28 + 28], hw[ax], wk, fz[3 * ax:3 * ax + 3], nb)
+        # Pass 3: FOPID (steps 3-4) or PID (step 6), bumpless offset.
         for ax in range(3):
-            o = po + NG + ax * NA
-            s = mo + MG + ax * MA
-            go = gb + ax * NSA
-            lim = pf[o + A_TLIM]
-            if variant == V_PID:
-                u, mf[s + S_PINT], mf[s + S_PDLP] = pid_step(
-                    sf[go], sf[go + 1], mf[s + S_PINT], mf[s + S_PDLP], ts, pf[o + A_PKP],
-                    pf[o + A_PKI], pf[o + A_PKD], pf[o + A_PDCOEF], pf[o + A_PILIM], lim)
-                sf[go + 7] = pf[o + A_PKP]
-                sf[go + 8] = pf[o + A_PKD]
+            o = NG + ax * NA
+            s = MG + ax * MA
+            go = ax * NSA
+            if not fuzzy:
+                for j in range(nb):
+                    c = a + j
+                    u, MT[s + S_PINT, c], MT[s + S_PDLP, c] = pid_step(
+                        ev[ax, j], edv[ax, j], MT[s + S_PINT, c], MT[s + S_PDLP, c],
+                        PT[G_TS, c], PT[o + A_PKP, c], PT[o + A_PKI, c], PT[o + A_PKD, c],
+                        PT[o + A_PDCOEF, c], PT[o + A_PILIM, c], PT[o + A_TLIM, c])
+                    tq[ax, j] = u
+                if signals:
+                    for j in range(nb):
+                        sigT[go + 7, a + j] = PT[o + A_PKP, a + j]
+                        sigT[go + 8, a + j] = PT[o + A_PKD, a + j]
             else:
-                w = fz[3 * ax, j]
-                uprev = mf[s + S_UPREV]
-                hold = abs(uprev) >= lim and uprev * w > 0.0
-                dw = 0.0
-                iw = 0.0
-                for op in range(2):
-                    if op == 0:
-                        # D^mu: Caputo (x(0) subtracted) or one difference first.
-                        oo = o + A_OPD
-                        ss = s + S_OPD
-                        if first or switch:
-                            mf[ss + MS_X0] = w
-                            mf[ss + MS_PREV] = w
-                        if pf[oo + OP_N] > 0.5:
-                            x = (w - mf[ss + MS_PREV]) / ts
-                        else:
-                            x = w - mf[ss + MS_X0]
-                        mf[ss + MS_PREV] = w
-                    else:
-                        # I^lambda: 1 or 2 clamped integrators, frozen while `hold`.
-                        oo = o + A_OPI
-                        ss = s + S_OPI
-                        i1 = mf[ss + MS_INT1]
-                        i2 = mf[ss + MS_INT2]
-                        ilim = pf[o + A_ILIM]
-                        if not hold:
-                            i1 = min(max(i1 + ts * w, -ilim), ilim)
-                            if pf[oo + OP_N] > 1.5:
-                                i2 = min(max(i2 + ts * i1, -ilim), ilim)
-                        mf[ss + MS_INT1] = i1
-                        mf[ss + MS_INT2] = i2
-                        x = i2 if pf[oo + OP_N] > 1.5 else i1
-                    # Grunwald-Letnikov part (fractional.gl_step).
-                    yv = pf[oo + OP_W] * x
-                    for k in range(1, K_EXACT):
-                        yv += pf[oo + OP_W + k] * mf[ss + MS_RING + k - 1]
-                    xk = mf[ss + MS_RING + K_EXACT - 1]
-                    for q in range(J_EXP):
-                        z = pf[oo + OP_R + q] * mf[ss + MS_Z + q] + xk
-                        mf[ss + MS_Z + q] = z
-                        yv += pf[oo + OP_B + q] * z
-                    for k in range(K_EXACT - 1, 0, -1):
-                        mf[ss + MS_RING + k] = mf[ss + MS_RING + k - 1]
-                    mf[ss + MS_RING] = x
-                    yv = yv * pf[oo + OP_SCALE]
-                    if op == 0:
-                        dw = yv
-                        d_coef = pf[o + A_DCOEF]
-                        if d_coef > 0.0:
-                            dw = mf[s + S_DLP] + d_coef * (dw - mf[s + S_DLP])
-                            mf[s + S_DLP] = dw
-                    else:
-                        iw = yv
-                if variant == 1 or variant == 3:
-                    on = o + A_NL
-                    zone = pf[po + G_ZONE]
-                    u = (nonlinear_term(w, pf[on], pf[on + 1], pf[on + 2], pf[on + 3], zone)
-                         + nonlinear_term(iw, pf[on + 4], pf[on + 5], pf[on + 6], pf[on + 7],
-                                          zone)
-                         + nonlinear_term(dw, pf[on + 8], pf[on + 9], pf[on + 10],
-                                          pf[on + 11], zone))
+                # D^mu: Caputo (x(0) subtracted) or one difference first (derivative_step).
+                oo = o + A_OPD
+                ss = s + S_OPD
+                for j in range(nb):
+                    c = a + j
+                    w = fz[3 * ax, j]
+                    if fi[j] or sw[j]:
+                        MT[ss + MS_X0, c] = w
+                        MT[ss + MS_PREV, c] = w
+                    x[j] = ((w - MT[ss + MS_PREV, c]) / PT[G_TS, c] if PT[oo + OP_N, c] > 0.5
+                            else w - MT[ss + MS_X0, c])
+                    MT[ss + MS_PREV, c] = w
+                _gl_cols(PT, oo, MT, ss, x, dwv, a, nb)
+                for j in range(nb):
+                    c = a + j
+                    d_coef = PT[o + A_DCOEF, c]
+                    if d_coef > 0.0:
+                        dwv[j] = MT[s + S_DLP, c] + d_coef * (dwv[j] - MT[s + S_DLP, c])
+                        MT[s + S_DLP, c] = dwv[j]
+                # I^lambda: 1 or 2 clamped integrators, frozen while the torque saturates in
+                # the direction of w (integral_step).
+                oo = o + A_OPI
+                ss = s + S_OPI
+                for j in range(nb):
+                    c = a + j
+                    w = fz[3 * ax, j]
+                    lim = PT[o + A_TLIM, c]
+                    uprev = MT[s + S_UPREV, c]
+                    hold = abs(uprev) >= lim and uprev * w > 0.0
+                    i1 = MT[ss + MS_INT1, c]
+                    i2 = MT[ss + MS_INT2, c]
+                    ilim = PT[o + A_ILIM, c]
+                    two = PT[oo + OP_N, c] > 1.5
+                    if not hold:
+                        i1 = min(max(i1 + PT[G_TS, c] * w, -ilim), ilim)
+                        if two:
+                            i2 = min(max(i2 + PT[G_TS, c] * i1, -ilim), ilim)
+                    MT[ss + MS_INT1, c] = i1
+                    MT[ss + MS_INT2, c] = i2
+                    x[j] = i2 if two else i1
+                _gl_cols(PT, oo, MT, ss, x, iwv, a, nb)
+                if nonlin:
+                    _nl_cols(PT, o + A_NL, fz[3 * ax], iwv, dwv, tq[ax], a, nb)
                 else:
-                    u = combine_linear(w, iw, dw, pf[o + A_K1], pf[o + A_K2], pf[o + A_K3])
-                sf[go + 4] = w
-                sf[go + 5] = fz[3 * ax + 1, j]
-                sf[go + 6] = fz[3 * ax + 2, j]
-            u = min(max(u, -lim), lim)
+                    for j in range(nb):
+                        c = a + j
+                        tq[ax, j] = combine_linear(fz[3 * ax, j], iwv[j], dwv[j],
+                                                   PT[o + A_K1, c], PT[o + A_K2, c],
+                                                   PT[o + A_K3, c])
+                if signals:
+                    for j in range(nb):
+                        sigT[go + 4, a + j] = fz[3 * ax, j]
+                        sigT[go + 5, a + j] = fz[3 * ax + 1, j]
+                        sigT[go + 6, a + j] = fz[3 * ax + 2, j]
             # Bumpless-transfer offset u0 (1 + t/tau) exp(-t/tau): zero slope at the switch.
-            if first or pf[po + G_BUMPT] <= 0.0:
-                mf[s + S_UOFF] = 0.0
-                off = 0.0
-            else:
-                if switch:
-                    mf[s + S_UOFF] = mf[s + S_UPREV] - u
-                    mf[s + S_UE] = 1.0
-                    mf[s + S_UT] = 0.0
-                elif mf[s + S_UOFF] != 0.0:
-                    mf[s + S_UE] *= pf[po + G_BUMP]
-                    mf[s + S_UT] += pf[po + G_BUMPT]
-                    if mf[s + S_UT] > 40.0:
-                        mf[s + S_UOFF] = 0.0
-                off = mf[s + S_UOFF] * (1.0 + mf[s + S_UT]) * mf[s + S_UE]
-            u = min(max(u + off, -lim), lim)
-            mf[s + S_UPREV] = u
-            if ax == 0:
-                tq0 = u
-            elif ax == 1:
-                tq1 = u
-            else:
-                tq2 = u
-            sf[go + 9] = u
-        mf[mo + M_FIRST] = 0.0
-        mf[mo + M_SWITCH] = 0.0
+            for j in range(nb):
+                c = a + j
+                lim = PT[o + A_TLIM, c]
+                u = min(max(tq[ax, j], -lim), lim)
+                if fi[j] or PT[G_BUMPT, c] <= 0.0:
+                    MT[s + S_UOFF, c] = 0.0
+                    off = 0.0
+                else:
+                    if sw[j]:
+                        MT[s + S_UOFF, c] = MT[s + S_UPREV, c] - u
+                        MT[s + S_UE, c] = 1.0
+                        MT[s + S_UT, c] = 0.0
+                    elif MT[s + S_UOFF, c] != 0.0:
+                        MT[s + S_UE, c] *= PT[G_BUMP, c]
+                        MT[s + S_UT, c] += PT[G_BUMPT, c]
+                        if MT[s + S_UT, c] > 40.0:
+                            MT[s + S_UOFF, c] = 0.0
+                    off = MT[s + S_UOFF, c] * (1.0 + MT[s + S_UT, c]) * MT[s + S_UE, c]
+                u = min(max(u + off, -lim), lim)
+                MT[s + S_UPREV, c] = u
+                tq[ax, j] = u
+            if signals:
+                for j in range(nb):
+                    sigT[go + 9, a + j] = tq[ax, j]
         # Mixer (Eqs. 3-6) and the ESC map; non-finite -> the stop command.
-        d = pf[po + G_D]
-        s1, s2, s3, s4 = rotor_speeds_sq(pf[po + G_U1], tq0, tq1, tq2, pf[po + G_ARM],
-                                         pf[po + G_B], d)
-        good = True
-        for i in range(4):
-            w2 = s1 if i == 0 else (s2 if i == 1 else (s3 if i == 2 else s4))
-            ef[eo + i] = esc_pulse(w2, d, pf[po + G_KTM], pf[po + G_KEM], pf[po + G_RM],
-                                   pf[po + G_VBAT], pf[po + G_US0], pf[po + G_US1],
-                                   pf[po + G_USMIN], pf[po + G_USMAX])
-            if not math.isfinite(ef[eo + i]):
-                good = False
-        if not good:
+        for j in range(nb):
+            c = a + j
+            MT[M_FIRST, c] = 0.0
+            MT[M_SWITCH, c] = 0.0
+            d = PT[G_D, c]
+            s1, s2, s3, s4 = rotor_speeds_sq(PT[G_U1, c], tq[0, j], tq[1, j], tq[2, j],
+                                             PT[G_ARM, c], PT[G_B, c], d)
             for i in range(4):
-                ef[eo + i] = pf[po + G_USSTOP]
-            sf[gb + SIG_FAILSAFE] = 1.0
+                w2 = s1 if i == 0 else (s2 if i == 1 else (s3 if i == 2 else s4))
+                esc_us[c, i] = esc_pulse(w2, d, PT[G_KTM, c], PT[G_KEM, c], PT[G_RM, c],
+                                         PT[G_VBAT, c], PT[G_US0, c], PT[G_US1, c],
+                                         PT[G_USMIN, c], PT[G_USMAX, c])
+        for j in range(nb):
+            c = a + j
+            good = ok[j]
+            for i in range(4):
+                good = good and math.isfinite(esc_us[c, i])
+            if good:
+                continue
+            for i in range(4):
+                esc_us[c, i] = PT[G_USSTOP, c]
+            if not ok[j]:
+                for i in range(NM):
+                    MT[i, c] = stash[i, j]
+            if signals:
+                if not ok[j]:
+                    for i in range(NSIG):
+                        sigT[i, c] = 0.0
+                sigT[SIG_FAILSAFE, c] = 1.0
 
 
 @njit(cache=True, parallel=True)

@@ -3,7 +3,7 @@ Batch evaluator: the whole pack on the scenario at once, controller + plant in o
 
 One compiled episode loop (DESIGN §7, §10): the batch is cut into blocks that numba's prange
 spreads over the threads; inside a block the loop is step-major (for every control step: the
-sensor sample, the controller's `law_step` on the block, the plant's `plant_advance` on the
+sensor sample, the controller's `law_step_t` on the block, the plant's `plant_advance` on the
 block), so the candidates of a block advance together. The cost of Eq. (38),
 J = IAE_roll + IAE_pitch + IAE_yaw [deg s] (Eq. (41) on the sampled error, as
 quad_tuning.metrics computes it from a recorded episode), accumulates inside the loop: no
@@ -63,6 +63,12 @@ def _swap_rows(A, i, j):
 
 
 @njit(cache=True)
+def _swap_cols(A, i, j):
+    for r in range(A.shape[0]):
+        A[r, i], A[r, j] = A[r, j], A[r, i]
+
+
+@njit(cache=True)
 def _finish(i, acc, X, max_on_stop, bound, final):
     """Return (status, J) of active row i, or (-1, 0) if it must keep flying."""
     finite = math.isfinite(acc[i, 0])
@@ -85,7 +91,7 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
     """
     Fly one block of candidates (rows owned by this call) through the episode.
 
-    Per step, as the lockstep graph does: sensor sample -> law_step -> IAE and envelope
+    Per step, as the lockstep graph does: sensor sample -> law_step_t -> IAE and envelope
     bookkeeping -> plant_advance with the disturbance at the current time. Rows finished
     early (non-finite, pinned on a stop, or costlier than their bound) are swapped behind the
     active ones, so the kernels run on the first `na` rows only.
@@ -94,11 +100,14 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
     K = R.shape[0]
     M = np.zeros((m, law.NM))
     law.reset_memory(P, M)
+    # The controller in its candidate-innermost layout for the whole episode (law_step_t).
+    PT = np.ascontiguousarray(P.T)
+    MT = np.ascontiguousarray(M.T)
+    no_signals = np.empty((law.NSIG, 1))
     r = np.empty((m, 3))
     y = np.empty((m, 3))
     ydot = np.empty((m, 3))
     esc = np.empty((m, 4))
-    sig = np.empty((m, law.NSIG))
     d = np.zeros((m, 3))
     acc = np.zeros((m, 2))           # IAE so far [deg s], samples on a stop
     idx = np.arange(m)
@@ -111,7 +120,7 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
             _message_roundtrip(y, na)
         for i in range(na):
             r[i, 0], r[i, 1], r[i, 2] = R[k, 0], R[k, 1], R[k, 2]
-        law.law_step(variant, P[:na], M[:na], r[:na], y[:na], ydot[:na], esc[:na], sig[:na])
+        law.law_step_t(variant, PT, MT, na, r, y, ydot, esc, no_signals, False)
         for i in range(na):
             e0 = abs(r[i, 0] - y[i, 0])
             e1 = abs(r[i, 1] - y[i, 1])
@@ -133,8 +142,10 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
                 status[idx[i]] = st
                 last = na - 1
                 if i != last:
-                    for A in (P, Pp, Dp, X, S, M, acc):
+                    for A in (Pp, Dp, X, S, acc):
                         _swap_rows(A, i, last)
+                    _swap_cols(PT, i, last)
+                    _swap_cols(MT, i, last)
                     _swap_rows(rng2, i, last)
                     idx[i], idx[last] = idx[last], idx[i]
                     bnd[i], bnd[last] = bnd[last], bnd[i]
