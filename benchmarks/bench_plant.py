@@ -6,13 +6,21 @@ Benchmark of the stand model and the simulated graph (DESIGN §10), from real pr
 - plant_candidate_steps_per_s: batch 900, 20 RK4 sub-steps per control step, 2 numba threads.
 - lockstep_real_time_factor: plant_sim (lockstep) + attitude_controller (config/controller/
   pid.yaml), simulated seconds per wall second, from the plant's /diagnostics step counter
-  (the probe subscribes nothing else, so it adds no load to the loop).
-- lockstep_real_time_factor_pd: the same with test/pd_controller.py (plain rclpy) instead.
+  (the probe subscribes nothing else, so it adds no load to the loop); the median of 3 runs of
+  10 s (1 of 8 s with --quick), normal scheduling.
+- lockstep_real_time_factor_pd: the same with test/pd_controller.py (plain rclpy messages, no
+  raw CDR) instead.
 - graph_latency_p99_ms: realtime, /attitude stamp -> /esc_command received by a probe
-  process [ms], 60 s (10 s with --quick).
-- loop_jitter_p99_ms: realtime, |period - 20 ms| of the /attitude stamps (the loop clock) [ms].
+  process [ms], 60 s (10 s with --quick), plant_sim and the controller on SCHED_FIFO 10
+  (QUAD_RT_PRIORITY, as `sim_graph --rt-priority 10`), the probe on SCHED_FIFO 5, so batch
+  jobs on the shared machine do not queue the loop. Where SCHED_FIFO is not permitted the
+  figure is measured with normal scheduling and the printout says so.
+- loop_jitter_p99_ms: the same run, |period - 20 ms| of the /attitude stamps (the loop clock).
+- graph_latency_p99_ms_normal_sched, loop_jitter_p99_ms_normal_sched: the same with normal
+  (CFS) scheduling of every process: these follow the machine's load.
 Each graph runs on its own ROS domain (localhost only); every process is stopped at the end.
-The machine is shared: the load average is printed with the figures.
+The machine is shared: every figure carries the 1-minute load average at its start
+(load_1min), and the printout shows it.
 """
 import os
 import signal
@@ -56,10 +64,13 @@ def plant_steps_per_s(n=900, steps=500, block=150, runs=3):
 class Graph:
     """Node processes on a private ROS domain, stopped together (process groups)."""
 
-    def __init__(self, domain):
-        """Remember the environment every process of this graph gets."""
+    def __init__(self, domain, rt_priority=0):
+        """Remember the environment every process of this graph gets (QUAD_RT_PRIORITY)."""
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.env.pop('QUAD_RT_PRIORITY', None)
+        if rt_priority:
+            self.env['QUAD_RT_PRIORITY'] = str(rt_priority)
         self.procs = []
 
     def start(self, argv):
@@ -88,27 +99,38 @@ from rclpy.experimental import EventsExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import Imu, JointState
+from quad_attitude_control.spinning import set_realtime_priority
+from quad_attitude_control.wire import read_stamp
 what, seconds, warmup = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+priority = int(sys.argv[4])
 rclpy.init()
 node = rclpy.create_node('bench_probe')
 steps, lat, stamps = [], [], []
-ns = lambda s: s.sec * 1_000_000_000 + s.nanosec
 def on_diag(m):
     for s in m.status:
         if s.name == 'plant_sim':
             steps.append((time.monotonic(), int({kv.key: kv.value for kv in s.values}['steps'])))
-def on_esc(m):
-    if ns(m.header.stamp) > 0:
-        lat.append(time.time_ns() - ns(m.header.stamp))
+def on_esc(data):            # raw CDR: the receive instant is not delayed by a conversion
+    now = time.time_ns()
+    sec, nanosec = read_stamp(data)
+    if sec or nanosec:
+        lat.append(now - (sec * 1_000_000_000 + nanosec))
+def on_att(data):
+    sec, nanosec = read_stamp(data)
+    stamps.append(sec * 1_000_000_000 + nanosec)
 if what == 'rtf':
     node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
 else:
     node.create_subscription(JointState, '/esc_command', on_esc,
-                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+                             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+                             raw=True)
     deep = QoSProfile(depth=100, reliability=qos_profile_sensor_data.reliability)
-    node.create_subscription(Imu, '/attitude', lambda m: stamps.append(ns(m.header.stamp)), deep)
+    node.create_subscription(Imu, '/attitude', on_att, deep, raw=True)
 ex = EventsExecutor()
 ex.add_node(node)
+reason = set_realtime_priority(priority) if priority else None
+if reason:
+    print(reason, file=sys.stderr)
 # Warm-up: until the loop runs (a cold numba cache costs the controller 10+ s), then warmup s.
 t0 = time.monotonic()
 running = lambda: (steps and steps[-1][1] > 0) if what == 'rtf' else len(lat) > 0
@@ -125,9 +147,10 @@ print(json.dumps({'steps': steps, 'lat': lat, 'stamps': stamps}))
 '''
 
 
-def _probe(graph, what, seconds, warmup):
+def _probe(graph, what, seconds, warmup, priority=0):
     import json
-    out = subprocess.run([sys.executable, '-c', _PROBE, what, str(seconds), str(warmup)],
+    out = subprocess.run([sys.executable, '-c', _PROBE, what, str(seconds), str(warmup),
+                          str(priority)],
                          env=graph.env, capture_output=True, text=True,
                          timeout=seconds + warmup + 240)
     if out.returncode != 0:
@@ -151,13 +174,14 @@ def lockstep_real_time_factor(controller, seconds, domain):
     return (s1 - s0) / 50.0 / (w1 - w0)
 
 
-def realtime_latency_jitter(seconds, domain):
+def realtime_latency_jitter(seconds, domain, rt_priority=0):
     """Return (latency p99 [ms], jitter p99 [ms], samples) of the realtime graph."""
-    graph = Graph(domain)
+    graph = Graph(domain, rt_priority)
     try:
         graph.start(PLANT + ['-p', 'mode:=realtime'])
         graph.start(CONTROLLER)
-        data = _probe(graph, 'latency', seconds, warmup=2.0)
+        data = _probe(graph, 'latency', seconds, warmup=2.0,
+                      priority=max(1, rt_priority // 2) if rt_priority else 0)
     finally:
         graph.stop()
     lat = np.array(data['lat']) / 1e6
@@ -170,26 +194,52 @@ def realtime_latency_jitter(seconds, domain):
             int(lat.size))
 
 
+def _loaded(fig, load):
+    fig['load_1min'] = round(load, 2)
+    return fig
+
+
+def _rt_permitted(priority):
+    # Ask in a child process, so this one keeps its own scheduling.
+    code = ('import sys; from quad_attitude_control.spinning import set_realtime_priority; '
+            f'r = set_realtime_priority({priority}); print(r or "")')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    return out.stdout.strip() or None
+
+
 def main():
     """Run the benchmarks, print and write the figures."""
     args = parse_args(__doc__.split('\n')[1])
     domain = 150 + os.getpid() % 50
-    load0 = os.getloadavg()[0]
+    figs = {}
+    load = os.getloadavg()[0]
     best, rates = plant_steps_per_s(runs=3 if args.quick else 5)
-    print(f'plant_candidate_steps_per_s runs: {", ".join(f"{r:.3g}" for r in rates)}')
-    rtf_s = 8.0 if args.quick else 20.0
-    rtf = lockstep_real_time_factor(CONTROLLER, rtf_s, domain)
-    rtf_pd = lockstep_real_time_factor(PD, rtf_s, domain)
-    lat, jitter, n = realtime_latency_jitter(10.0 if args.quick else 60.0, domain)
-    print(f'load average (1 min) {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end '
-          f'(2 cores); realtime: {n} commands')
-    emit({
-        'plant_candidate_steps_per_s': figure(best, 'steps/s', '>= 5e6', len(rates)),
-        'lockstep_real_time_factor': figure(rtf, 'x', '>= 50', 1),
-        'lockstep_real_time_factor_pd': figure(rtf_pd, 'x', '>= 50', 1),
-        'graph_latency_p99_ms': figure(lat, 'ms', '<= 3', 1),
-        'loop_jitter_p99_ms': figure(jitter, 'ms', '<= 1', 1),
-    }, args.out)
+    print(f'plant_candidate_steps_per_s runs: {", ".join(f"{r:.3g}" for r in rates)} '
+          f'(load {load:.2f})')
+    figs['plant_candidate_steps_per_s'] = _loaded(
+        figure(best, 'steps/s', '>= 5e6', len(rates)), load)
+    rtf_s, rtf_runs = (8.0, 1) if args.quick else (10.0, 3)
+    for name, argv in (('lockstep_real_time_factor', CONTROLLER),
+                       ('lockstep_real_time_factor_pd', PD)):
+        load = os.getloadavg()[0]
+        runs = [lockstep_real_time_factor(argv, rtf_s, domain) for _ in range(rtf_runs)]
+        print(f'{name} runs: {", ".join(f"{r:.1f}" for r in runs)} (load {load:.2f})')
+        figs[name] = _loaded(figure(float(np.median(runs)), 'x', '>= 50', len(runs)), load)
+    rt_s = 10.0 if args.quick else 60.0
+    priority = 10
+    refused = _rt_permitted(priority)
+    if refused:
+        print(f'graph_latency/loop_jitter: {refused} Measured with normal scheduling.')
+    for suffix, prio in (('', 0 if refused else priority), ('_normal_sched', 0)):
+        load = os.getloadavg()[0]
+        lat, jitter, n = realtime_latency_jitter(rt_s, domain, prio)
+        label = f'SCHED_FIFO {prio}' if prio else 'normal scheduling'
+        print(f'realtime ({label}): {n} commands, latency p99 {lat:.3f} ms, '
+              f'jitter p99 {jitter:.3f} ms (load {load:.2f})')
+        figs['graph_latency_p99_ms' + suffix] = _loaded(figure(lat, 'ms', '<= 3', 1), load)
+        figs['loop_jitter_p99_ms' + suffix] = _loaded(figure(jitter, 'ms', '<= 1', 1), load)
+    print(f'load average (1 min) {os.getloadavg()[0]:.2f} at the end (2 cores)')
+    emit(figs, args.out)
 
 
 if __name__ == '__main__':

@@ -136,7 +136,10 @@ class AttitudeController(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.01, self._watchdog, clock=steady)
-        self.create_timer(1.0, self._diagnostics, clock=steady)
+        # /diagnostics once a second right after an answer went out (not from a timer that
+        # could hold up an /attitude callback), or from this timer when no sample arrives.
+        self.create_timer(1.0, self._diagnostics_if_due, clock=steady)
+        self._last_diag = time.monotonic()
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         if self._sim_time:
             self.get_logger().info('use_sim_time: the attitude watchdog is off (the simulator '
@@ -217,6 +220,8 @@ class AttitudeController(Node):
         self._last_stamp = stamp_ns
         self._count += 1
         self._computes.append(time.perf_counter() - t0)
+        if self._last_rx - self._last_diag >= 1.0:
+            self._diagnostics()
 
     def _publish_esc(self, stamp, esc):
         """Publish /esc_command: `esc` [us] (4 floats) answering the sample (sec, nanosec)."""
@@ -247,7 +252,12 @@ class AttitudeController(Node):
         response.message = 'controller memories cleared'
         return response
 
+    def _diagnostics_if_due(self):
+        if time.monotonic() - self._last_diag >= 1.5:
+            self._diagnostics()
+
     def _diagnostics(self):
+        self._last_diag = time.monotonic()
         status = DiagnosticStatus(name='attitude_controller', hardware_id='controller')
         periods = np.array(self._periods[-200:]) if self._periods else np.zeros(1)
         computes = np.array(self._computes[-200:]) if self._computes else np.zeros(1)

@@ -2,10 +2,12 @@
 The plant_sim node: the simulated stand on /attitude and /esc_command, real time or lockstep.
 
 When a command takes effect (interface.py): the plant applies an /esc_command as soon as it
-arrives. realtime: a 50 Hz wall-clock timer integrates the wall time elapsed since the last tick
-(a late tick does not let the plant fall behind the stamps), switching to each command at its
-arrival time (sub-step resolution, 1 ms), then publishes the sample stamped with the wall time;
-so a command acts at t_k + measured latency. lockstep: the node publishes the attitude of step
+arrives. realtime: a tick at every 50 Hz deadline of the monotonic clock (fired by the spin loop
+with a polled tail, realtime_tick: deadline; or a ROS wall timer, realtime_tick: timer)
+integrates the wall time elapsed since the last tick (a late tick does not let the plant fall
+behind the stamps), switching to each command at its arrival time (sub-step resolution, 1 ms),
+then publishes the sample stamped with the wall time; so a command acts at t_k + measured
+latency. /diagnostics follow every 50th sample. lockstep: the node publishes the attitude of step
 k (stamp t_k = k / rate_hz) and integrates [t_k, t_k+1) only when the command stamped t_k
 arrives, so it acts at t_k exactly (zero latency, as the batch evaluator); /clock carries t_k
 on the first sample after start, reset and unpause and then every lockstep_clock_every steps
@@ -31,7 +33,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from quad_attitude_control import interface, wire
-from quad_attitude_control.spinning import spin_until_shutdown
+from quad_attitude_control.spinning import Periodic, spin_until_shutdown
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -62,6 +64,8 @@ NODE_PARAMS = {
     'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
     'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
     'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
+    'realtime_tick': ('deadline', 'realtime: deadline (absolute monotonic deadlines, polled '
+                      'tail) or timer (a ROS wall timer).'),
 }
 
 
@@ -145,9 +149,17 @@ class PlantSim(Node):
             'rates': ('3d', (6.25e-3, 7.5e-3, 8.75e-3), _set_rates)})
         self._clock_wire = SerializedTemplate(Clock(), {
             'clock': ('iI', (123456789, 987654321), _set_clock)})
+        self.periodic = None                     # realtime ticks, fired by the spin loop
+        self._ticks = 0
         if self.mode == 'realtime':
             self._last_tick = None
-            self.create_timer(1.0 / self.stand.rate_hz, self._on_tick)
+            tick = self.get_parameter('realtime_tick').value
+            if tick == 'deadline':
+                self.periodic = Periodic(1.0 / self.stand.rate_hz, self._on_tick)
+            elif tick == 'timer':
+                self.create_timer(1.0 / self.stand.rate_hz, self._on_tick)
+            else:
+                raise ValueError(f"realtime_tick must be 'deadline' or 'timer', got {tick!r}.")
         else:
             self._waiting_since = time.monotonic()
             self._last_send = self._waiting_since
@@ -161,7 +173,7 @@ class PlantSim(Node):
             self.create_timer(min(self.get_parameter('lockstep_retry_s').value, 0.05),
                               self._on_watchdog)
             self._publish_sample(self._sim_stamp_ns())
-        self.create_timer(1.0, self._publish_diagnostics)
+            self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'plant_sim running in {self.mode} mode at '
                                f'{self.stand.rate_hz:g} Hz (RK4 h = {self.stand.h * 1e3:g} ms)')
 
@@ -174,9 +186,10 @@ class PlantSim(Node):
 
     def _validate(self, params):
         for p in params:
-            if p.name == 'mode' and p.value != self.mode:
+            if p.name in ('mode', 'realtime_tick') and p.value != self.get_parameter(
+                    p.name).value:
                 return SetParametersResult(successful=False,
-                                           reason='mode is fixed at start; restart plant_sim.')
+                                           reason=f'{p.name} is fixed at start; restart.')
             if p.name in BY_NAME:
                 reason = check(p.name, p.value)
                 if reason:
@@ -258,6 +271,11 @@ class PlantSim(Node):
         self._last_tick = now
         self.pending = []
         self._publish_sample(now)
+        # Diagnostics once a second, right after a sample went out: on a timer of their own
+        # they would now and then hold up a tick by their ~1 ms.
+        self._ticks += 1
+        if self._ticks % int(round(self.stand.rate_hz)) == 0:
+            self._publish_diagnostics()
 
     def _integrate_period(self, elapsed_ns):
         # Integrate the wall time that really elapsed (a late or skipped timer tick must not
@@ -348,7 +366,7 @@ def main(args=None):
         print(f'plant_sim: {exc}')
         rclpy.try_shutdown()
         raise SystemExit(2)
-    spin_until_shutdown(node)
+    spin_until_shutdown(node, node.periodic)
 
 
 if __name__ == '__main__':

@@ -5,6 +5,10 @@ One command on a machine without `ros2 launch`: each node is its own process wit
 file; Ctrl-C (or SIGTERM) stops them all, and if one exits the others are stopped too.
 
     sim_graph --mode lockstep --variant adaptive_it2_nl_fopid --scenario pulse
+
+`--rt-priority N` runs plant_sim and the controller on SCHED_FIFO priority N (QUAD_RT_PRIORITY,
+see quad_attitude_control.spinning): on a loaded machine it keeps the real-time loop's jitter and
+latency at their unloaded values.
 """
 import argparse
 import os
@@ -57,6 +61,9 @@ def _parse(argv):
                         help='controller parameter file (default: the controller defaults)')
     parser.add_argument('--plant-file', default=None,
                         help='plant parameter file (default: config/plant_sim.yaml)')
+    parser.add_argument('--rt-priority', type=int, default=0,
+                        help='SCHED_FIFO priority 1-99 of plant_sim and the controller '
+                             '(default 0: normal scheduling)')
     return parser.parse_args(argv)
 
 
@@ -90,11 +97,16 @@ def main(argv=None):
     except FileNotFoundError as exc:
         print(f'sim_graph: {exc}')
         return 2
+    if not 0 <= args.rt_priority <= 99:
+        print(f'sim_graph: --rt-priority must be 0-99, got {args.rt_priority}.')
+        return 2
+    rt_env = dict(os.environ, QUAD_RT_PRIORITY=str(args.rt_priority))
     procs = []
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     try:
         for label, argv_ in commands:
-            procs.append((label, subprocess.Popen(argv_, start_new_session=True)))
+            env = rt_env if args.rt_priority and label != 'setpoint_player' else None
+            procs.append((label, subprocess.Popen(argv_, start_new_session=True, env=env)))
             print(f'sim_graph: started {label} (pid {procs[-1][1].pid}): {" ".join(argv_)}',
                   flush=True)
         while all(p.poll() is None for _, p in procs):
