@@ -17,6 +17,7 @@ at a time through Python calls (the naive path the tests compare with).
 """
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -265,18 +266,32 @@ class Episodes:
         self.max_on_stop = metrics.MAX_TIME_ON_STOP_S / self.ts + 1e-9
 
     def costs(self, variant_id, P, bound=None, block=BLOCK, check_every=10):
-        """Return (J [N] deg s, status [N]) of packed controllers P [N, NP] on this scenario."""
+        """
+        Return (J [N] deg s, status [N]) of packed controllers P [N, NP] on this scenario.
+
+        The candidates are dealt to the blocks round-robin (candidate i to block i mod B) and
+        the blocks are scheduled one at a time to whichever thread is free, so blocks whose
+        candidates stop early do not leave a thread idle (a candidate's result does not depend
+        on its block: test_block_kernel.py).
+        """
         n = P.shape[0]
         st = self.stand
         rep = lambda a: np.ascontiguousarray(np.repeat(a, n, axis=0))  # noqa: E731
         bound = np.full(n, np.inf) if bound is None else np.asarray(bound, dtype=float)
+        order = np.argsort(np.arange(n) % max(1, -(-n // block)), kind='stable')
         out = np.empty(n)
         status = np.zeros(n, dtype=np.int64)
-        episode_costs(variant_id, np.ascontiguousarray(P), rep(st.Pp), rep(st.Dp), rep(st.X),
-                      rep(st.S), np.repeat(st.rng, n), self.R, st.substeps_per_step, st.h,
-                      self.ts, self.stop_rad, self.max_on_stop, bound, check_every, block,
-                      self.roundtrip, out, status)
-        return out, status
+        with numba.parallel_chunksize(1):
+            episode_costs(variant_id, np.ascontiguousarray(P[order]), rep(st.Pp), rep(st.Dp),
+                          rep(st.X), rep(st.S), np.repeat(st.rng, n), self.R,
+                          st.substeps_per_step, st.h, self.ts, self.stop_rad, self.max_on_stop,
+                          np.ascontiguousarray(bound[order]), check_every, block,
+                          self.roundtrip, out, status)
+        J = np.empty(n)
+        st_out = np.empty(n, dtype=np.int64)
+        J[order] = out
+        st_out[order] = status
+        return J, st_out
 
     def params_costs(self, variant, params_list, **kw):
         """Return (J, status) of full controller parameter dicts (e.g. presets) of a variant."""

@@ -9,6 +9,7 @@ in lockstep, so each iteration is one evaluator call on runs x agents candidates
 """
 import argparse
 import json
+import os
 import shlex
 import sys
 import time
@@ -96,11 +97,18 @@ def make_evaluator(kind, space, scenario, **options):
 
 def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadratic',
                  progress=None):
-    """Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds)."""
+    """
+    Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds).
+
+    The process CPU time of the study is set on the result as `cpu_seconds` (all threads):
+    on a shared machine it tells the wall time what share of the cores the study had.
+    """
     start = time.monotonic()
+    cpu = time.process_time()
     result = gwo.minimize(cost, space.lower, space.upper, agents=agents, iterations=iterations,
                           runs=runs, seed=seed, schedule=schedule, callback=progress,
                           bounded=getattr(cost, 'accepts_bound', False))
+    result.cpu_seconds = time.process_time() - cpu
     return result, time.monotonic() - start
 
 
@@ -119,6 +127,8 @@ def variant_summary(space, result, seconds, settings):
         'lower': [float(v) for v in space.lower], 'upper': [float(v) for v in space.upper],
         'statistics': outputs.statistics(result.best_cost), 'best_run': best_run,
         'evaluations': int(result.evaluations), 'wall_time_s': round(seconds, 3),
+        'cpu_time_s': round(getattr(result, 'cpu_seconds', float('nan')), 3),
+        'load_average': [round(x, 2) for x in os.getloadavg()],
         'evaluations_per_s': round(result.evaluations / max(seconds, 1e-9), 1),
         'runs': run_rows}
 
@@ -178,6 +188,7 @@ def summary_of(summaries, costs=None, command=''):
             'iterations': first['iterations'], 'runs': first['runs_requested'],
             'seed': first['seed'], 'code_commit': first.get('code_commit'),
             'variants': {v: {**s['statistics'], 'wall_time_s': s['wall_time_s'],
+                             'cpu_time_s': s.get('cpu_time_s'),
                              'evaluations_per_s': s['evaluations_per_s'],
                              'threads': s.get('threads')}
                          for v, s in summaries.items()},
