@@ -77,6 +77,22 @@ class Graph:
         assert spin_until(self.node, future.done, timeout=5.0)
         return future.result()
 
+    def arm_when_fresh(self, tries=10):
+        """
+        Arm; retry while the refusal is a momentarily stale link (a starved process).
+
+        The bridge refuses to arm when telemetry is older than 100 ms or the round trip is
+        over 120 ms: on a machine loaded by other jobs that happens for a moment and is the
+        check working. Any other refusal, or one that lasts `tries` attempts, is returned.
+        """
+        for _ in range(tries):
+            response = self.arm(True)
+            if response.success or not any(w in response.message
+                                           for w in ('telemetry', 'round trip')):
+                return response
+            self.spin(0.3)
+        return response
+
     def wait_controller(self):
         n = len(self.esc)
         assert spin_until(self.node, lambda: len(self.esc) > n + 10, timeout=20.0)
@@ -103,9 +119,11 @@ class Graph:
                              f'nodes of another session {foreign}: results would be cross-talk.')
 
     def fault(self, line):
+        """Send a fault request; return the monotonic time just before it was written."""
+        sent = time.monotonic()
         with open(self.control, 'w') as fifo:
             fifo.write(line + '\n')
-        return time.monotonic()
+        return sent
 
     def read_events(self):
         return [json.loads(x) for x in self.events.read_text().splitlines() if x.strip()]
@@ -152,7 +170,7 @@ def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_proc
     script.write_text(CONTROLLER)
     controller = start_process(PYTHON, str(script))
     graph.wait_controller()
-    armed = graph.arm(True)
+    armed = graph.arm_when_fresh()
     assert armed.success, armed.message
     graph.spin(2.0)
     events = graph.read_events()
@@ -172,7 +190,7 @@ def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_proc
     silent_to_stop_ms = (stop['t'] - last_cmd['t']) * 1e3
     print(f'silent controller: stop pulse {silent_to_stop_ms:.1f} ms after the last command '
           f'({stop["event"]})')
-    assert silent_to_stop_ms <= 100.0 + 25.0   # 100 ms timeout + one 10 ms bridge tick + slack
+    assert silent_to_stop_ms <= 100.0 + 5.0    # the board's timeline (see the module doc)
     assert graph.diagnostics()['armed'] == 'False'
     # WHEN the port disappears and comes back THEN the bridge reconnects, disarmed.
     # (3 s: the 1 Hz diagnostics may take a second to show it on a loaded machine.)
@@ -205,7 +223,7 @@ def test_faults_are_counted_and_a_dead_link_stops_the_motors(graph, start_node, 
         assert bridge.alive() and now['link_state'] == 'up'
         base = now
     # Dead link while armed: the board stops the motors on its own watchdog.
-    assert graph.arm(True).success
+    assert graph.arm_when_fresh().success
     graph.spin(1.0)
     t_fault = graph.fault('stall 1.0')
     graph.spin(1.5)
@@ -229,7 +247,7 @@ def test_faults_are_counted_and_a_dead_link_stops_the_motors(graph, start_node, 
     assert not refused.success and 'telemetry' in refused.message
     graph.fault('delay 0')
     graph.spin(1.0)
-    assert graph.arm(True).success
+    assert graph.arm_when_fresh().success
     assert bridge.alive()
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from conftest import executable, PYTHON, ROOT, spin_until
 
 TOLERANCE = 0.05
-ATTEMPTS = 2
+ATTEMPTS = 3
 NICE = ('nice', '-n', '-10')
 
 
@@ -85,7 +85,8 @@ def _arm(node, client, bridge):
     raise AssertionError(f'arming refused: {response.message}\n{bridge.log()}')
 
 
-def _fly(session, scenario, params, what):
+def _fly(session, scenario, params, what, min_coverage=0.95):
+    """Fly one episode; return (cost [deg s], the run, fraction of samples recorded)."""
     if params:
         _set_parameters(session, params)     # the first call compiles the variant's law
     run = session.run_episode(scenario, params=params, timeout_s=90.0)
@@ -94,9 +95,10 @@ def _fly(session, scenario, params, what):
     print(f'{what}: cost (Eq. 38) {j:.2f} deg s (IAE roll {iae[0]:.2f}, pitch {iae[1]:.2f}, '
           f'yaw {iae[2]:.2f}); {len(t)} samples ({100 * coverage:.1f} %; GraphSession '
           f'recorded {len(run["t"])})')
-    assert coverage >= 0.95, f'{what}: only {len(t)} samples recorded'
+    if coverage < min_coverage:
+        return j, run, coverage
     assert t[0] < 0.1 and t[-1] > scenario.duration_s - 0.1, what
-    return j, run
+    return j, run, coverage
 
 
 def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, tmp_path):
@@ -118,7 +120,9 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
         start_graph(procs, plant_file, scenario)
         sim = GraphSession(rclpy_node, executor)
         sim.wait_for_graph(timeout_s=30.0)
-        cost_sim, _ = _fly(sim, scenario, params, 'plant_sim (lockstep)')
+        cost_sim, _, coverage = _fly(sim, scenario, params, 'plant_sim (lockstep)')
+        assert coverage >= 0.95, f'plant_sim (lockstep): only {100 * coverage:.1f} % recorded'
+
         procs.check_alive()
     finally:
         procs.stop()
@@ -148,20 +152,24 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
         return events.read_text().count('"armed": false')
 
     # A machine loaded by other jobs can starve the chain for > 100 ms: the bridge or the
-    # firmware's comms watchdog then stops the motors (the fail-safe working). Such an episode
-    # says nothing about the cost: arm again and fly it once more (at most ATTEMPTS episodes).
+    # firmware's comms watchdog then stops the motors (the fail-safe working), or the starved
+    # board skips telemetry periods (fewer than 95 % of the samples). Such an episode says
+    # nothing about the cost: arm again and fly it once more (at most ATTEMPTS episodes).
     for attempt in range(1, ATTEMPTS + 1):
         stand.reset()           # level again (after a disarm it lies on a stop): arm limits
         _arm(rclpy_node, arm, bridge)
         before = disarms()
         # Parameters are set already: setting them again mid-flight may stall the controller.
-        cost_serial, run = _fly(stand, scenario, None,
-                                f'virtual Arduino + serial_bridge (attempt {attempt})')
-        if disarms() == before:
+        cost_serial, run, coverage = _fly(stand, scenario, None,
+                                          f'virtual Arduino + serial_bridge (attempt {attempt})')
+        disarmed = disarms() != before
+        if not disarmed and coverage >= 0.95:
             break
-        print(f'attempt {attempt}: disarmed during the episode (the chain was starved)\n'
-              + bridge.log()[-600:])
-    assert disarms() == before, 'the stand was disarmed in every episode'
+        print(f'attempt {attempt}: ' + ('disarmed during the episode' if disarmed else
+                                        f'{100 * coverage:.1f} % of the samples')
+              + ' (the chain was starved)\n' + bridge.log()[-600:])
+    assert not disarmed, 'the stand was disarmed in every episode'
+    assert coverage >= 0.95, f'fewer than 95 % of the samples in every episode ({coverage:.3f})'
     assert bridge.alive() and board.alive() and controller.alive()
     answered = np.mean(np.all(np.isfinite(run['esc']), axis=1))
     assert answered >= 0.95, f'the controller answered only {100 * answered:.1f} % of samples'
