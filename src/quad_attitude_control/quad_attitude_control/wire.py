@@ -86,15 +86,13 @@ def read_imu(data):
     return stamp, v[:4], v[4:]
 
 
-def read_joint_state_effort(data):
-    """
-    Return ((sec, nanosec), effort tuple) from sensor_msgs/JointState CDR bytes.
+# The layout of the last JointState read: (length, bytes from the frame_id to the effort count,
+# offset of the effort values, their count). A stream from one publisher keeps its layout, so
+# the next message is read with one comparison; any difference falls back to the full walk.
+_effort_layout = (0, b'', 0, 0)
 
-    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
-    """
-    if data[:2] != _LE_CDR:
-        return None
-    stamp = _STAMP.unpack_from(data, 4)
+
+def _effort_at(data):
     at = _align(_skip_header(data), 4)
     (names,) = _U32.unpack_from(data, at)
     at += 4
@@ -110,7 +108,21 @@ def read_joint_state_effort(data):
             at = _align(at, 8) + 8 * n
     at = _align(at, 4)
     (n,) = _U32.unpack_from(data, at)
-    at += 4
-    if n:
-        at = _align(at, 8)
-    return stamp, struct.unpack_from(f'<{n}d', data, at)
+    return at, n
+
+
+def read_joint_state_effort(data):
+    """
+    Return ((sec, nanosec), effort tuple) from sensor_msgs/JointState CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    """
+    global _effort_layout
+    if data[:2] != _LE_CDR:
+        return None
+    length, prefix, values_at, n = _effort_layout
+    if len(data) != length or data[12:12 + len(prefix)] != prefix:
+        count_at, n = _effort_at(data)
+        values_at = _align(count_at + 4, 8) if n else count_at + 4
+        _effort_layout = (len(data), bytes(data[12:count_at + 4]), values_at, n)
+    return _STAMP.unpack_from(data, 4), struct.unpack_from(f'<{n}d', data, values_at)

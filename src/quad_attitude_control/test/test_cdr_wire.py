@@ -77,3 +77,14 @@ def test_a_marker_that_is_not_unique_is_refused():
         assert 'effort' in str(exc)
     else:
         raise AssertionError('a repeated marker was accepted')
+
+
+def test_alternating_layouts_are_each_read_right():
+    # The reader caches the layout of the last message; a different one must not reuse it.
+    a = JointState(name=['esc1', 'esc2', 'esc3', 'esc4'], effort=[1.0, 2.0, 3.0, 4.0])
+    b = JointState(name=['e1', 'e2', 'e3', 'e4'], position=[9.0], effort=[5.0, 6.0, 7.0, 8.0])
+    b.header.frame_id = 'abcdef'
+    data_a, data_b = serialize_message(a), serialize_message(b)
+    for _ in range(3):
+        assert wire.read_joint_state_effort(data_a)[1] == (1.0, 2.0, 3.0, 4.0)
+        assert wire.read_joint_state_effort(data_b)[1] == (5.0, 6.0, 7.0, 8.0)
