@@ -212,6 +212,9 @@ class PlantSim(Node):
         response.success, response.message = True, 'stand back at its initial state'
         if self.mode == 'lockstep':
             self.k += 1                     # a fresh stamp: answers to the old sample are stale
+            # The episode's clock is known before it starts: a setpoint schedule can then be
+            # queued in full while paused (quad_tuning.graph_session reads this).
+            response.message += f'; next sample stamp {self._sim_stamp_ns()} ns'
             self._outstanding = False
             self._next_clock_k = 0          # the first sample after a reset carries /clock
             if not self.paused:             # paused: the unpause publishes the first sample
@@ -345,6 +348,8 @@ class PlantSim(Node):
         per = np.array(self.periods_ns) / 1e6
         values = {'mode': self.mode, 'steps': self.steps, 'stalls': self.stalls,
                   'stale_commands': self.stale, 'sim_time_s': f'{self.stand.time:.3f}'}
+        if self.periodic is not None:       # deadlines passed by more than a period
+            values['missed_ticks'] = self.periodic.missed
         if lat.size:
             values['latency_p50_ms'] = f'{np.percentile(lat, 50):.3f}'
             values['latency_p99_ms'] = f'{np.percentile(lat, 99):.3f}'
