@@ -7,11 +7,14 @@ with a polled tail, realtime_tick: deadline; or a ROS wall timer, realtime_tick:
 integrates the wall time elapsed since the last tick (a late tick does not let the plant fall
 behind the stamps), switching to each command at its arrival time (sub-step resolution, 1 ms),
 then publishes the sample stamped with the wall time; so a command acts at t_k + measured
-latency. /diagnostics follow every 50th sample. lockstep: the node publishes the attitude of step
-k (stamp t_k = k / rate_hz) and integrates [t_k, t_k+1) only when the command stamped t_k
-arrives, so it acts at t_k exactly (zero latency, as the batch evaluator); /clock carries t_k
-on the first sample after start, reset and unpause and then every lockstep_clock_every steps
-(monotonic; nodes take the sample time from the stamps, not from /clock).
+latency. /diagnostics follow every 50th sample. On a shared machine run it (and the controller)
+with QUAD_RT_PRIORITY=10 (sim_graph --rt-priority 10, see quad_attitude_control.spinning):
+SCHED_FIFO keeps the tick jitter and the link latency at their unloaded values. lockstep: the
+node publishes the attitude of step k (stamp t_k = k / rate_hz) and integrates [t_k, t_k+1) only
+when the command stamped t_k arrives, so it acts at t_k exactly (zero latency, as the batch
+evaluator); /clock carries t_k on the first sample after start, reset and unpause and then every
+lockstep_clock_every steps (monotonic; nodes take the sample time from the stamps, not from
+/clock).
 
 Lockstep episode semantics (what GraphSession.run_episode relies on):
 - Every new sample has a strictly larger stamp than the one before. The only repetition is a
