@@ -54,3 +54,30 @@ def test_batch_and_graph_costs_agree_within_one_percent(start_node, rclpy_node):
             checked += 1
     assert checked == 5
     assert graph.episodes == 5
+
+
+def test_lockstep_episode_does_not_depend_on_machine_load(start_node, rclpy_node):
+    """
+    One candidate flown through the lockstep graph twice, the second time with two busy
+    processes competing for the two cores: the same cost to the last bit, equal to the batch
+    evaluator's within 1e-9 (the whole setpoint schedule is queued before the plant moves).
+    """
+    import subprocess
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+               '-p', 'mode:=lockstep', '-p', 'sensor.noise:=false')
+    start_node('quad_attitude_control', 'controller', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'watchdog_s:=10.0')
+    space = design.load_space('it2_fopid')
+    X, batch = _candidates(space, 1, 7)
+    graph = GraphEvaluator(space, 'pulse', rclpy_node, rclpy_node.executor_for_test,
+                           timeout_s=240.0, wait_s=30.0)
+    quiet = graph(X)[0]
+    hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(2)]
+    try:
+        loaded = graph(X)[0]
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+    assert loaded == quiet, (quiet, loaded)
+    assert abs(quiet - batch[0]) <= 1e-9 * batch[0], (batch[0], quiet)

@@ -25,7 +25,11 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
 - ~/reset: the stand goes back to its initial state and k advances by one, so answers to older
   samples are stale (ignored, counted). While paused it publishes nothing: the unpause publishes
   the first sample of the episode (t0 = its stamp, with /clock). While running it publishes
-  that sample at once.
+  that sample at once. The response says the stamp of that first sample ("; next sample
+  stamp <ns> ns"), so a client can queue the episode's whole setpoint schedule beforehand.
+- lockstep_pause_at_ns = t_end > 0: after the step that would publish a sample stamped
+  >= t_end the node pauses by itself (as ~/pause true), so an episode ends exactly there
+  however slowly its client reads; ~/pause false goes on from that sample.
 - A command whose stamp is not that of the sample waiting for its answer is ignored (counted
   as stale_commands in /diagnostics).
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
@@ -67,6 +71,8 @@ NODE_PARAMS = {
     'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
     'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
     'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
+    'lockstep_pause_at_ns': (0, 'Lockstep: pause by itself instead of publishing a sample '
+                             'stamped at or after this sim time [ns]; 0 = never.'),
     'realtime_tick': ('deadline', 'realtime: deadline (absolute monotonic deadlines, polled '
                       'tail) or timer (a ROS wall timer).'),
 }
@@ -168,6 +174,7 @@ class PlantSim(Node):
             self._last_send = self._waiting_since
             self._stalled = False
             self._outstanding = False        # the sample of step k is out, unanswered
+            self._pause_at_ns = int(self.get_parameter('lockstep_pause_at_ns').value)
             self._clock_every = int(self.get_parameter('lockstep_clock_every').value)
             if self._clock_every < 1:
                 raise ValueError('lockstep_clock_every must be >= 1, got '
@@ -203,6 +210,9 @@ class PlantSim(Node):
         return SetParametersResult(successful=True)
 
     def _applied(self, params):
+        for p in params:
+            if p.name == 'lockstep_pause_at_ns':
+                self._pause_at_ns = int(p.value)
         if any(p.name in BY_NAME for p in params):
             self._build_stand()
             self.get_logger().info('plant parameters changed: stand rebuilt and reset')
@@ -255,6 +265,8 @@ class PlantSim(Node):
             self.k += 1
             self.steps += 1
             self._outstanding = False
+            if 0 < self._pause_at_ns <= self._sim_stamp_ns():
+                self.paused = True          # the episode's end: as ~/pause true
             if not self.paused:             # paused: step k completes, k + 1 waits for unpause
                 self._publish_sample(self._sim_stamp_ns())
             return

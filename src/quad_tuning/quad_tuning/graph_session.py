@@ -10,6 +10,7 @@ episode start + t), and the episode is read back from /attitude, /esc_command an
 service there: the episode starts at the next sample).
 """
 import math
+import re
 import struct
 import time
 
@@ -27,6 +28,7 @@ from quad_tuning.bag import BagBuffer, TYPESTORE, exact_cdr
 
 
 RECORD_QUEUE_DEPTH = 20000
+NEXT_STAMP = re.compile(r'next sample stamp (\d+) ns')
 
 
 class GraphError(RuntimeError):
@@ -88,6 +90,7 @@ class GraphSession:
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
         self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
+        self._set_plant_params = node.create_client(SetParameters, f'{plant}/set_parameters')
         self._pause = node.create_client(SetBool, f'{plant}/pause')
 
     # -- plumbing ---------------------------------------------------------------------------
@@ -154,12 +157,32 @@ class GraphSession:
         if failed:
             raise GraphError('the controller rejected ' + '; '.join(failed))
 
+    def end_episode_at(self, stamp_ns):
+        """Make the lockstep plant pause by itself before its sample stamped `stamp_ns`."""
+        request = SetParameters.Request(
+            parameters=[to_parameter('lockstep_pause_at_ns', int(stamp_ns))])
+        result = self._call(self._set_plant_params, request, 'setting the episode end')
+        if not result.results[0].successful:
+            raise GraphError(f'{self.plant} refused lockstep_pause_at_ns: '
+                             f'{result.results[0].reason}')
+
     def reset(self):
-        """Reset controller and plant (integrators, fractional memories, adaptive gains, state)."""
+        """
+        Reset controller and plant (integrators, fractional memories, adaptive gains, state).
+
+        Returns the stamp [ns] of the plant's next /attitude sample when the plant announces it
+        (plant_sim in lockstep: "... next sample stamp <ns> ns" in the Trigger response), else
+        None (plant_sim in real time, the serial bridge).
+        """
+        start = None
         for client in (self._reset_ctrl, self._reset_plant):
             response = self._call(client, Trigger.Request(), 'reset')
             if not response.success:
                 raise GraphError(f'{client.srv_name} refused: {response.message}')
+            if client is self._reset_plant:
+                found = NEXT_STAMP.search(response.message or '')
+                start = int(found.group(1)) if found else None
+        return start
 
     def pause(self, paused):
         """Hold or release the simulation (no-op on a stand, which has no pause service)."""
@@ -255,23 +278,36 @@ class GraphSession:
         self.pause(True)
         if params:
             self.set_parameters(params)
-        self.reset()
+        start = self.reset()
         self._spin_until(lambda: False, 0.1)           # samples still in flight arrive now
         self._floor_ns = self._max_seen_ns             # ... and everything up to them is stale
+        if start is not None:                          # (a backlog may still be queued)
+            self._floor_ns = max(self._floor_ns, start - 1)
         changes = scenario.setpoint_changes()
         self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {}}
         self._publish_setpoint(0, changes[0][1])      # zero stamp: in effect now
-        self._spin_until(lambda: False, 0.05)          # let the reliable setpoint arrive
+        if start is not None:
+            # Lockstep: the whole schedule is with the controller before the plant moves, so
+            # the episode does not depend on how fast this process is (a setpoint published
+            # after its stamp would take effect late, by as much as this process lags).
+            for t, r in changes[1:]:
+                self._publish_setpoint(start + round(t * 1e9), r)
+            # ... and it pauses by itself after the last sample: no run-on past the episode
+            # for this process to drain before the next one.
+            self.end_episode_at(start + scenario.n_samples * round(1e9 / scenario.rate_hz))
+        self._spin_until(lambda: False, 0.05)          # let the reliable setpoints arrive
         self._last_stamp_ns = None
         self.pause(False)
-        if not self._spin_until(lambda: self._last_stamp_ns is not None, 10.0):
+        if not self._wait_first_sample(timeout_s, stall_s=10.0):
             raise GraphError('no /attitude arrived after the plant was released.')
-        t0 = min(self._recording['attitude']) if self._recording['attitude'] \
-            else self._last_stamp_ns
-        for t, r in changes[1:]:
-            self._publish_setpoint(t0 + round(t * 1e9), r)
+        # Lockstep: the episode starts at the announced stamp (a sample repaired late by the
+        # middleware may arrive after later ones).
+        t0 = start if start is not None else min(self._recording['attitude'])
+        if start is None:
+            for t, r in changes[1:]:
+                self._publish_setpoint(t0 + round(t * 1e9), r)
         period_ns = round(1e9 / scenario.rate_hz)
-        end_ns = t0 + round(scenario.duration_s * 1e9) - period_ns // 2
+        end_ns = t0 + (scenario.n_samples - 1) * period_ns     # the last sample's stamp
         last_report = [0.0]
 
         moved = [self._last_stamp_ns, time.monotonic()]
@@ -309,6 +345,25 @@ class GraphSession:
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
         return self._assemble(self._decode(rec), scenario, t0, end_ns)
+
+    def _wait_first_sample(self, timeout_s, stall_s):
+        """
+        Wait for the episode's first /attitude sample; return False if none came.
+
+        Samples from before the reset may still be queued (the lockstep plant runs ahead of
+        this process until the pause reaches it, up to minutes of simulated time on a loaded
+        machine): they are dropped by stamp, and the wait goes on while they drain, until
+        `stall_s` passes with no /attitude at all or `timeout_s` in all.
+        """
+        seen = [self._max_seen_ns, time.monotonic()]
+
+        def arrived():
+            if self._max_seen_ns != seen[0]:
+                seen[:] = [self._max_seen_ns, time.monotonic()]
+            return (self._last_stamp_ns is not None
+                    or time.monotonic() - seen[1] > stall_s)
+
+        return self._spin_until(arrived, timeout_s) and self._last_stamp_ns is not None
 
     def _assemble(self, rec, scenario, t0, end_ns):
         stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
