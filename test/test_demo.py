@@ -8,6 +8,7 @@ node processes behind.
 """
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -80,7 +81,9 @@ def tagged_processes(tag):
 
 
 def test_demo_outputs_match_bags_and_repeat(tmp_path):
-    first, proc = run_demo(tmp_path / 'a', 'repeat-a')
+    # tags unique to this run: another session's demo on the same machine must not count
+    tag_a, tag_b = (f'repeat-{x}-{os.getpid()}-{time.monotonic_ns()}' for x in 'ab')
+    first, proc = run_demo(tmp_path / 'a', tag_a)
     out = tmp_path / 'a'
     for name in ('report.md', 'fig7_attitude.png', 'fig8_adaptive_gains.png',
                  'fig10_esc.png', 'fig11_errors.png', 'gwo_convergence.png'):
@@ -95,9 +98,9 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
             for metric in ('iae', 'mae', 'rmse'):
                 assert first['variants'][variant][axis][metric] == pytest.approx(
                     again[axis][metric], rel=1e-9, abs=1e-9), (variant, axis, metric)
-    second, _ = run_demo(tmp_path / 'b', 'repeat-b')
+    second, _ = run_demo(tmp_path / 'b', tag_b)
     assert second['variants'] == first['variants']
-    assert tagged_processes('repeat-a') == [] and tagged_processes('repeat-b') == []
+    assert tagged_processes(tag_a) == [] and tagged_processes(tag_b) == []
 
 
 def test_interrupted_demo_leaves_no_processes(tmp_path):
