@@ -5,7 +5,9 @@ The attitude control law behind one Python interface: configure, reset, step.
     esc_us = law.step(r, y, ydot)                        # [N, 3] rad, rad, rad/s -> [N, 4] us
     law.signals()                                        # {'roll.kp': ndarray[N], ...}
     law.set_variant('pid')                               # bumpless switch
-The node is the batch of one; the tuner uses the same kernel (variants.law_step) directly.
+The node is the batch of one; the tuner uses the same kernel (variants.law_step_t) directly.
+The law keeps its parameters, memory and signals in the kernel's candidate-innermost layout
+(PT [NP, N], MT [NM, N], sigT [NSIG, N]), so a step costs no transposes.
 """
 import numpy as np
 
@@ -15,7 +17,7 @@ from .packing import new_memory, new_outputs, pack_params, variant_id
 
 
 class AttitudeLaw:
-    """Batch of N controllers of one variant sharing the kernel `variants.law_step`."""
+    """Batch of N controllers of one variant sharing the kernel `variants.law_step_t`."""
 
     def __init__(self, variant='pid', params=None, rate_hz=None):
         """Create the law; params is a dict or a list of dicts (missing names = defaults)."""
@@ -50,6 +52,7 @@ class AttitudeLaw:
         _, P = pack_params(self.variant, full)
         old = getattr(self, '_P', None)
         self._P = P
+        self._PT = np.ascontiguousarray(P.T)
         self._params = full
         if old is None or old.shape != P.shape:
             self.reset()
@@ -60,8 +63,9 @@ class AttitudeLaw:
 
     def reset(self):
         """Clear integrators, fractional memories and adaptive gains."""
-        self._M = new_memory(self._P)
-        self._esc, self._sig = new_outputs(self.size)
+        self._MT = np.ascontiguousarray(new_memory(self._P).T)
+        self._esc, sig = new_outputs(self.size)
+        self._sigT = np.ascontiguousarray(sig.T)
         self._r, self._y, self._ydot = (np.zeros((self.size, 3)) for _ in range(3))
 
     def set_variant(self, name):
@@ -70,15 +74,15 @@ class AttitudeLaw:
         if vid != self._vid:
             self._vid = vid
             self.variant = name
-            self._M[:, v.M_SWITCH] = 1.0
+            self._MT[v.M_SWITCH, :] = 1.0
 
     def step(self, r, y, ydot):
         """Advance one sample; r, y [rad], ydot [rad/s] of shape [N, 3] or [3]; return esc [us]."""
         self._r[...] = r
         self._y[...] = y
         self._ydot[...] = ydot
-        v.law_step(self._vid, self._P, self._M, self._r, self._y, self._ydot, self._esc,
-                   self._sig)
+        v.law_step_t(self._vid, self._PT, self._MT, self.size, self._r, self._y, self._ydot,
+                     self._esc, self._sigT, True)
         return self._esc
 
     def stop_command(self):
@@ -87,8 +91,8 @@ class AttitudeLaw:
 
     def signal_row(self, n=0):
         """Return the last step's signals of candidate n as an array (order: SIGNAL_NAMES)."""
-        return self._sig[n]
+        return self._sigT[:, n]
 
     def signals(self):
         """Return the last step's signals as {name: ndarray[N]} (names: SIGNAL_NAMES)."""
-        return {name: self._sig[:, i].copy() for i, name in enumerate(v.SIGNAL_NAMES)}
+        return {name: self._sigT[i].copy() for i, name in enumerate(v.SIGNAL_NAMES)}
