@@ -7,7 +7,7 @@ one, 3 axes, through AttitudeLaw.step as the node calls it), controller_candidat
 (batch of 900, law_step_parallel on all threads, one call per step from Python: includes the
 thread start/join of every step, which dominates on a loaded machine),
 controller_candidate_steps_per_s_episode (the tuner's shape: blocks of 150 candidates on all
-threads, each block stepping law_step 200 times inside compiled code), it2_eval_us (one 49-rule
+threads, each block stepping law_step_t 200 times inside compiled code), it2_eval_us (one 49-rule
 exact evaluation inside compiled code) and it2_eval_call_us (the same called from Python), the
 pyit2fls speedups (pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as
 a subprocess; its KM_algorithm output is first checked equal to ours to 1e-12 on random
@@ -108,14 +108,21 @@ def batch_throughput(variant, n=900, steps=200, repeats=3, parallel=True):
 
 @njit(cache=True, parallel=True)
 def _episodes(vid, P, M, r, y, yd, esc, sig, block, steps):
+    # As the batch evaluator: each block keeps its transposed P, M for the whole episode and
+    # steps law_step_t without signals.
     n = P.shape[0]
     for b in prange((n + block - 1) // block):
         a = b * block
         z = min(a + block, n)
+        PT = np.ascontiguousarray(P[a:z].T)
+        MT = np.ascontiguousarray(M[a:z].T)
+        no_signals = np.empty((v.NSIG, 1))
         for k in range(steps):
             for i in range(a, z):
                 y[i, 0] = 0.1 * math.sin(0.05 * k)
-            v.law_step(vid, P[a:z], M[a:z], r[a:z], y[a:z], yd[a:z], esc[a:z], sig[a:z])
+            v.law_step_t(vid, PT, MT, z - a, r[a:z], y[a:z], yd[a:z], esc[a:z], no_signals,
+                         False)
+        M[a:z] = MT.T
 
 
 def episode_throughput(variant, n=900, steps=200, repeats=3, block=150):

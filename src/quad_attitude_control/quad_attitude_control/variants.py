@@ -200,22 +200,26 @@ def law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
     adaptive = variant == 2 or variant == 3
     nonlin = variant == 1 or variant == 3
     b = min(BLOCK, nc)
-    mem1 = np.zeros(84 * b)
-    mem = mem1.reshape((84, b))
+    # Scratch: three allocations carved into rows (a batch of one pays for every allocation).
+    rows = np.zeros((84 + 3 + W_BLOCK_SIZE + 9 + 3 + 3 + 3 + 3, b))
+    mem1 = rows[:84].reshape(84 * b)
+    mem = rows[:84]
+    hw = rows[84:87]
+    wk = rows[87:87 + W_BLOCK_SIZE]
+    o = 87 + W_BLOCK_SIZE
+    fz = rows[o:o + 9]
+    ev = rows[o + 9:o + 12]
+    edv = rows[o + 12:o + 15]
+    tq = rows[o + 15:o + 18]
+    x = rows[o + 18]
+    dwv = rows[o + 19]
+    iwv = rows[o + 20]
     bits = np.empty(84 * b, dtype=np.int64)
-    hw = np.zeros((3, b))
-    wk = np.zeros((W_BLOCK_SIZE, b))
-    fz = np.zeros((9, b))
-    ev = np.empty((3, b))
-    edv = np.empty((3, b))
-    x = np.empty(b)
-    dwv = np.empty(b)
-    iwv = np.empty(b)
-    tq = np.empty((3, b))
-    ok = np.empty(b, dtype=np.bool_)
-    fi = np.empty(b, dtype=np.bool_)
-    sw = np.empty(b, dtype=np.bool_)
-    stash = np.empty((NM, b))
+    flags = np.empty((3, b), dtype=np.bool_)
+    ok = flags[0]
+    fi = flags[1]
+    sw = flags[2]
+    stash = np.empty((0, 0))
     for a in range(0, nc, b):
         nb = min(b, nc - a)
         # Non-finite inputs: keep that candidate's memory as it was (restored at the end).
@@ -227,6 +231,8 @@ def law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                                  and math.isfinite(ydot[a + j, ax]))
             ok[j] = good
             if not good:
+                if bad == 0 and stash.shape[0] == 0:
+                    stash = np.empty((NM, b))
                 bad += 1
                 for i in range(NM):
                     stash[i, j] = MT[i, a + j]
