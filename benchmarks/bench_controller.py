@@ -359,6 +359,8 @@ def main():
     """Run every figure, print a table, write the JSON file."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--out', default=str(ROOT / 'results' / 'bench_controller.json'))
+    ap.add_argument('--quick', action='store_true',
+                    help='accepted for make bench --quick; the figures take ~1 min anyway')
     args = ap.parse_args()
     figures = {}
     for variant in VARIANTS:
