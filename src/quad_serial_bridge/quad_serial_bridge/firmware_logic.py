@@ -35,6 +35,9 @@ class FirmwareLogic:
 
     def command(self, cmd, seq, now_s):
         """Apply one valid Command (as the firmware's handle_command)."""
+        # A command ending a gap longer than the timeout (buffered while the loop stalled)
+        # latches the trip first: it must not resume the motors without a new arm edge.
+        self.check(now_s)
         self.last_cmd_s = now_s
         self.link_timeout = False
         self.cmd_seq = seq

@@ -255,9 +255,24 @@ static void disarm(void)
   esc_stop();
 }
 
+static void comms_timeout_check(uint32_t now)
+{
+  if (now - last_cmd_us > COMMS_TIMEOUT_US) {
+    link_timeout = 1;
+    arm_ready = 0;
+    if (armed) {
+      wd_tripped = 1;
+      disarm();
+    }
+  }
+}
+
 static void handle_command(const qp_command *c, uint8_t seq, uint32_t now)
 {
   uint8_t i, low = 1;
+  // A command that ends a gap of more than COMMS_TIMEOUT_US (e.g. buffered while the loop was
+  // stalled) first latches the trip: it must not resume the motors without a new arm edge.
+  comms_timeout_check(now);
   periods_since_cmd = 0;
   last_cmd_us = now;
   link_timeout = 0;
@@ -336,14 +351,7 @@ void loop()
     }
   }
   now = micros();
-  if (now - last_cmd_us > COMMS_TIMEOUT_US) {
-    link_timeout = 1;
-    arm_ready = 0;
-    if (armed) {
-      wd_tripped = 1;
-      disarm();
-    }
-  }
+  comms_timeout_check(now);
   if (now - last_imu_us >= IMU_PERIOD_US) {
     float dt = (now - last_imu_us) * 1e-6f;
     last_imu_us = now;
