@@ -27,9 +27,9 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
   the first sample of the episode (t0 = its stamp, with /clock). While running it publishes
   that sample at once. The response says the stamp of that first sample ("; next sample
   stamp <ns> ns"), so a client can queue the episode's whole setpoint schedule beforehand.
-- lockstep_pause_at_ns = t_end > 0: after the step that would publish a sample stamped
-  >= t_end the node pauses by itself (as ~/pause true), so an episode ends exactly there
-  however slowly its client reads; ~/pause false goes on from that sample.
+- lockstep_pause_at_ns = t_end > 0: the step whose next sample is the first stamped >= t_end
+  pauses the node (as ~/pause true), once, so an episode ends exactly there however slowly
+  its client reads; ~/pause false goes on from that sample (and does not pause again).
 - A command whose stamp is not that of the sample waiting for its answer is ignored (counted
   as stale_commands in /diagnostics).
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
@@ -265,8 +265,9 @@ class PlantSim(Node):
             self.k += 1
             self.steps += 1
             self._outstanding = False
-            if 0 < self._pause_at_ns <= self._sim_stamp_ns():
-                self.paused = True          # the episode's end: as ~/pause true
+            stamp = self._sim_stamp_ns()
+            if stamp - self.dt_ns < self._pause_at_ns <= stamp:
+                self.paused = True          # the episode's end (once): as ~/pause true
             if not self.paused:             # paused: step k completes, k + 1 waits for unpause
                 self._publish_sample(self._sim_stamp_ns())
             return

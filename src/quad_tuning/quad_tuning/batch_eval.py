@@ -269,10 +269,10 @@ class Episodes:
         """
         Return (J [N] deg s, status [N]) of packed controllers P [N, NP] on this scenario.
 
-        The candidates are dealt to the blocks round-robin (candidate i to block i mod B) and
-        the blocks are scheduled one at a time to whichever thread is free, so blocks whose
-        candidates stop early do not leave a thread idle (a candidate's result does not depend
-        on its block: test_block_kernel.py).
+        The candidates are ordered by i mod B (B blocks), so consecutive blocks interleave
+        candidates of every run, and the blocks are scheduled one at a time to whichever thread
+        is free, so blocks whose candidates stop early do not leave a thread idle (a
+        candidate's result does not depend on its block: test_block_kernel.py).
         """
         n = P.shape[0]
         st = self.stand

@@ -18,6 +18,7 @@ import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
@@ -284,6 +285,10 @@ class GraphSession:
         if start is not None:                          # (a backlog may still be queued)
             self._floor_ns = max(self._floor_ns, start - 1)
         changes = scenario.setpoint_changes()
+        if len(changes) > itf.SETPOINT_QOS_DEPTH:
+            raise GraphError(f'the scenario has {len(changes)} setpoint changes; '
+                             f'/attitude_setpoint keeps the last {itf.SETPOINT_QOS_DEPTH} '
+                             '(split the scenario).')
         self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {}}
         self._publish_setpoint(0, changes[0][1])      # zero stamp: in effect now
         if start is not None:
@@ -296,6 +301,9 @@ class GraphSession:
             # for this process to drain before the next one.
             self.end_episode_at(start + scenario.n_samples * round(1e9 / scenario.rate_hz))
         self._spin_until(lambda: False, 0.05)          # let the reliable setpoints arrive
+        if start is not None and not self.setpoint_pub.wait_for_all_acked(Duration(seconds=5)):
+            raise GraphError('the controller did not acknowledge the setpoint schedule within '
+                             '5 s.')
         self._last_stamp_ns = None
         self.pause(False)
         if not self._wait_first_sample(timeout_s, stall_s=10.0):
