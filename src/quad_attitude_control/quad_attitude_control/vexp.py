@@ -122,23 +122,7 @@ def exp_inplace(x, bits):
     """Replace x[i] by exp(x[i]); `bits` is an int64 scratch array of the same length."""
     n_el = x.shape[0]
     for i in range(n_el):
-        a = min(max(x[i], -708.0), 709.0)
-        n = np.floor(a * _LOG2E + 0.5)
-        f = (a - n * _LN2_HI) - n * _LN2_LO
-        p = _C[13]
-        p = p * f + _C[12]
-        p = p * f + _C[11]
-        p = p * f + _C[10]
-        p = p * f + _C[9]
-        p = p * f + _C[8]
-        p = p * f + _C[7]
-        p = p * f + _C[6]
-        p = p * f + _C[5]
-        p = p * f + _C[4]
-        p = p * f + _C[3]
-        p = p * f + _C[2]
-        p = p * f + _C[1]
-        p = p * f + _C[0]
+        p, n = _exp_poly(x[i])
         bits[i] = (np.int64(n) + 1023) << 52
         x[i] = p if x[i] >= -708.0 else 0.0
     y = bits.view(np.float64)
