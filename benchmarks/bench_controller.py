@@ -79,15 +79,18 @@ def step_times(variant, n=20000):
     return times
 
 
-def batch_throughput(variant, n=900, steps=200, repeats=3, parallel=True):
-    """Return the best candidate-steps/s over `repeats` runs of `steps` kernel steps."""
+def _batch(variant, n):
+    """Return (vid, P, M, r, y, yd, esc, sig): n preset candidates and their kernel arrays."""
     rng = np.random.default_rng(0)
     vid, P = pack_params(variant, [preset(variant)] * n)
-    M = new_memory(P)
     esc, sig = new_outputs(n)
-    r = rng.normal(0, 0.2, (n, 3))
-    y = np.zeros((n, 3))
-    yd = np.zeros((n, 3))
+    return (vid, P, new_memory(P), rng.normal(0, 0.2, (n, 3)), np.zeros((n, 3)),
+            np.zeros((n, 3)), esc, sig)
+
+
+def batch_throughput(variant, n=900, steps=200, repeats=3, parallel=True):
+    """Return the best candidate-steps/s over `repeats` runs of `steps` kernel steps."""
+    vid, P, M, r, y, yd, esc, sig = _batch(variant, n)
     block = (n + 1) // 2
 
     def run():
@@ -127,13 +130,7 @@ def _episodes(vid, P, M, r, y, yd, esc, sig, block, steps):
 
 def episode_throughput(variant, n=900, steps=200, repeats=3, block=150):
     """Return the best candidate-steps/s of whole multi-step episodes per block (tuner shape)."""
-    rng = np.random.default_rng(0)
-    vid, P = pack_params(variant, [preset(variant)] * n)
-    M = new_memory(P)
-    esc, sig = new_outputs(n)
-    r = rng.normal(0, 0.2, (n, 3))
-    y = np.zeros((n, 3))
-    yd = np.zeros((n, 3))
+    vid, P, M, r, y, yd, esc, sig = _batch(variant, n)
     _episodes(vid, P, M, r, y, yd, esc, sig, block, 2)
     best = 0.0
     for _ in range(repeats):
