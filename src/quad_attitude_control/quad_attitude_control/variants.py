@@ -249,13 +249,8 @@ def law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
             s = MG + ax * MA
             go = ax * NSA
             for j in range(nb):
-                if sw[j] and not fi[j]:
-                    c = a + j
-                    for k in range(S_DLP, MA):
-                        if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
-                            MT[s + k, c] = 0.0
-                    MT[s + S_KP, c] = PT[o + A_KP, c]
-                    MT[s + S_KD, c] = PT[o + A_KD, c]
+                if sw[j] and not fi[j]:          # rare: column views are fine here
+                    _restart_axis(PT[:, a + j], o, MT[:, a + j], s)
             for j in range(nb):
                 c = a + j
                 e = r[c, ax] - y[c, ax]
