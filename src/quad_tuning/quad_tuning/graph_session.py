@@ -59,6 +59,19 @@ def to_parameter(name, value):
     return Parameter(name=name, value=pv)
 
 
+def _unchanged_for(read, seconds):
+    """Return a check that is True once read() has kept its value for `seconds` of wall time."""
+    last = [read(), time.monotonic()]
+
+    def check():
+        value = read()
+        if value != last[0]:
+            last[:] = [value, time.monotonic()]
+            return False
+        return time.monotonic() - last[1] > seconds
+    return check
+
+
 class GraphSession:
     """Drive episodes on a running graph from one rclpy node (spun by this class)."""
 
@@ -318,12 +331,10 @@ class GraphSession:
         end_ns = t0 + (scenario.n_samples - 1) * period_ns     # the last sample's stamp
         last_report = [0.0]
 
-        moved = [self._last_stamp_ns, time.monotonic()]
+        stalled = _unchanged_for(lambda: self._last_stamp_ns, stall_s)
 
         def done():
-            if self._last_stamp_ns != moved[0]:
-                moved[:] = [self._last_stamp_ns, time.monotonic()]
-            elif time.monotonic() - moved[1] > stall_s:
+            if stalled():
                 return True
             if progress and self._last_stamp_ns is not None:
                 now = (self._last_stamp_ns - t0) / 1e9
@@ -363,15 +374,10 @@ class GraphSession:
         machine): they are dropped by stamp, and the wait goes on while they drain, until
         `stall_s` passes with no /attitude at all or `timeout_s` in all.
         """
-        seen = [self._max_seen_ns, time.monotonic()]
-
-        def arrived():
-            if self._max_seen_ns != seen[0]:
-                seen[:] = [self._max_seen_ns, time.monotonic()]
-            return (self._last_stamp_ns is not None
-                    or time.monotonic() - seen[1] > stall_s)
-
-        return self._spin_until(arrived, timeout_s) and self._last_stamp_ns is not None
+        stalled = _unchanged_for(lambda: self._max_seen_ns, stall_s)
+        return (self._spin_until(lambda: stalled() or self._last_stamp_ns is not None,
+                                 timeout_s)
+                and self._last_stamp_ns is not None)
 
     def _assemble(self, rec, scenario, t0, end_ns):
         stamps = sorted(s for s in rec['attitude'] if t0 <= s <= end_ns)
