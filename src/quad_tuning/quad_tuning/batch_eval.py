@@ -174,7 +174,8 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, m
     for b in prange(nb):
         a = b * block
         z = min(a + block, n)
-        _episode_block(variant, P[a:z].copy(), Pp[a:z].copy(), Dp[a:z].copy(), X0[a:z].copy(),
+        # P is only read (the block transposes it); the others are swapped and advanced.
+        _episode_block(variant, P[a:z], Pp[a:z].copy(), Dp[a:z].copy(), X0[a:z].copy(),
                        S0[a:z].copy(), rng0[a:z].copy(), R, n_sub, h, ts, stop_rad,
                        max_on_stop, bound[a:z], check_every, roundtrip, out[a:z],
                        status[a:z])

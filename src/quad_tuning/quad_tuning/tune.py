@@ -98,21 +98,20 @@ def make_evaluator(kind, space, scenario, **options):
 def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadratic',
                  progress=None):
     """
-    Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds).
+    Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds, cpu_seconds).
 
-    The process CPU time of the study is set on the result as `cpu_seconds` (all threads):
-    on a shared machine it tells the wall time what share of the cores the study had.
+    cpu_seconds is the process CPU time of the study (all threads): on a shared machine it
+    tells the wall time what share of the cores the study had.
     """
     start = time.monotonic()
     cpu = time.process_time()
     result = gwo.minimize(cost, space.lower, space.upper, agents=agents, iterations=iterations,
                           runs=runs, seed=seed, schedule=schedule, callback=progress,
                           bounded=getattr(cost, 'accepts_bound', False))
-    result.cpu_seconds = time.process_time() - cpu
-    return result, time.monotonic() - start
+    return result, time.monotonic() - start, time.process_time() - cpu
 
 
-def variant_summary(space, result, seconds, settings):
+def variant_summary(space, result, seconds, settings, cpu_seconds=float('nan')):
     """Return the JSON summary of one variant's study."""
     best_run = int(np.argmin(result.best_cost))
     run_rows = []
@@ -127,7 +126,7 @@ def variant_summary(space, result, seconds, settings):
         'lower': [float(v) for v in space.lower], 'upper': [float(v) for v in space.upper],
         'statistics': outputs.statistics(result.best_cost), 'best_run': best_run,
         'evaluations': int(result.evaluations), 'wall_time_s': round(seconds, 3),
-        'cpu_time_s': round(getattr(result, 'cpu_seconds', float('nan')), 3),
+        'cpu_time_s': round(cpu_seconds, 3),
         'load_average': [round(x, 2) for x in os.getloadavg()],
         'evaluations_per_s': round(result.evaluations / max(seconds, 1e-9), 1),
         'runs': run_rows}
@@ -167,9 +166,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
         cost = make_evaluator(evaluator, space, scenario, **(evaluator_options or {}))
         progress = Progress(v, iterations, sink=sink)
-        result, seconds = tune_variant(space, cost, agents, iterations, runs, seed, schedule,
-                                       progress)
-        summary = variant_summary(space, result, seconds, settings)
+        result, seconds, cpu = tune_variant(space, cost, agents, iterations, runs, seed,
+                                            schedule, progress)
+        summary = variant_summary(space, result, seconds, settings, cpu)
         write_variant(out_dir, space, result, summary)
         summaries[v] = summary
     if len(variants) > 1:
