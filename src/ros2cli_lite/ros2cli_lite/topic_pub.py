@@ -2,6 +2,7 @@
 import argparse
 import time
 
+from rclpy.duration import Duration
 from rclpy.qos import QoSDurabilityPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import QoSReliabilityPolicy
@@ -54,6 +55,9 @@ def add_verb(verbs):
     pub.add_argument('-n', '--node-name', help='Name of the created publishing node')
     add_qos_arguments(pub, 'publish', None)
     pub.set_defaults(_main=main)
+
+
+ACK_WAIT_S = 5.0
 
 
 def _profile(args):
@@ -112,5 +116,11 @@ def main(args):
             cli.node.create_timer(1.0 / args.rate, publish)
             while cli.ok() and (times == 0 or count < times):
                 cli.spin_once(0.1)
+        # A subscription the publisher has matched may not have matched the publisher yet
+        # (Fast DDS matches the two sides at different times): exiting after --keep-alive
+        # alone can lose the message, so a reliable publisher first waits for the matched
+        # subscriptions to acknowledge it (at most ACK_WAIT_S).
+        if pub.qos_profile.reliability == QoSReliabilityPolicy.RELIABLE:
+            pub.wait_for_all_acked(Duration(seconds=ACK_WAIT_S))
         time.sleep(args.keep_alive)
     return 0
