@@ -99,7 +99,10 @@ def test_realtime_keeps_50_hz(start_node, rclpy_node):
     spin_until(rclpy_node, lambda: time.monotonic() - t0 > 4.0, timeout=5.0)
     rate = (len(rec.att) - n0) / (time.monotonic() - t0)
     assert 48.0 < rate < 52.0, rate
-    n = len(rec.diag)                                  # the next report covers the last 5 s
+    # A report covers the last 5 s of samples: take one published wholly after the warm-up,
+    # so a start-up stall of the fresh processes is not counted as link latency.
+    spin_until(rclpy_node, lambda: time.monotonic() - t0 > 5.2, timeout=2.0)
+    n = len(rec.diag)
     assert spin_until(rclpy_node, lambda: any('latency_p99_ms' in d for d in rec.diag[n:]), 3.0)
     lat = float([d for d in rec.diag if 'latency_p99_ms' in d][-1]['latency_p99_ms'])
     print(f'realtime: {rate:.2f} Hz, /attitude -> /esc_command latency p99 {lat:.3f} ms')
