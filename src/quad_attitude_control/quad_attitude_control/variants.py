@@ -33,6 +33,7 @@ from numba import njit, prange
 
 from .adaptive import adapt_gains
 from .fopid import combine_linear
+from .fpenv import flush_subnormals, restore as restore_fpenv
 from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_PREV, MS_RING, MS_SIZE, MS_X0,
                          MS_Z, OP_B, OP_N, OP_R, OP_SCALE, OP_W)
 from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
@@ -192,8 +193,17 @@ def law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
     fopid.py, nonlinear.py, adaptive.py, pid.py, mixer.py), so a candidate's result does not
     depend on the blocking or on the other candidates. A candidate with a non-finite input
     keeps its memory (restored after the block), gets esc_stop_us on all four ESCs and
-    signal `failsafe` = 1 (its other signals 0).
+    signal `failsafe` = 1 (its other signals 0). Subnormal numbers are flushed to zero for
+    the duration of the step (fpenv.py).
     """
+    old = flush_subnormals()
+    _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals)
+    restore_fpenv(old)
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
+    # The step of law_step_t (see there).
     if nc == 0:
         return
     fuzzy = variant != V_PID

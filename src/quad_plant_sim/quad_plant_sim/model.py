@@ -38,6 +38,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from quad_attitude_control.fpenv import flush_subnormals, restore as restore_fpenv
 
 from .params import PLANT_INDEX as P
 from .params import NPP, UNCERTAIN, resolve
@@ -307,15 +308,19 @@ def plant_advance(Pp, X, esc_us, dist_torque, n_substeps, h):
     Pp float64[N, NPP]; X float64[N, NX] (updated); esc_us float64[N, 4] pulse widths [us]
     held over the call; dist_torque float64[N, 3] disturbance torques D_φ, D_θ, D_ψ [N m]
     held over the call. Serial over N in blocks of BLOCK; call it on row slices from a prange
-    (e.g. X[a:b]) to spread a batch over threads.
+    (e.g. X[a:b]) to spread a batch over threads. Subnormal numbers are flushed to zero for the
+    duration of the call (quad_attitude_control.fpenv: a rate decaying under pivot friction
+    would otherwise make a step ~10x slower).
     """
     n = X.shape[0]
     w = np.empty((_NC + NX) * BLOCK)
+    old = flush_subnormals()
     for a in range(0, n, BLOCK):
         nb = min(BLOCK, n - a)
         _load_block(Pp, X, esc_us, dist_torque, a, nb, w)
         _rk4_block(w, nb, n_substeps, h)
         _store_block(X, a, nb, w)
+    restore_fpenv(old)
 
 
 @njit(cache=True, parallel=True)

@@ -180,3 +180,40 @@ def test_nan_command_is_safe():
     stand = Stand(QUIET)
     stand.advance([float('nan')] * 4)
     assert np.all(np.isfinite(stand.X))
+
+
+def _resting_on_friction():
+    # Random commands, then equal ones: the stand comes to rest held by pivot friction, so its
+    # rates decay geometrically towards zero (through the subnormal range without the flush).
+    stand = Stand()
+    rng = np.random.default_rng(1)
+    for _ in range(3000):
+        stand.advance(1100.0 + 600.0 * rng.random(4))
+    return stand
+
+
+def test_step_equals_advance_then_measure():
+    a, b = _resting_on_friction(), _resting_on_friction()
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        esc = 1100.0 + 600.0 * rng.random((1, 4))
+        a.advance(esc)
+        att, rates = a.measure()
+        att2, rates2 = b.step(esc)
+        assert np.array_equal(att, att2) and np.array_equal(rates, rates2)
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.S, b.S)
+
+
+def test_decaying_rates_are_flushed_not_subnormal():
+    # A subnormal state made every plant step ~10x slower (135 us instead of 14 us measured);
+    # the kernels flush them to zero (quad_attitude_control.fpenv) and leave the caller's
+    # floating-point mode as it was.
+    stand = _resting_on_friction()
+    for _ in range(5000):
+        stand.advance([1400.0] * 4)
+        stand.measure()
+    tiny = np.finfo(np.float64).tiny
+    x = np.abs(stand.X)
+    assert np.all((x == 0.0) | (x >= tiny)), stand.X
+    assert np.min(x[x > 0.0]) < 1e-290       # the decay did reach the bottom of the range
+    assert np.float64(1e-310) * np.float64(0.5) > 0.0     # no flush left on this thread
