@@ -191,6 +191,7 @@ class PlantSim(Node):
     def _build_stand(self):
         values = {p.name: self.get_parameter(p.name).value for p in ALL_PARAMS}
         self.stand = Stand(values)
+        self._sample = None                 # lockstep: measured after a step, not yet published
         self.esc_min = values['esc.min_us']
         self.dt_ns = int(round(1e9 / self.stand.rate_hz))
 
@@ -220,6 +221,7 @@ class PlantSim(Node):
     # --- services ---------------------------------------------------------------------------
     def _on_reset(self, request, response):
         self.stand.reset()
+        self._sample = None
         self.cmd[:] = self.esc_min
         self.pending.clear()
         response.success, response.message = True, 'stand back at its initial state'
@@ -260,7 +262,9 @@ class PlantSim(Node):
             if stamp != self._sim_stamp_ns() or not self._outstanding:
                 self.stale += 1
                 return
-            self.stand.advance(esc)
+            # Advance and measure in one compiled call; the sample waits in _sample if the
+            # episode pauses here (the unpause publishes it: one sensor draw per step either way).
+            self._sample = self.stand.step(esc.reshape(1, 4))
             self.cmd[:] = esc
             self.k += 1
             self.steps += 1
@@ -333,11 +337,12 @@ class PlantSim(Node):
         if resend:
             self.pub_att.publish(self._imu_wire.last)
         else:
-            att, rates = self.stand.measure()
+            att, rates = self.stand.measure() if self._sample is None else self._sample
+            self._sample = None
             self.pub_att.publish(self._imu_wire.fill(
                 stamp=divmod(stamp_ns, 10 ** 9),
-                orientation=interface.euler_to_quaternion(*att[0]),
-                rates=(float(rates[0, 0]), float(rates[0, 1]), float(rates[0, 2]))))
+                orientation=interface.euler_to_quaternion(*att[0].tolist()),
+                rates=tuple(rates[0].tolist())))
         if self.mode != 'lockstep':
             return
         # /clock after the sample: a node reading t_k from its clock has the sample on its way.

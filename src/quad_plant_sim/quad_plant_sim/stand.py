@@ -4,6 +4,7 @@
 Used by the plant_sim node (batch of one), the virtual Arduino and tests; the tuner calls the
 numba kernels of `model`, `sensor` and `disturbance` directly inside its compiled loop.
 """
+from numba import njit
 import numpy as np
 
 from . import model, sensor
@@ -71,6 +72,24 @@ class Stand:
         disturbance_at(self.Dp, self.time, self._dist)
         model.plant_advance(self.Pp, self.X, esc, self._dist, int(n_substeps), self.h)
 
+    def step(self, esc_us):
+        """
+        Do advance(esc_us) over one control period, then return measure(): the lockstep step.
+
+        The same kernels as the two calls, in one compiled call (the plant_sim node's lockstep
+        loop pays the Python-to-numba dispatch once per sample instead of four times).
+        """
+        esc = esc_us
+        if not (isinstance(esc, np.ndarray) and esc.dtype == np.float64 and esc.shape == (
+                self.n, 4) and esc.flags.c_contiguous):
+            esc = np.ascontiguousarray(np.broadcast_to(
+                np.asarray(esc_us, dtype=np.float64), (self.n, 4)))
+        att = np.empty((self.n, 3))
+        rates = np.empty((self.n, 3))
+        _step_measure(self.Pp, self.Dp, self.X, self.S, self.rng, esc, self._dist,
+                      self.substeps_per_step, self.h, att, rates)
+        return att, rates
+
     def measure(self):
         """Return the sensor sample (att[N, 3] [rad], rates[N, 3] [rad/s]) at the current time."""
         att = np.empty((self.n, 3))
@@ -93,3 +112,11 @@ class Stand:
     def hover_esc_us(self):
         """Return float64[N]: the equal ESC command [us] whose thrust is m g."""
         return model.hover_esc_us(self.Pp)
+
+
+@njit(cache=True)
+def _step_measure(Pp, Dp, X, S, rng, esc, dist, n_substeps, h, att, rates):
+    # Stand.advance (one period, disturbance at its start) then Stand.measure.
+    disturbance_at(Dp, X[0, model.X_TIME], dist)
+    model.plant_advance(Pp, X, esc, dist, n_substeps, h)
+    sensor.sensor_sample(Pp, X, S, rng, att, rates)
