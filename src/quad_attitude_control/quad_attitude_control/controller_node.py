@@ -214,7 +214,9 @@ class AttitudeController(Node):
         sig = self.law.signal_row()
         self._nonfinite = bool(sig[-1] > 0.5)
         self._publish_esc(stamp, esc)
-        self.state_pub.publish(self._state_wire.fill(stamp=stamp, position=(*sig.tolist(), *esc)))
+        if self.state_pub.get_subscription_count():     # no reader: skip its ~6 us per step
+            self.state_pub.publish(self._state_wire.fill(stamp=stamp,
+                                                         position=(*sig.tolist(), *esc)))
         if self._last_stamp is not None:
             self._periods.append((stamp_ns - self._last_stamp) * 1e-9)
         self._last_stamp = stamp_ns
