@@ -67,8 +67,7 @@ class Stand:
                           else int(round(duration_s / self.h)))
         if n_substeps <= 0:
             return
-        esc = np.ascontiguousarray(np.broadcast_to(
-            np.asarray(esc_us, dtype=np.float64), (self.n, 4)))
+        esc = self._esc_array(esc_us)
         disturbance_at(self.Dp, self.time, self._dist)
         model.plant_advance(self.Pp, self.X, esc, self._dist, int(n_substeps), self.h)
 
@@ -79,16 +78,19 @@ class Stand:
         The same kernels as the two calls, in one compiled call (the plant_sim node's lockstep
         loop pays the Python-to-numba dispatch once per sample instead of four times).
         """
-        esc = esc_us
-        if not (isinstance(esc, np.ndarray) and esc.dtype == np.float64 and esc.shape == (
-                self.n, 4) and esc.flags.c_contiguous):
-            esc = np.ascontiguousarray(np.broadcast_to(
-                np.asarray(esc_us, dtype=np.float64), (self.n, 4)))
         att = np.empty((self.n, 3))
         rates = np.empty((self.n, 3))
-        _step_measure(self.Pp, self.Dp, self.X, self.S, self.rng, esc, self._dist,
-                      self.substeps_per_step, self.h, att, rates)
+        _step_measure(self.Pp, self.Dp, self.X, self.S, self.rng, self._esc_array(esc_us),
+                      self._dist, self.substeps_per_step, self.h, att, rates)
         return att, rates
+
+    def _esc_array(self, esc_us):
+        # esc_us [N, 4] or [4] as the kernels take it: float64 [N, 4], C-contiguous.
+        if (isinstance(esc_us, np.ndarray) and esc_us.dtype == np.float64
+                and esc_us.shape == (self.n, 4) and esc_us.flags.c_contiguous):
+            return esc_us
+        return np.ascontiguousarray(np.broadcast_to(
+            np.asarray(esc_us, dtype=np.float64), (self.n, 4)))
 
     def measure(self):
         """Return the sensor sample (att[N, 3] [rad], rates[N, 3] [rad/s]) at the current time."""
