@@ -6,8 +6,9 @@ Benchmark of the stand model and the simulated graph (DESIGN §10), from real pr
 - plant_candidate_steps_per_s: batch 900, 20 RK4 sub-steps per control step, 2 numba threads.
 - lockstep_real_time_factor: plant_sim (lockstep) + attitude_controller (config/controller/
   pid.yaml), simulated seconds per wall second, from the plant's /diagnostics step counter
-  (the probe subscribes nothing else, so it adds no load to the loop); the median of 3 runs of
-  10 s (1 of 8 s with --quick), normal scheduling.
+  (the probe subscribes nothing else, so it adds no load to the loop); the median of 5 runs of
+  10 s (1 of 8 s with --quick), normal scheduling. Each run also records the CPU time the
+  hypervisor stole from this VM meanwhile (steal_pct, /proc/stat): the figure follows it.
 - lockstep_real_time_factor_pd: the same with test/pd_controller.py (plain rclpy messages, no
   raw CDR) instead.
 - graph_latency_p99_ms: realtime, /attitude stamp -> /esc_command received by a probe
@@ -29,7 +30,7 @@ import sys
 import time
 from pathlib import Path
 
-from benchlib import emit, figure, parse_args
+from benchlib import emit, figure, parse_args, StealMeter
 import numpy as np
 from quad_plant_sim import model
 
@@ -218,13 +219,22 @@ def main():
           f'(load {load:.2f})')
     figs['plant_candidate_steps_per_s'] = _loaded(
         figure(best, 'steps/s', '>= 5e6', len(rates)), load)
-    rtf_s, rtf_runs = (8.0, 1) if args.quick else (10.0, 3)
+    rtf_s, rtf_runs = (8.0, 1) if args.quick else (10.0, 5)
     for name, argv in (('lockstep_real_time_factor', CONTROLLER),
                        ('lockstep_real_time_factor_pd', PD)):
         load = os.getloadavg()[0]
-        runs = [lockstep_real_time_factor(argv, rtf_s, domain) for _ in range(rtf_runs)]
-        print(f'{name} runs: {", ".join(f"{r:.1f}" for r in runs)} (load {load:.2f})')
-        figs[name] = _loaded(figure(float(np.median(runs)), 'x', '>= 50', len(runs)), load)
+        runs, steal = [], []
+        for _ in range(rtf_runs):
+            with StealMeter() as meter:
+                runs.append(lockstep_real_time_factor(argv, rtf_s, domain))
+            steal.append(meter.pct)
+        print(f'{name} runs: ' + ', '.join(
+            f'{r:.1f}' + ('' if s is None else f' (steal {s:.1f} %)') for r, s in zip(runs, steal))
+            + f' (load {load:.2f})')
+        fig = _loaded(figure(float(np.median(runs)), 'x', '>= 50', len(runs)), load)
+        fig['runs_values'] = [round(r, 1) for r in runs]
+        fig['steal_pct'] = [None if s is None else round(s, 2) for s in steal]
+        figs[name] = fig
     rt_s = 10.0 if args.quick else 60.0
     priority = 10
     refused = _rt_permitted(priority)
@@ -232,12 +242,17 @@ def main():
         print(f'graph_latency/loop_jitter: {refused} Measured with normal scheduling.')
     for suffix, prio in (('', 0 if refused else priority), ('_normal_sched', 0)):
         load = os.getloadavg()[0]
-        lat, jitter, n = realtime_latency_jitter(rt_s, domain, prio)
+        with StealMeter() as meter:
+            lat, jitter, n = realtime_latency_jitter(rt_s, domain, prio)
         label = f'SCHED_FIFO {prio}' if prio else 'normal scheduling'
+        steal = '' if meter.pct is None else f', steal {meter.pct:.1f} %'
         print(f'realtime ({label}): {n} commands, latency p99 {lat:.3f} ms, '
-              f'jitter p99 {jitter:.3f} ms (load {load:.2f})')
-        figs['graph_latency_p99_ms' + suffix] = _loaded(figure(lat, 'ms', '<= 3', 1), load)
-        figs['loop_jitter_p99_ms' + suffix] = _loaded(figure(jitter, 'ms', '<= 1', 1), load)
+              f'jitter p99 {jitter:.3f} ms (load {load:.2f}{steal})')
+        for fig_name, value, target in (('graph_latency_p99_ms', lat, '<= 3'),
+                                        ('loop_jitter_p99_ms', jitter, '<= 1')):
+            fig = _loaded(figure(value, 'ms', target, 1), load)
+            fig['steal_pct'] = None if meter.pct is None else round(meter.pct, 2)
+            figs[fig_name + suffix] = fig
     print(f'load average (1 min) {os.getloadavg()[0]:.2f} at the end (2 cores)')
     emit(figs, args.out)
 
