@@ -223,17 +223,16 @@ def main():
     for name, argv in (('lockstep_real_time_factor', CONTROLLER),
                        ('lockstep_real_time_factor_pd', PD)):
         load = os.getloadavg()[0]
-        runs, steal = [], []
+        runs, meters = [], []
         for _ in range(rtf_runs):
             with StealMeter() as meter:
                 runs.append(lockstep_real_time_factor(argv, rtf_s, domain))
-            steal.append(meter.pct)
-        print(f'{name} runs: ' + ', '.join(
-            f'{r:.1f}' + ('' if s is None else f' (steal {s:.1f} %)') for r, s in zip(runs, steal))
-            + f' (load {load:.2f})')
+            meters.append(meter)
+        print(f'{name} runs: ' + ', '.join(f'{r:.1f} ({m.label()})' for r, m in zip(runs, meters))
+              + f' (load {load:.2f})')
         fig = _loaded(figure(float(np.median(runs)), 'x', '>= 50', len(runs)), load)
         fig['runs_values'] = [round(r, 1) for r in runs]
-        fig['steal_pct'] = [None if s is None else round(s, 2) for s in steal]
+        fig['steal_pct'] = [m.rounded() for m in meters]
         figs[name] = fig
     rt_s = 10.0 if args.quick else 60.0
     priority = 10
@@ -245,13 +244,12 @@ def main():
         with StealMeter() as meter:
             lat, jitter, n = realtime_latency_jitter(rt_s, domain, prio)
         label = f'SCHED_FIFO {prio}' if prio else 'normal scheduling'
-        steal = '' if meter.pct is None else f', steal {meter.pct:.1f} %'
         print(f'realtime ({label}): {n} commands, latency p99 {lat:.3f} ms, '
-              f'jitter p99 {jitter:.3f} ms (load {load:.2f}{steal})')
+              f'jitter p99 {jitter:.3f} ms (load {load:.2f}; {meter.label()})')
         for fig_name, value, target in (('graph_latency_p99_ms', lat, '<= 3'),
                                         ('loop_jitter_p99_ms', jitter, '<= 1')):
             fig = _loaded(figure(value, 'ms', target, 1), load)
-            fig['steal_pct'] = None if meter.pct is None else round(meter.pct, 2)
+            fig['steal_pct'] = meter.rounded()
             figs[fig_name + suffix] = fig
     print(f'load average (1 min) {os.getloadavg()[0]:.2f} at the end (2 cores)')
     emit(figs, args.out)

@@ -47,6 +47,14 @@ class StealMeter:
             self.pct = 100.0 * d[7] / max(sum(d), 1)
         return False
 
+    def rounded(self):
+        """Return pct rounded for bench.json (None if unknown)."""
+        return None if self.pct is None else round(self.pct, 2)
+
+    def label(self):
+        """Return 'steal x.x %' for a printout ('' if unknown)."""
+        return '' if self.pct is None else f'steal {self.pct:.1f} %'
+
 
 def median_time_s(fn, repeats, warmup=1):
     """Return the median wall time [s] of `fn()` over `repeats` calls after `warmup` calls."""
