@@ -160,10 +160,11 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=20.0)
     procs.append(start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',
                             'scenario:=pulse', '-p', 'wait_for_subscribers:=2',
-                            # Lockstep runs 15-50x real time: start the episode 10 s of
-                            # simulated time (0.2-0.7 s of wall time) after the player's clock
-                            # starts, so the schedule it sends then is ahead of the plant.
-                            *(SIM[1:] + ['-p', 'start_delay_s:=10.0']
+                            # Lockstep runs 10-100x real time: start the episode 60 s of
+                            # simulated time (0.6-6 s of wall time) after the player's clock
+                            # starts, so the schedule it sends then is ahead of the plant and
+                            # of this probe's backlog of samples (10 s failed once at ~100x).
+                            *(SIM[1:] + ['-p', 'start_delay_s:=60.0']
                               if mode == 'lockstep' else [])))
     assert spin_until(rclpy_node, lambda: len(rec.setpoints) > 0, timeout=20.0)
     start = min(rec.setpoints)
