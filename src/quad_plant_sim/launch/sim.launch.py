@@ -15,6 +15,9 @@ def generate_launch_description():
     default_plant = os.path.join(share, '..', '..', '..', '..', 'config', 'plant_sim.yaml')
     mode = LaunchConfiguration('mode')
     sim_time = PythonExpression(["'", mode, "' == 'lockstep'"])
+    # As sim_graph: in lockstep (up to ~100x real time) 10 s of simulated hover before the
+    # scenario, so the player's schedule reaches the controller first.
+    start_delay = PythonExpression(["10.0 if '", mode, "' == 'lockstep' else 1.0"])
     return LaunchDescription([
         DeclareLaunchArgument('mode', default_value='realtime'),
         DeclareLaunchArgument('variant', default_value='adaptive_it2_nl_fopid'),
@@ -30,5 +33,5 @@ def generate_launch_description():
         Node(package='quad_tuning', executable='setpoint_player', name='setpoint_player',
              condition=IfCondition(LaunchConfiguration('play')),
              parameters=[{'scenario': LaunchConfiguration('scenario'),
-                          'use_sim_time': sim_time}]),
+                          'use_sim_time': sim_time, 'start_delay_s': start_delay}]),
     ])
