@@ -129,7 +129,10 @@ def test_topic_hz_reports_twenty_hz(foreign):
     assert len(reports) == 2, hz.stdout
     rate, low, high, window = reports[-1]
     assert 15.0 < float(rate) < 25.0
-    assert float(low) <= 1.0 / float(rate) <= float(high)
+    # min/max are printed to 1 ms / 1000 (ros2cli's format): compare within that rounding
+    # (a steady 20.003 Hz printed min 0.050 > 1 / 20.003 = 0.04999 once in CI).
+    half_digit = 0.0005
+    assert float(low) - half_digit <= 1.0 / float(rate) <= float(high) + half_digit
     assert int(window) >= 20
     assert HZ_REPORT.findall(windowed.stdout)[0][3] == '5'
 
