@@ -18,6 +18,7 @@ from .model import X_PITCH, X_ROLL, X_W1, X_YAW, wrap_angle
 from .params import PLANT_INDEX as P
 
 NS = 6
+NOISE = 6          # standard normal draws per sample: attitude and rate of each axis
 
 _NOISE_ATT, _NOISE_RATE = P['sensor.attitude_noise_std'], P['sensor.rate_noise_std']
 _BIAS = P['sensor.attitude_bias_roll']   # roll, pitch, yaw biases are consecutive columns
@@ -71,16 +72,48 @@ def sensor_reset(X, S):
 
 
 @njit(cache=True)
-def sensor_sample(Pp, X, S, rng, att_out, rate_out):
+def sensor_noise(Pp, rng, out):
+    """
+    Draw one sample's standard normals of every stand into out float64[N, NOISE] (0 if off).
+
+    Columns per axis j: 2j the attitude's draw, 2j + 1 the rate's, in the order sensor_sample
+    has always drawn them (advances rng[i] by 12 uniforms per sample, none when noise is off).
+    """
+    for i in range(rng.shape[0]):
+        noisy = Pp[i, _NOISE_ON] >= 0.5
+        for j in range(NOISE):
+            out[i, j] = gauss(rng, i) if noisy else 0.0
+
+
+@njit(cache=True)
+def noise_table(Pp, rng, n_samples):
+    """
+    Return float64[n_samples, NOISE]: stand 0's draws (Pp[0], rng[0]), sample by sample.
+
+    rng is not advanced. Stands seeded alike draw alike, so one table serves a batch that
+    shares a seed.
+    """
+    out = np.empty((n_samples, NOISE))
+    state = rng[:1].copy()
+    for k in range(n_samples):
+        sensor_noise(Pp[:1], state, out[k:k + 1])
+    return out
+
+
+@njit(cache=True)
+def sensor_apply(Pp, X, S, noise, att_out, rate_out):
     """
     Write the published estimate of every stand into att_out, rate_out float64[N, 3].
 
     att = true (delayed by sensor.delay_samples) + bias + (σ_att + k_vib,att·ω̄)·n and
-    rates = true (delayed) + (σ_rate + k_vib,rate·ω̄)·n with n standard normal and ω̄ the mean
-    rotor speed [rad/s] (vibration grows with rotor speed); yaw wrapped to (−π, π]. Noise terms
-    only when sensor.noise is on. Updates the delay line S and the generators rng (uint64[N]).
+    rates = true (delayed) + (σ_rate + k_vib,rate·ω̄)·n with n the standard normal draws
+    `noise` float64[N, NOISE] (sensor_noise), or [1, NOISE] shared by every stand, and ω̄ the
+    mean rotor speed [rad/s] (vibration grows with rotor speed); yaw wrapped to (−π, π]. Noise
+    terms only when sensor.noise is on. Updates the delay line S.
     """
+    shared = noise.shape[0] == 1
     for i in range(X.shape[0]):
+        g = 0 if shared else i
         now = (X[i, X_ROLL], X[i, X_PITCH], X[i, X_YAW],
                X[i, X_ROLL + 1], X[i, X_PITCH + 1], X[i, X_YAW + 1])
         delayed = Pp[i, _DELAY] >= 0.5
@@ -93,10 +126,23 @@ def sensor_sample(Pp, X, S, rng, att_out, rate_out):
             r = S[i, 3 + j] if delayed else now[3 + j]
             a += Pp[i, _BIAS + j]
             if noisy:
-                a += s_att * gauss(rng, i)
-                r += s_rate * gauss(rng, i)
+                a += s_att * noise[g, 2 * j]
+                r += s_rate * noise[g, 2 * j + 1]
             att_out[i, j] = a
             rate_out[i, j] = r
             S[i, j] = now[j]
             S[i, 3 + j] = now[3 + j]
         att_out[i, 2] = wrap_angle(att_out[i, 2])
+
+
+@njit(cache=True)
+def sensor_sample(Pp, X, S, rng, att_out, rate_out):
+    """
+    Draw (sensor_noise) and apply (sensor_apply) one sample of every stand.
+
+    Writes att_out, rate_out float64[N, 3]; updates the delay line S and the generators rng
+    (uint64[N]).
+    """
+    noise = np.empty((X.shape[0], NOISE))
+    sensor_noise(Pp, rng, noise)
+    sensor_apply(Pp, X, S, noise, att_out, rate_out)

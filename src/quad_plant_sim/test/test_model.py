@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from quad_plant_sim import model
+from quad_plant_sim import model, sensor
 from quad_plant_sim.disturbance import disturbance_at, pack_disturbance
 from quad_plant_sim.params import PLANT_INDEX as P
 from quad_plant_sim.stand import Stand
@@ -217,3 +217,24 @@ def test_decaying_rates_are_flushed_not_subnormal():
     assert np.all((x == 0.0) | (x >= tiny)), stand.X
     assert np.min(x[x > 0.0]) < 1e-290       # the decay did reach the bottom of the range
     assert np.float64(1e-310) * np.float64(0.5) > 0.0     # no flush left on this thread
+
+
+def test_noise_table_is_the_stands_own_draws():
+    # The tuner draws one table for a batch seeded alike; it must be the draws every stand of
+    # it makes, sample by sample, and applying it must give the sensor's sample bit for bit.
+    stand, copy = Stand({}, seed=11), Stand({}, seed=11)
+    table = sensor.noise_table(stand.Pp, stand.rng, 300)
+    assert np.array_equal(stand.rng, copy.rng)           # the table does not advance the stand
+    assert np.all(np.abs(table) < 6.0) and abs(np.mean(table)) < 0.1
+    assert 0.9 < np.std(table) < 1.1
+    hover = stand.hover_esc_us()[0]
+    for k in range(300):
+        esc = [hover + 30.0 * math.sin(0.1 * k), hover, hover - 20.0, hover]
+        stand.advance(esc)
+        copy.advance(esc)
+        att, rates = stand.measure()
+        att2, rates2 = np.empty((1, 3)), np.empty((1, 3))
+        sensor.sensor_apply(copy.Pp, copy.X, copy.S, table[k:k + 1], att2, rates2)
+        assert np.array_equal(att, att2) and np.array_equal(rates, rates2), k
+    quiet = Stand({'sensor.noise': False}, seed=11)
+    assert not np.any(sensor.noise_table(quiet.Pp, quiet.rng, 10))

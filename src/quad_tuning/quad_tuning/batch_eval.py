@@ -87,15 +87,16 @@ def _finish(i, acc, X, max_on_stop, bound, final):
 
 
 @njit(cache=True)
-def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max_on_stop,
-                   bound, check_every, roundtrip, out, status):
+def _episode_block(variant, P, Pp, Dp, X, S, rng, noise, R, n_sub, h, ts, stop_rad,
+                   max_on_stop, bound, check_every, roundtrip, out, status):
     """
     Fly one block of candidates (rows owned by this call) through the episode.
 
     Per step, as the lockstep graph does: sensor sample -> law_step_t -> IAE and envelope
-    bookkeeping -> plant_advance with the disturbance at the current time. Rows finished
-    early (non-finite, pinned on a stop, or costlier than their bound) are swapped behind the
-    active ones, so the kernels run on the first `na` rows only.
+    bookkeeping -> plant_advance with the disturbance at the current time. The sensor's draws
+    come from the shared table `noise` [K, NOISE] if it has rows, else from each row's rng.
+    Rows finished early (non-finite, pinned on a stop, or costlier than their bound) are swapped
+    behind the active ones, so the kernels run on the first `na` rows only.
     """
     m = P.shape[0]
     K = R.shape[0]
@@ -114,9 +115,13 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
     idx = np.arange(m)
     bnd = bound.copy()
     rng2 = rng.reshape(m, 1)
+    shared = noise.shape[0] > 0
     na = m
     for k in range(K):
-        sensor.sensor_sample(Pp[:na], X[:na], S[:na], rng[:na], y[:na], ydot[:na])
+        if shared:
+            sensor.sensor_apply(Pp[:na], X[:na], S[:na], noise[k:k + 1], y[:na], ydot[:na])
+        else:
+            sensor.sensor_sample(Pp[:na], X[:na], S[:na], rng[:na], y[:na], ydot[:na])
         if roundtrip:
             _message_roundtrip(y, na)
         for i in range(na):
@@ -156,13 +161,15 @@ def _episode_block(variant, P, Pp, Dp, X, S, rng, R, n_sub, h, ts, stop_rad, max
 
 
 @njit(cache=True, parallel=True)
-def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, max_on_stop,
-                  bound, check_every, block, roundtrip, out, status):
+def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, noise, R, n_sub, h, ts, stop_rad,
+                  max_on_stop, bound, check_every, block, roundtrip, out, status):
     """
     Fly N candidates through the setpoints R [K, 3] [rad]; write J [N] and status [N].
 
     P [N, NP] controller parameters; Pp [N, NPP], Dp [N, NDP], X0 [N, NX], S0 [N, NS], rng0
     uint64[N]: plant, disturbance, state, sensor delay line and noise generators at the start.
+    noise [K, NOISE]: the sensor's standard normal draws shared by every candidate (all seeded
+    alike: sensor.noise_table), or [0, NOISE] to draw from each candidate's rng0.
     J is Eq. (38) [deg s]; PENALTY for a non-finite episode or more than `max_on_stop` samples
     with |roll| or |pitch| >= stop_rad (quad_tuning.metrics.in_envelope). bound [N] [deg s]:
     a candidate whose IAE so far exceeds it (checked every `check_every` steps) stops early
@@ -176,7 +183,7 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, R, n_sub, h, ts, stop_rad, m
         z = min(a + block, n)
         # P is only read (the block transposes it); the others are swapped and advanced.
         _episode_block(variant, P[a:z], Pp[a:z].copy(), Dp[a:z].copy(), X0[a:z].copy(),
-                       S0[a:z].copy(), rng0[a:z].copy(), R, n_sub, h, ts, stop_rad,
+                       S0[a:z].copy(), rng0[a:z].copy(), noise, R, n_sub, h, ts, stop_rad,
                        max_on_stop, bound[a:z], check_every, roundtrip, out[a:z],
                        status[a:z])
 
@@ -262,6 +269,8 @@ class Episodes:
         self.stand = Stand(params, n=1)
         self.R = np.ascontiguousarray(self.scenario.setpoints(self.scenario.sample_times()))
         self.ts = self.scenario.dt
+        # Every candidate starts from the stand's seed, so all draw the same noise: draw it once.
+        self.noise = sensor.noise_table(self.stand.Pp, self.stand.rng, self.R.shape[0])
         self.roundtrip = bool(roundtrip)
         self.stop_rad = float(metrics.STOP_ANGLE_RAD - metrics.STOP_MARGIN_RAD)
         self.max_on_stop = metrics.MAX_TIME_ON_STOP_S / self.ts + 1e-9
@@ -284,7 +293,7 @@ class Episodes:
         status = np.zeros(n, dtype=np.int64)
         with numba.parallel_chunksize(1):
             episode_costs(variant_id, np.ascontiguousarray(P[order]), rep(st.Pp), rep(st.Dp),
-                          rep(st.X), rep(st.S), np.repeat(st.rng, n), self.R,
+                          rep(st.X), rep(st.S), np.repeat(st.rng, n), self.noise, self.R,
                           st.substeps_per_step, st.h, self.ts, self.stop_rad, self.max_on_stop,
                           np.ascontiguousarray(bound[order]), check_every, block,
                           self.roundtrip, out, status)

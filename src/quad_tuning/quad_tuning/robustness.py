@@ -60,9 +60,9 @@ def variant_costs(episodes, variant, plants):
     out, status = np.empty(n), np.zeros(n, dtype=np.int64)
     st = episodes.stand
     episode_costs(vid, np.ascontiguousarray(P), pp, dp, x0.copy(), s0.copy(), rng.copy(),
-                  episodes.R, st.substeps_per_step, st.h, episodes.ts, episodes.stop_rad,
-                  episodes.max_on_stop, np.full(n, np.inf), 10, BLOCK, episodes.roundtrip,
-                  out, status)
+                  np.empty((0, sensor.NOISE)), episodes.R, st.substeps_per_step, st.h,
+                  episodes.ts, episodes.stop_rad, episodes.max_on_stop, np.full(n, np.inf), 10,
+                  BLOCK, episodes.roundtrip, out, status)
     return out, status
 
 

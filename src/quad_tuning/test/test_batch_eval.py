@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from quad_plant_sim import sensor
 from quad_tuning import batch_eval, design
 
 
@@ -57,3 +58,24 @@ def test_unstable_candidate_gets_large_finite_cost():
     assert status[0] in (batch_eval.ST_PINNED, batch_eval.ST_NONFINITE)
     ref = batch_eval.reference_episode('it2_fopid', bad, 'pulse', noise=False)['J']
     assert ref == batch_eval.PENALTY
+
+
+def test_shared_noise_table_equals_each_candidates_own_draws():
+    # Episodes draws the sensor noise once for the batch (every candidate starts from the same
+    # seed); the kernel's per-candidate generators must give the same costs bit for bit.
+    space = design.load_space('it2_nl_fopid')
+    ev = batch_eval.BatchEvaluator(space, 'pulse', noise=True)
+    ep, st = ev.episodes, ev.episodes.stand
+    assert np.any(ep.noise)
+    X = _candidates(space, 6, 5)
+    J, _ = ep.costs(ev.packer.variant_id, ev.packer.pack(X))
+    n = X.shape[0]
+    rep = lambda a: np.ascontiguousarray(np.repeat(a, n, axis=0))  # noqa: E731
+    own, status = np.empty(n), np.zeros(n, dtype=np.int64)
+    batch_eval.episode_costs(ev.packer.variant_id, ev.packer.pack(X), rep(st.Pp), rep(st.Dp),
+                             rep(st.X), rep(st.S), np.repeat(st.rng, n),
+                             np.empty((0, sensor.NOISE)), ep.R, st.substeps_per_step, st.h,
+                             ep.ts, ep.stop_rad, ep.max_on_stop, np.full(n, np.inf), 10, 4,
+                             ep.roundtrip, own, status)
+    np.testing.assert_array_equal(J, own)
+    assert np.sum(J < batch_eval.PENALTY) >= 3, J
