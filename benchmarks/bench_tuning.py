@@ -10,6 +10,8 @@ Figures:
 - episodes_per_s_naive: the same, one candidate at a time through the Python classes.
 - paper_protocol_minutes: 4 fuzzy variants x 30 runs x 30 agents x 100 iterations on pulse,
   measured end to end (GWO + batch evaluator); --quick extrapolates from fewer iterations.
+The batch figures use the vector width the tuner uses (quad_tuning.vector_width: 512 bits on an
+AVX-512 host); each says which in its note.
 """
 import json
 import subprocess
@@ -177,10 +179,14 @@ def main():
     args = parse_args(__doc__.strip().splitlines()[0])
     for pkg in ('quad_attitude_control', 'quad_plant_sim'):
         sys.path.insert(1, str(ROOT / 'src' / pkg))
+    from quad_tuning.vector_width import use_wide_vectors
+    vectors = '512-bit vectors' if use_wide_vectors() else "numba's default vector width"
     figures = {}
     figures.update(gwo_figures(args.quick))
     figures.update(episode_figures(args.quick))
     figures.update(protocol_figure(args.quick))
+    for name in ('episodes_per_s_batch', 'paper_protocol_minutes'):
+        figures[name]['note'] += f'; {vectors}'
     emit(figures, args.out)
     return 0
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import gwo, outputs
 from .design import FUZZY_VARIANTS, VARIANTS, load_space
+from .vector_width import use_wide_vectors
 
 
 def parse_variants(text):
@@ -157,7 +158,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     if out_dir is None:
         from quad_attitude_control.paths import config_dir
         out_dir = config_dir() / 'tuned'
+    wide = use_wide_vectors()       # before the first compilation of this process
     settings = {'command': command, 'code_commit': code_commit(), 'threads': _threads(),
+                'vector_bits': 512 if wide else 'host default',
                 'scenario': scenario, 'evaluator': evaluator,
                 'agents': agents, 'iterations': iterations, 'runs_requested': runs,
                 'seed': seed, 'schedule': schedule}

@@ -1,0 +1,64 @@
+"""The tuner's 512-bit vectors: switched on before numba compiles, and the same costs as 256."""
+import json
+import os
+import subprocess
+import sys
+
+import llvmlite.binding as llvm
+import numpy as np
+import pytest
+
+AVX512 = bool(llvm.get_host_cpu_features().get('avx512f', False))
+
+# One fresh interpreter per width: numba fixes its target at the first compilation.
+PROBE = r'''
+import json, sys
+from quad_tuning.vector_width import use_wide_vectors
+wide = use_wide_vectors()          # first: importing the kernels fixes numba's target
+import numpy as np
+from numba import njit
+from quad_tuning import batch_eval, design
+
+@njit
+def axpy(a, b):
+    for i in range(a.shape[0]):
+        a[i] = 2.0 * a[i] + b[i]
+
+x = np.ones(256)
+axpy(x, x)
+asm = '\n'.join(axpy.inspect_asm().values())
+from quad_attitude_control.paths import config_dir
+space = design.load_space('adaptive_it2_nl_fopid')
+summary = json.loads((config_dir() / 'tuned' / f'{space.variant}.summary.json').read_text())
+X = np.array([run['best_vector'] for run in summary['runs']])     # 30 tuned controllers
+J = batch_eval.BatchEvaluator(space, 'pulse', noise=True)(X)
+print(json.dumps({'wide': wide, 'zmm': 'zmm' in asm, 'again': use_wide_vectors(),
+                  'J': [float(j).hex() for j in J]}))
+'''
+
+
+def _probe(**env):
+    run_env = {k: v for k, v in os.environ.items()
+               if k not in ('NUMBA_CPU_NAME', 'NUMBA_CPU_FEATURES', 'QUAD_TUNING_VECTOR_BITS')}
+    out = subprocess.run([sys.executable, '-c', PROBE], env={**run_env, **env},
+                         capture_output=True, text=True, timeout=900, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(not AVX512, reason='the host has no AVX-512: there is no wider vector')
+def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
+    wide, default = _probe(), _probe(QUAD_TUNING_VECTOR_BITS='256')
+    assert wide['wide'] and wide['zmm'] and wide['again']
+    assert not default['wide'] and not default['zmm']
+    assert wide['J'] == default['J']          # bit for bit (hex of every cost)
+    J = np.array([float.fromhex(j) for j in wide['J']])
+    assert np.all(J < 1e3) and len(set(wide['J'])) == 30       # all fly, all different
+
+
+def test_no_switch_once_numba_has_fixed_its_target():
+    from numba import njit
+
+    from quad_tuning.vector_width import use_wide_vectors, wide_vectors
+    njit(lambda v: v + 1.0)(1.0)              # the target is fixed from here on
+    before = wide_vectors()
+    assert use_wide_vectors() == before == wide_vectors()
