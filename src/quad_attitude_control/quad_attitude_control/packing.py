@@ -60,6 +60,7 @@ def pack_params(variant, params):
                 P[n, col:col + 7] = np.asarray(val, dtype=float)
             else:
                 P[n, col] = float(val)
+        P[n, v.G_LFUZZY] = 1.0 if values['lambda_mode'] == 'fuzzy' else 0.0
     derive(P)
     return variant_id(variant), P
 
@@ -119,6 +120,9 @@ def derive(P):
             mf[:, 7 * k:7 * (k + 1)] = blk if k % 3 == 0 else 0.5 / blk ** 2
         P[:, o + v.A_DCOEF] = _lowpass(P[:, o + v.A_DHZ], ts)
         P[:, o + v.A_PDCOEF] = _lowpass(P[:, o + v.A_PDHZ], ts)
+        tau = P[:, o + v.A_LTAU]
+        P[:, o + v.A_LCOEF] = np.where(tau > 0.0, -np.expm1(-ts / np.where(tau > 0.0, tau, 1.0)),
+                                       1.0)
         mu = P[:, o + v.A_MU]
         nd = (mu > 1.0).astype(float)
         _pack_ops(P, o + v.A_OPD, mu - nd, nd, ts)

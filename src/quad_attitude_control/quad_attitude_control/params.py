@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 AXES = ('roll', 'pitch', 'yaw')
+LAMBDA_MODES = ('fuzzy', 'fixed')
 VARIANTS = ('it2_fopid', 'it2_nl_fopid', 'adaptive_it2_fopid', 'adaptive_it2_nl_fopid', 'pid')
 N_SETS = 7
 GRAVITY = 9.81
@@ -71,6 +72,9 @@ _GLOBAL = [
      'Half-width of the linear zone of |x|^beta near 0 when beta < 1 (Eq. 23)'),
     ('watchdog_s', 'double', 0.1, 0.005, 10.0, 's',
      'Steady-clock time without /attitude before the stop command'),
+    ('lambda_mode', 'string', 'fuzzy', 0, 0, '',
+     'Sliding-surface slope of the adaptive variants: fuzzy (adapted from |e|, [I-8]) or fixed '
+     '(lambda_s)'),
 ]
 
 # Per-axis parameters: default is a scalar or a dict axis -> value.
@@ -136,6 +140,23 @@ _AXIS += [
      'Cut-off of the low-pass on the PID rate term (0 disables)', True),
     ('pid_i_limit', 'double', 0.2, 0.0, _INF, 'N m', 'Clamp of the PID integral term', True),
 ]
+_AXIS += [
+    ('sigma_p', 'double', 0.1, 0.0, 100.0, '1/s',
+     'Leakage of K_p(t) towards its initial value kp (sigma-modification [I-7]; 0 = Eq. 21 as '
+     'printed)', True),
+    ('sigma_d', 'double', 0.1, 0.0, 100.0, '1/s',
+     'Leakage of K_d(t) towards its initial value kd (sigma-modification [I-7])', True),
+    ('adapt_deadzone', 'double', 0.0, 0.0, 100.0, 'rad/s',
+     'Dead zone on |S|: no gradient adaptation while |S| is below it (0 = off) [I-7]', True),
+    ('lambda_small', 'double', {'roll': 12.0, 'pitch': 9.0, 'yaw': 6.0}, 0.5, 20.0, '1/s',
+     'Fuzzy sliding-surface slope for |e| near 0 (singleton consequent) [I-8]', True),
+    ('lambda_medium', 'double', {'roll': 8.0, 'pitch': 6.0, 'yaw': 4.0}, 0.5, 20.0, '1/s',
+     'Fuzzy sliding-surface slope for |e| near 7.5 deg [I-8]', True),
+    ('lambda_large', 'double', {'roll': 4.0, 'pitch': 3.0, 'yaw': 2.0}, 0.5, 20.0, '1/s',
+     'Fuzzy sliding-surface slope for |e| near 15 deg and beyond [I-8]', True),
+    ('lambda_tau_s', 'double', 0.2, 0.0, 100.0, 's',
+     'Time constant of the low-pass on the fuzzy slope lambda(t) (0 = none) [I-8]', True),
+]
 for _v, _c, _s in (('v1', _CENTERS_V1, _SIGMA_V1), ('v2', _CENTERS_V2, _SIGMA_V2)):
     _AXIS += [
         (f'mf_{_v}_centers', 'double_array', _c, -1.5, 1.5, '',
@@ -178,6 +199,8 @@ def check(name, value):
     if spec.kind == 'string':
         if name == 'variant' and value not in VARIANTS:
             return f'Unknown variant {value!r}; choose one of {", ".join(VARIANTS)}.'
+        if name == 'lambda_mode' and value not in LAMBDA_MODES:
+            return f'Unknown lambda_mode {value!r}; choose one of {", ".join(LAMBDA_MODES)}.'
         return None
     values = list(value) if spec.kind == 'double_array' else [value]
     if spec.kind == 'double_array' and len(values) != N_SETS:

@@ -31,11 +31,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .adaptive import adapt_gains
+from .adaptive import adapt_gains, fuzzy_slope
 from .fopid import combine_linear
 from .fpenv import flush_subnormals, restore as restore_fpenv
 from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_PREV, MS_RING, MS_SIZE, MS_X0,
-                         MS_Z, OP_B, OP_N, OP_R, OP_SCALE, OP_W)
+                         MS_Z, OP_B, OP_N, OP_R, OP_SCALE, OP_SIZE, OP_W)
 from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
 from .mixer import esc_pulse, rotor_speeds_sq
 from .nonlinear import nonlinear_term
@@ -51,30 +51,32 @@ BLOCK = 32
 # derived values. Literal here so the cached kernel can never see a stale layout.
 G_RATE, G_U1, G_ARM, G_B, G_D, G_KTM, G_KEM, G_RM, G_VBAT = 0, 1, 2, 3, 4, 5, 6, 7, 8
 G_US0, G_US1, G_USMIN, G_USMAX, G_USSTOP, G_TAU, G_ZONE, G_WATCHDOG = 9, 10, 11, 12, 13, 14, 15, 16
-G_TS, G_BUMP, G_BUMPT = 17, 18, 19
-NG = 20
+G_TS, G_BUMP, G_BUMPT, G_LFUZZY = 17, 18, 19, 20
+NG = 21
 # Per-axis columns (offset NG + axis * NA): raw fields in params.py order, then derived ones.
 A_KP, A_KD, A_K1, A_K2, A_K3, A_MU, A_LAM, A_NL = 0, 1, 2, 3, 4, 5, 6, 7
 A_GP, A_GD, A_LS, A_ASIGN, A_KPMIN, A_KPMAX, A_KDMIN, A_KDMAX = 19, 20, 21, 22, 23, 24, 25, 26
 A_HW, A_TLIM, A_ILIM, A_DHZ, A_RDMAX = 27, 28, 29, 30, 31
 A_PKP, A_PKI, A_PKD, A_PDHZ, A_PILIM = 32, 33, 34, 35, 36
-A_MF_RAW = 37
-A_MF = 79
-A_DCOEF, A_PDCOEF = 121, 122
-A_OPD, A_OPI = 123, 165
-NA = 207
+A_SIGP, A_SIGD, A_DZ, A_LSM, A_LMD, A_LLG, A_LTAU = 37, 38, 39, 40, 41, 42, 43
+A_MF_RAW = 44
+A_MF = 86
+A_DCOEF, A_PDCOEF, A_LCOEF = 128, 129, 130
+A_OPD = 131
+A_OPI = A_OPD + OP_SIZE
+NA = A_OPI + OP_SIZE
 NP = NG + 3 * NA
 # Memory columns: global flags, then per axis (offset MG + axis * MA).
 M_FIRST, M_SWITCH = 0, 1
 MG = 2
 S_PREV_R, S_KP, S_KD, S_DLP, S_PINT, S_PDLP, S_UPREV, S_UOFF = 0, 1, 2, 3, 4, 5, 6, 7
-S_UE, S_UT = 8, 9
-S_OPD = 10
+S_UE, S_UT, S_LAM = 8, 9, 10
+S_OPD = 11
 S_OPI = S_OPD + MS_SIZE
 MA = S_OPI + MS_SIZE
 NM = MG + 3 * MA
 # Signals: per axis (offset axis * NSA), then failsafe.
-SIGNAL_FIELDS = ('e', 'edot', 'v1', 'v2', 'w', 'w_lower', 'w_upper', 'kp', 'kd', 'u')
+SIGNAL_FIELDS = ('e', 'edot', 'v1', 'v2', 'w', 'w_lower', 'w_upper', 'kp', 'kd', 'u', 'lam')
 NSA = len(SIGNAL_FIELDS)
 SIG_FAILSAFE = 3 * NSA
 NSIG = SIG_FAILSAFE + 1
@@ -286,13 +288,25 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                 kp = PT[o + A_KP, c]
                 kd = PT[o + A_KD, c]
                 if adaptive:
+                    lam = PT[o + A_LS, c]
+                    if PT[G_LFUZZY, c] > 0.5:
+                        # [I-8]: lambda(t) from |e|, low-passed; restarts at its raw value.
+                        raw = fuzzy_slope(abs(e), PT[o + A_LSM, c], PT[o + A_LMD, c],
+                                          PT[o + A_LLG, c])
+                        lp = MT[s + S_LAM, c]
+                        lam = raw if (fi[j] or sw[j]) else lp + PT[o + A_LCOEF, c] * (raw - lp)
+                        MT[s + S_LAM, c] = lam
                     kp, kd = adapt_gains(MT[s + S_KP, c], MT[s + S_KD, c], e, edot, PT[G_TS, c],
-                                         PT[o + A_GP, c], PT[o + A_GD, c], PT[o + A_LS, c],
+                                         PT[o + A_GP, c], PT[o + A_GD, c], lam,
                                          PT[o + A_ASIGN, c], PT[o + A_KPMIN, c],
                                          PT[o + A_KPMAX, c], PT[o + A_KDMIN, c],
-                                         PT[o + A_KDMAX, c])
+                                         PT[o + A_KDMAX, c], PT[o + A_SIGP, c],
+                                         PT[o + A_SIGD, c], PT[o + A_DZ, c], PT[o + A_KP, c],
+                                         PT[o + A_KD, c])
                     MT[s + S_KP, c] = kp
                     MT[s + S_KD, c] = kd
+                    if signals:
+                        sigT[go + 10, c] = lam
                 v1 = min(max(kp * e, -1.0), 1.0)
                 v2 = min(max(kd * edot, -1.0), 1.0)
                 ev[ax, j] = v1          # e, edot are no longer needed by the fuzzy variants

@@ -6,6 +6,7 @@ A scenario is a YAML file in config/scenarios (degrees in the file, radians in t
     duration_s: 30.0
     rate_hz: 50
     setpoints_deg: {roll: [[t_s, deg], ...], pitch: [...], yaw: [...]}
+    period_s: 30.0         # optional: the setpoints repeat with this period (t mod period_s)
     plant: {noise: bool, initial_attitude_deg: [r, p, y], uncertainty: frac,
             disturbance: {step_time_s: .., step_torque_roll: .. (keys of disturbance.*)}}
 
@@ -36,6 +37,7 @@ class Scenario:
     rate_hz: float
     breakpoints: dict                      # axis -> (times[M] [s], values[M] [rad])
     plant: dict = field(default_factory=dict)   # flat config/plant_sim.yaml keys
+    period_s: float = 0.0                  # > 0: the setpoints repeat every period_s
 
     @property
     def dt(self):
@@ -54,6 +56,8 @@ class Scenario:
     def setpoints(self, t):
         """Return r[K, 3] (roll, pitch, yaw) [rad] at times t[K] [s] (piecewise constant)."""
         t = np.asarray(t, dtype=np.float64)
+        if self.period_s > 0.0:
+            t = t - self.period_s * np.floor((t + 1e-9) / self.period_s)
         r = np.empty(t.shape + (3,))
         for j, axis in enumerate(AXES):
             times, values = self.breakpoints[axis]
@@ -63,8 +67,11 @@ class Scenario:
 
     def setpoint_changes(self):
         """Return [(t_s, r[3] rad)] at every time any axis changes, sorted, starting at t = 0."""
-        times = sorted({0.0} | {float(t) for a in AXES for t in self.breakpoints[a][0]})
-        times = [t for t in times if t < self.duration_s]
+        times = {0.0} | {float(t) for a in AXES for t in self.breakpoints[a][0]}
+        if self.period_s > 0.0:
+            cycles = int(math.ceil(self.duration_s / self.period_s))
+            times = {round(t + c * self.period_s, 9) for c in range(cycles) for t in times}
+        times = [t for t in sorted(times) if t < self.duration_s]
         values = self.setpoints(np.array(times))
         return [(t, values[i]) for i, t in enumerate(times)]
 
@@ -109,11 +116,13 @@ def _number(doc, key, path, default=None, positive=True):
 
 
 def _parse(name, path, doc):
-    unknown = set(doc) - {'duration_s', 'rate_hz', 'setpoints_deg', 'plant', 'description'}
+    keys = ('duration_s', 'rate_hz', 'setpoints_deg', 'period_s', 'plant', 'description')
+    unknown = set(doc) - set(keys)
     if unknown:
         raise ScenarioError(f'{path}: unknown key(s) {sorted(unknown)}; '
-                            'allowed: duration_s, rate_hz, setpoints_deg, plant, description.')
+                            f'allowed: {", ".join(keys)}.')
     duration = _number(doc, 'duration_s', path)
+    period = _number(doc, 'period_s', path) if 'period_s' in doc else 0.0
     rate = _number(doc, 'rate_hz', path, default=50.0)
     sp = doc.get('setpoints_deg') or {}
     if not isinstance(sp, dict):
@@ -122,7 +131,10 @@ def _parse(name, path, doc):
     extra = set(sp) - set(AXES)
     if extra:
         raise ScenarioError(f'{path}: setpoints_deg has unknown axes {sorted(extra)}.')
-    return Scenario(name, duration, rate, breakpoints, _plant(doc.get('plant') or {}, path))
+    if period and any(times[-1] >= period for times, _ in breakpoints.values()):
+        raise ScenarioError(f'{path}: every breakpoint must lie before period_s = {period:g} s.')
+    return Scenario(name, duration, rate, breakpoints, _plant(doc.get('plant') or {}, path),
+                    period)
 
 
 def _axis(points, axis, path):

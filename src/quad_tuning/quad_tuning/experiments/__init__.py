@@ -1,0 +1,1 @@
+"""Experiments on the tuned controllers: long runs, seed studies, the floor, calibration."""
