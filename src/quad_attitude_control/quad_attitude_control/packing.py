@@ -18,6 +18,7 @@ from . import params as prm
 from . import variants as v
 from .fractional import J_EXP, K_EXACT, OP_B, OP_N, OP_R, OP_SCALE, OP_SIZE, OP_W, _LOG_X
 from .fuzzy import MF_SIZE
+from .mixer import speed_sq_at_pulse
 
 
 def _columns():
@@ -111,6 +112,9 @@ def derive(P):
     safe_tau = np.where(tau > 0.0, tau, 1.0)
     P[:, v.G_BUMP] = np.where(tau > 0.0, np.exp(-ts / safe_tau), 0.0)
     P[:, v.G_BUMPT] = np.where(tau > 0.0, ts / safe_tau, 0.0)
+    for col, us in ((v.G_SMIN, v.G_USMIN), (v.G_SMAX, v.G_USMAX)):
+        P[:, col] = speed_sq_at_pulse(P[:, us], P[:, v.G_D], P[:, v.G_KTM], P[:, v.G_KEM],
+                                      P[:, v.G_RM], P[:, v.G_VBAT], P[:, v.G_US0], P[:, v.G_US1])
     for ax in range(3):
         o = v.NG + ax * v.NA
         raw = P[:, o + v.A_MF_RAW:o + v.A_MF_RAW + MF_SIZE]

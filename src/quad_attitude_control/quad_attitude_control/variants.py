@@ -51,8 +51,8 @@ BLOCK = 32
 # derived values. Literal here so the cached kernel can never see a stale layout.
 G_RATE, G_U1, G_ARM, G_B, G_D, G_KTM, G_KEM, G_RM, G_VBAT = 0, 1, 2, 3, 4, 5, 6, 7, 8
 G_US0, G_US1, G_USMIN, G_USMAX, G_USSTOP, G_TAU, G_ZONE, G_WATCHDOG = 9, 10, 11, 12, 13, 14, 15, 16
-G_TS, G_BUMP, G_BUMPT, G_LFUZZY = 17, 18, 19, 20
-NG = 21
+G_TS, G_BUMP, G_BUMPT, G_LFUZZY, G_SMIN, G_SMAX = 17, 18, 19, 20, 21, 22
+NG = 23
 # Per-axis columns (offset NG + axis * NA): raw fields in params.py order, then derived ones.
 A_KP, A_KD, A_K1, A_K2, A_K3, A_MU, A_LAM, A_NL = 0, 1, 2, 3, 4, 5, 6, 7
 A_GP, A_GD, A_LS, A_ASIGN, A_KPMIN, A_KPMAX, A_KDMIN, A_KDMAX = 19, 20, 21, 22, 23, 24, 25, 26
@@ -439,7 +439,8 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
             MT[M_SWITCH, c] = 0.0
             d = PT[G_D, c]
             s1, s2, s3, s4 = rotor_speeds_sq(PT[G_U1, c], tq[0, j], tq[1, j], tq[2, j],
-                                             PT[G_ARM, c], PT[G_B, c], d)
+                                             PT[G_ARM, c], PT[G_B, c], d, PT[G_SMIN, c],
+                                             PT[G_SMAX, c])
             for i in range(4):
                 w2 = s1 if i == 0 else (s2 if i == 1 else (s3 if i == 2 else s4))
                 esc_us[c, i] = esc_pulse(w2, d, PT[G_KTM, c], PT[G_KEM, c], PT[G_RM, c],
