@@ -19,6 +19,7 @@ attitude_controller:
     bumpless_tau_s: 0.3
     nl_linear_zone: 0.001
     watchdog_s: 0.1
+    lambda_mode: fuzzy
     roll.kp: 1.7
     roll.kd: 2.1
     roll.k1: 3.4
@@ -56,6 +57,13 @@ attitude_controller:
     roll.pid_kd: 0.12
     roll.pid_d_filter_hz: 20.0
     roll.pid_i_limit: 0.2
+    roll.sigma_p: 0.1
+    roll.sigma_d: 0.1
+    roll.adapt_deadzone: 0.0
+    roll.lambda_small: 12.0
+    roll.lambda_medium: 8.0
+    roll.lambda_large: 4.0
+    roll.lambda_tau_s: 0.2
     roll.mf_v1_centers: [-1.0, -0.61, -0.31, 0.0, 0.31, 0.62, 1.0]
     roll.mf_v1_sigma_upper: [0.18, 0.16, 0.15, 0.16, 0.16, 0.16, 0.17]
     roll.mf_v1_sigma_lower: [0.09, 0.08, 0.075, 0.08, 0.08, 0.08, 0.085]
@@ -99,6 +107,13 @@ attitude_controller:
     pitch.pid_kd: 0.12
     pitch.pid_d_filter_hz: 20.0
     pitch.pid_i_limit: 0.2
+    pitch.sigma_p: 0.1
+    pitch.sigma_d: 0.1
+    pitch.adapt_deadzone: 0.0
+    pitch.lambda_small: 9.0
+    pitch.lambda_medium: 6.0
+    pitch.lambda_large: 3.0
+    pitch.lambda_tau_s: 0.2
     pitch.mf_v1_centers: [-1.0, -0.61, -0.31, 0.0, 0.31, 0.62, 1.0]
     pitch.mf_v1_sigma_upper: [0.18, 0.16, 0.15, 0.16, 0.16, 0.16, 0.17]
     pitch.mf_v1_sigma_lower: [0.09, 0.08, 0.075, 0.08, 0.08, 0.08, 0.085]
@@ -142,6 +157,13 @@ attitude_controller:
     yaw.pid_kd: 0.15
     yaw.pid_d_filter_hz: 20.0
     yaw.pid_i_limit: 0.2
+    yaw.sigma_p: 0.1
+    yaw.sigma_d: 0.1
+    yaw.adapt_deadzone: 0.0
+    yaw.lambda_small: 6.0
+    yaw.lambda_medium: 4.0
+    yaw.lambda_large: 2.0
+    yaw.lambda_tau_s: 0.2
     yaw.mf_v1_centers: [-1.0, -0.61, -0.31, 0.0, 0.31, 0.62, 1.0]
     yaw.mf_v1_sigma_upper: [0.18, 0.16, 0.15, 0.16, 0.16, 0.16, 0.17]
     yaw.mf_v1_sigma_lower: [0.09, 0.08, 0.075, 0.08, 0.08, 0.08, 0.085]

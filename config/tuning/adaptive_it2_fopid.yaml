@@ -5,7 +5,11 @@ variant: adaptive_it2_fopid
 gains:
   gamma_p: [0.0, 50.0]       # adaptation rate of K_p, Eq. (21)
   gamma_d: [0.0, 10.0]       # adaptation rate of K_d, Eq. (22)
-  lambda_s: [0.5, 20.0]      # 1/s     sliding surface slope, Eq. (20)
+  sigma_p: [0.05, 2.0]       # 1/s     leakage of K_p towards its initial value [I-7]
+  sigma_d: [0.05, 2.0]       # 1/s     leakage of K_d [I-7]
+  lambda_small: [0.5, 20.0]  # 1/s     fuzzy sliding-surface slope for |e| ~ 0 [I-8]
+  lambda_medium: [0.5, 20.0] # 1/s     ... for |e| ~ 7.5 deg
+  lambda_large: [0.5, 20.0]  # 1/s     ... for |e| ~ 15 deg and beyond
   kp: [0.5, 20.0]            # 1/rad   input scaling of e (initial K_p(t) if adaptive)
   kd: [0.0, 5.0]             # s/rad   input scaling of edot
   k1: [0.0, 2.0]             # N m     FOPID proportional gain K1 [I-5]
@@ -21,3 +25,5 @@ mf:
   centers_high: [-1.0, -0.5, -0.1, 0.1, 0.5, 0.95, 1.0]
   sigma_upper: [0.1, 0.2]
   sigma_lower_ratio: 0.5
+fixed:
+  lambda_mode: fuzzy        # [I-8] (fixed uses lambda_s, not tuned here)

@@ -247,12 +247,14 @@ def default_plant_params():
 class Episodes:
     """One scenario with its stand: setpoints and the plant's start state, shared by a batch."""
 
-    def __init__(self, scenario='pulse', plant_params=None, noise=None, roundtrip=True):
+    def __init__(self, scenario='pulse', plant_params=None, noise=None, roundtrip=True,
+                 seed=None):
         """
         Load the scenario (name, path or Scenario) and build its stand (Stand, n = 1).
 
         The stand is config/plant_sim.yaml (what /plant_sim runs) unless `plant_params` (flat
-        plant parameter names) is given, then the scenario's plant options, then `noise`.
+        plant parameter names) is given, then the scenario's plant options, then `noise`;
+        `seed` replaces sensor.seed (the noise table every candidate sees).
         `roundtrip` feeds the controller the angles as /attitude delivers them (through the
         quaternion): the candidates' costs are then those the graph gives (DESIGN §7).
         """
@@ -265,6 +267,8 @@ class Episodes:
         params['rate_hz'] = self.scenario.rate_hz
         if noise is not None:
             params['sensor.noise'] = bool(noise)
+        if seed is not None:
+            params['sensor.seed'] = int(seed)
         self.plant_params = params
         self.stand = Stand(params, n=1)
         self.R = np.ascontiguousarray(self.scenario.setpoints(self.scenario.sample_times()))
@@ -312,16 +316,43 @@ class Episodes:
         return self.costs(vid, P, **kw)
 
 
+def scenario_list(scenario):
+    """Return a list of scenarios from a name, a Scenario, a comma list or a sequence."""
+    if isinstance(scenario, str):
+        return [s.strip() for s in scenario.split(',') if s.strip()]
+    if isinstance(scenario, (list, tuple)):
+        return list(scenario)
+    return [scenario]
+
+
 class BatchEvaluator:
-    """cost(X [N, d], bound=None) -> J [N]: design vectors of one variant on one scenario."""
+    """
+    cost(X [N, d], bound=None) -> J [N]: design vectors of one variant on a set of episodes.
+
+    The episodes are every scenario of `scenario` (a name, a comma list or a list) flown with
+    every noise seed of `seeds` (None: the stand's own seed, one table as the paper's protocol).
+    J = sum over scenarios of the mean over seeds of Eq. (38) [deg s], so with one scenario it
+    is on the scale of a single episode. All candidates of a call see the same seeds (common
+    random numbers). With `bound`, the episodes run one after the other and a candidate stops
+    as soon as its cost so far, sum J_e / K, exceeds its bound (the remaining episodes can only
+    add to it); its J is then that partial sum, above the bound.
+    """
 
     accepts_bound = True
 
     def __init__(self, space, scenario='pulse', plant_params=None, noise=None, base=None,
-                 block=BLOCK, check_every=10, roundtrip=True):
-        """Prepare the packer of `space` and the scenario's stand."""
+                 block=BLOCK, check_every=10, roundtrip=True, seeds=None):
+        """Prepare the packer of `space` and the stand of every (scenario, seed) episode."""
         self.space = space
-        self.episodes = Episodes(scenario, plant_params, noise, roundtrip)
+        self.seeds = [None] if seeds is None else [int(s) for s in seeds]
+        if not self.seeds:
+            raise ValueError('seeds must name at least one noise seed (or be None).')
+        self.all_episodes = [Episodes(sc, plant_params, noise, roundtrip, seed)
+                             for sc in scenario_list(scenario) for seed in self.seeds]
+        self.episodes = self.all_episodes[0]
+        rates = {ep.scenario.rate_hz for ep in self.all_episodes}
+        if len(rates) != 1:
+            raise ValueError(f'The scenarios of one evaluator need one rate, got {sorted(rates)}.')
         base = dict(base or {})
         base['rate_hz'] = self.episodes.scenario.rate_hz
         self.packer = Packer(space, base)
@@ -329,11 +360,29 @@ class BatchEvaluator:
         self.last_status = None
 
     def __call__(self, X, bound=None):
-        """Return J [N] (Eq. (38), deg s); with `bound`, candidates above it may stop early."""
+        """Return J [N] (deg s, see the class); with `bound`, candidates above it may stop."""
         P = self.packer.pack(X)
-        J, self.last_status = self.episodes.costs(self.packer.variant_id, P, bound, self.block,
-                                                  self.check_every)
-        return J
+        vid = self.packer.variant_id
+        if len(self.all_episodes) == 1:
+            J, self.last_status = self.episodes.costs(vid, P, bound, self.block,
+                                                      self.check_every)
+            return J
+        k = float(len(self.seeds))
+        n = P.shape[0]
+        total = np.zeros(n)
+        status = np.full(n, ST_DONE, dtype=np.int64)
+        live = np.arange(n)
+        for ep in self.all_episodes:
+            b = None if bound is None else np.asarray(bound, dtype=float)[live] * k - total[live]
+            J, st = ep.costs(vid, np.ascontiguousarray(P[live]), b, self.block,
+                             self.check_every)
+            total[live] += J
+            status[live] = np.where(st != ST_DONE, st, status[live])
+            live = live[st == ST_DONE]
+            if live.size == 0:
+                break
+        self.last_status = status
+        return total / k
 
 
 def reference_episode(variant, params, scenario='pulse', plant_params=None, noise=None,

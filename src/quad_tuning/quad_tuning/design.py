@@ -3,7 +3,8 @@ Design vectors per variant (Eq. (39), DESIGN §7) and their bounds from config/t
 
 A design vector Ξ holds, for every axis, the tunable gains of the variant (Eq. (39) for the
 FOPID variants: K_p, K_d, K_1, K_2, K_3, μ, λ; Eq. (23)'s K_i1, K_i2, α_i, β_i for the
-nonlinear ones; γ_P, γ_D, λ_s of Eqs. (20)-(22) and the initial K_p, K_d for the adaptive ones;
+nonlinear ones; γ_P, γ_D of Eqs. (20)-(22), the leakages σ_P, σ_D [I-7], the three fuzzy slopes
+λ_small, λ_medium, λ_large [I-8] and the initial K_p, K_d for the adaptive ones;
 three gains for the PID baseline) followed by the MF parameters of the IT2 fuzzy system: per
 input v1, v2 the centres NM..PM within Table 3's c rows (NL, PL pinned at -1, +1) and the seven
 upper widths σ_upper within [0.1, 0.2]; σ_lower = ratio · σ_upper ([I-3], ratio 0.5).
@@ -37,7 +38,8 @@ INPUTS = ('v1', 'v2')
 
 _FOPID = ('k1', 'k2', 'k3', 'mu', 'lam')
 _NL = tuple(f for i in (1, 2, 3) for f in (f'k{i}1', f'k{i}2', f'alpha{i}', f'beta{i}'))
-_ADAPT = ('gamma_p', 'gamma_d', 'lambda_s')
+_ADAPT = ('gamma_p', 'gamma_d', 'sigma_p', 'sigma_d', 'lambda_small', 'lambda_medium',
+          'lambda_large')
 
 # Per-axis fields of the design vector of each variant (the order of Ξ within an axis).
 GAIN_FIELDS = {
@@ -238,3 +240,27 @@ def load_space(variant=None, path=None):
     if variant is not None and space.variant != variant:
         raise ValueError(f'{path} holds the bounds of {space.variant}, not {variant}.')
     return space
+
+
+def nested_params(variant, it2_params):
+    """
+    Return the controller parameters of `variant` that fly exactly as it2_fopid's `it2_params`.
+
+    Every fuzzy variant contains it2_fopid (DESIGN §7): the nonlinear FOPID with K_i2 = 0,
+    alpha_i = 0, beta_i = 1 is K_i1 x (K_i1 = K_i), and the adaptive scaling with gamma = 0
+    keeps K_p(t) = K_p, K_d(t) = K_d whatever the leakage or the slope lambda(t).
+    """
+    out = {k: v for k, v in it2_params.items() if k != 'variant'}
+    out['variant'] = variant
+    if variant in ('it2_nl_fopid', 'adaptive_it2_nl_fopid'):
+        for axis in AXES:
+            for i in (1, 2, 3):
+                out[f'{axis}.k{i}1'] = float(it2_params.get(f'{axis}.k{i}', 0.0))
+                out[f'{axis}.k{i}2'] = 0.0
+                out[f'{axis}.alpha{i}'] = 0.0
+                out[f'{axis}.beta{i}'] = 1.0
+    if variant in ('adaptive_it2_fopid', 'adaptive_it2_nl_fopid'):
+        for axis in AXES:
+            out[f'{axis}.gamma_p'] = 0.0
+            out[f'{axis}.gamma_d'] = 0.0
+    return out

@@ -74,8 +74,13 @@ class GreyWolfPacks:
     """
 
     def __init__(self, lower, upper, agents=30, iterations=100, runs=1, seed=0,
-                 schedule='quadratic', run_indices=None):
-        """Create the packs and draw the initial positions uniformly inside the bounds."""
+                 schedule='quadratic', run_indices=None, initial=None):
+        """
+        Create the packs and draw the initial positions uniformly inside the bounds.
+
+        `initial` [m, d] (m < agents): positions that replace the first m wolves of every
+        run after the draw (a warm start; the random streams stay those of the cold start).
+        """
         self.lower, self.upper = _check_bounds(lower, upper)
         if int(agents) < 3:
             raise ValueError('GWO needs at least 3 agents (alpha, beta and delta).')
@@ -91,6 +96,12 @@ class GreyWolfPacks:
         d = self.lower.size
         span = self.upper - self.lower
         self.x = np.stack([self.lower + span * g.random((self.agents, d)) for g in self.rngs])
+        if initial is not None:
+            initial = np.atleast_2d(np.asarray(initial, dtype=float))
+            if initial.shape[1] != d or initial.shape[0] >= self.agents:
+                raise ValueError(f'initial must be [m < {self.agents}, {d}] positions, got '
+                                 f'{list(initial.shape)}.')
+            self.x[:, :initial.shape[0], :] = np.clip(initial, self.lower, self.upper)
         self.leaders_x = np.repeat(self.x[:, :1, :], 3, axis=1).copy()
         self.leaders_cost = np.full((self.runs, 3), np.inf)
 
@@ -129,7 +140,8 @@ class GreyWolfPacks:
 
 
 def minimize(cost, lower, upper, agents=30, iterations=100, runs=1, seed=0,
-             schedule='quadratic', run_indices=None, callback=None, bounded=False):
+             schedule='quadratic', run_indices=None, callback=None, bounded=False,
+             initial=None):
     """
     Minimise `cost(X[M, d]) -> J[M]` over the box [lower, upper] with R GWO runs in lockstep.
 
@@ -141,8 +153,10 @@ def minimize(cost, lower, upper, agents=30, iterations=100, runs=1, seed=0,
     candidate's run (+inf until three costs are known): a candidate that cannot become a
     leader may then be stopped early and reported with any cost above its bound. Only the
     best three costs ever seen steer the packs, so the search is the same either way.
+    `initial` [m, d]: warm-start positions, the first m wolves of every run.
     """
-    packs = GreyWolfPacks(lower, upper, agents, iterations, runs, seed, schedule, run_indices)
+    packs = GreyWolfPacks(lower, upper, agents, iterations, runs, seed, schedule, run_indices,
+                          initial)
     curves = np.empty((packs.runs, packs.iterations))
     evaluations = 0
     for t in range(packs.iterations):

@@ -1,11 +1,20 @@
 """
-Run the paper's tuning protocol (Section 4: 30 agents, 100 iterations, 30 runs) per variant.
+Tune the controllers with GWO (Eqs. (30)-(37)) on the cost of Eq. (38): two protocols.
 
-``python -m quad_tuning.tune --variant all --agents 30 --iterations 100 --runs 30 --seed 1``
-tunes every variant with GWO (Eqs. (30)-(37)) on the cost of Eq. (38) and writes, per variant,
-the tuned parameter file, the statistics over runs and the convergence curves, and across
-variants the Wilcoxon rank-sum p-values (see quad_tuning.outputs). All runs of a variant advance
-in lockstep, so each iteration is one evaluator call on runs x agents candidates.
+``python -m quad_tuning.tune --variant all``                 the generalising protocol (default)
+``python -m quad_tuning.tune --variant all --protocol paper``  the paper's (Section 4)
+
+`paper`: 30 runs x 30 agents x 100 iterations on `pulse` with one noise table (the stand's seed),
+as the paper did. `robust` (DESIGN §7, "Tuning that generalises"): every candidate is scored on K
+training noise seeds (TRAIN_SEEDS, common to all candidates), the larger variants start one wolf
+of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and a
+batched pattern search refines the best runs, so a larger variant never ends worse than that
+point; the chosen set must stay well-behaved over 10 minutes of repeated pulses
+(experiments.longrun) or it is not written. Both write, per variant, the tuned parameter file,
+the statistics over runs, convergence curves and figures, and across variants the Wilcoxon
+rank-sum p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a
+folder (config/tuned only when asked for). All runs of a variant advance in lockstep, so each
+iteration is one evaluator call on runs x agents candidates.
 """
 import argparse
 import json
@@ -85,6 +94,20 @@ def _threads():
     return int(numba.get_num_threads())
 
 
+# Noise seeds (sensor.seed): training seeds are 1..K; figures are reported on seeds the tuner
+# never trains on (experiments.compare uses HELDOUT_SEED0 + i); the long-run acceptance flight
+# uses ACCEPT_SEED.
+HELDOUT_SEED0 = 1000
+HELDOUT_SEEDS = 30
+ACCEPT_SEED = 500
+PROTOCOLS = {
+    'paper': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 0, 'warm_start': False,
+              'refine_iterations': 0, 'accept': False},
+    'robust': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
+               'refine_iterations': 40, 'accept': True},
+}
+
+
 def make_evaluator(kind, space, scenario, **options):
     """Return cost(X[M, d]) -> J[M] of the `batch` or `graph` evaluator."""
     if kind == 'batch':
@@ -92,24 +115,102 @@ def make_evaluator(kind, space, scenario, **options):
         return BatchEvaluator(space, scenario, **options)
     if kind == 'graph':
         from .graph_eval import GraphEvaluator
+        options.pop('seeds', None)
+        options.pop('plant_params', None)
         return GraphEvaluator(space, scenario, **options)
     raise ValueError(f'Unknown evaluator {kind!r}; use batch or graph.')
 
 
 def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadratic',
-                 progress=None):
+                 progress=None, initial=None):
     """
     Run `runs` GWO runs of one variant in lockstep; return (GwoResult, seconds, cpu_seconds).
 
     cpu_seconds is the process CPU time of the study (all threads): on a shared machine it
-    tells the wall time what share of the cores the study had.
+    tells the wall time what share of the cores the study had. `initial` [m, d]: warm-start
+    positions (the first m wolves of every run).
     """
     start = time.monotonic()
     cpu = time.process_time()
     result = gwo.minimize(cost, space.lower, space.upper, agents=agents, iterations=iterations,
                           runs=runs, seed=seed, schedule=schedule, callback=progress,
-                          bounded=getattr(cost, 'accepts_bound', False))
+                          bounded=getattr(cost, 'accepts_bound', False), initial=initial)
     return result, time.monotonic() - start, time.process_time() - cpu
+
+
+def refine(cost, space, starts, costs, iterations, step=0.05, progress=None):
+    """
+    Batched pattern search from the rows of `starts` [m, d] with costs [m]; return (x, J).
+
+    Every iteration probes each start at +-step x span along every coordinate (2 d probes per
+    start, one evaluator call for all), moves a start to its best probe if that is better and
+    halves its step otherwise. Deterministic; costs never increase.
+    """
+    x = np.array(starts, dtype=float, ndmin=2)
+    j = np.array(costs, dtype=float, ndmin=1)
+    m, d = x.shape
+    span = space.upper - space.lower
+    steps = np.full(m, float(step))
+    eye = np.eye(d)
+    for t in range(iterations):
+        probes = np.concatenate([x[:, None, :] + steps[:, None, None] * span * eye,
+                                 x[:, None, :] - steps[:, None, None] * span * eye], axis=1)
+        probes = np.clip(probes, space.lower, space.upper).reshape(m * 2 * d, d)
+        bound = np.repeat(j, 2 * d)
+        pj = np.asarray(cost(probes, bound) if getattr(cost, 'accepts_bound', False)
+                        else cost(probes), dtype=float).reshape(m, 2 * d)
+        best = np.argmin(pj, axis=1)
+        for i in range(m):
+            if pj[i, best[i]] < j[i]:
+                x[i] = probes.reshape(m, 2 * d, d)[i, best[i]]
+                j[i] = pj[i, best[i]]
+            else:
+                steps[i] *= 0.5
+        if progress is not None:
+            progress(t, j, (t + 1) * m * 2 * d)
+    return x, j
+
+
+def convergence(curves):
+    """Return the best-so-far change over the last 25 % of iterations, per run and overall."""
+    curves = np.asarray(curves, dtype=float)
+    t = curves.shape[1]
+    q = max(0, int(round(0.75 * t)) - 1)
+    change = curves[:, q] - curves[:, -1]
+    return {'from_iteration': q + 1, 'to_iteration': t,
+            'change_per_run': [float(c) for c in change],
+            'median': float(np.median(change)), 'max': float(np.max(change)),
+            'runs_improving_over_0_5': int(np.sum(change > 0.5))}
+
+
+def machine():
+    """Return what the figures depend on: CPU model, cores, load and the cumulative steal."""
+    info = {'cores': os.cpu_count(), 'load_average': [round(x, 2) for x in os.getloadavg()]}
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                info['cpu'] = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return info
+
+
+def _steal_ticks():
+    try:
+        fields = Path('/proc/stat').read_text().splitlines()[0].split()[1:]
+        ticks = [int(f) for f in fields]
+        return ticks[7], sum(ticks)
+    except (OSError, IndexError, ValueError):
+        return 0, 0
+
+
+def nested_start(space, it2_params):
+    """Return (vector, exact?) of the nested it2_fopid point in `space` (clipped to its box)."""
+    from .design import nested_params
+    x = space.from_params(nested_params(space.variant, it2_params))
+    clipped = space.clip(x)
+    return clipped, bool(np.array_equal(clipped, x))
 
 
 def variant_summary(space, result, seconds, settings, cpu_seconds=float('nan')):
@@ -122,10 +223,13 @@ def variant_summary(space, result, seconds, settings, cpu_seconds=float('nan')):
             'best_cost': float(result.best_cost[r]),
             'best_vector': [float(v) for v in result.best_x[r]]})
     return {
-        'variant': space.variant, 'cost': 'J = IAE_roll + IAE_pitch + IAE_yaw, Eq. (38) [deg s]',
+        'variant': space.variant, 'cost': 'J = IAE_roll + IAE_pitch + IAE_yaw, Eq. (38) [deg s]'
+        + (' (mean over the training seeds, summed over the scenarios)'
+           if settings.get('train_seeds') else ''),
         **settings, 'bounds_file': space.source, 'design_labels': list(space.labels),
         'lower': [float(v) for v in space.lower], 'upper': [float(v) for v in space.upper],
         'statistics': outputs.statistics(result.best_cost), 'best_run': best_run,
+        'convergence': convergence(result.curves),
         'evaluations': int(result.evaluations), 'wall_time_s': round(seconds, 3),
         'cpu_time_s': round(cpu_seconds, 3),
         'load_average': [round(x, 2) for x in os.getloadavg()],
@@ -133,50 +237,210 @@ def variant_summary(space, result, seconds, settings, cpu_seconds=float('nan')):
         'runs': run_rows}
 
 
-def write_variant(out_dir, space, result, summary):
-    """Write the tuned parameter file, the summary JSON and the curves (CSV + PNG)."""
+def write_variant(out_dir, space, result, summary, params=None):
+    """Write the summary JSON, the curves (CSV + PNG) and, if given, the tuned parameter file."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     v = space.variant
-    best = space.to_params(result.best_x[summary['best_run']])
-    stats = summary['statistics']
-    header = (f'Tuned by GWO ({summary["runs_requested"]} runs x {summary["agents"]} agents x '
-              f'{summary["iterations"]} iterations, seed {summary["seed"]}) on '
-              f'{summary["scenario"]}: best J = {stats["best"]:.4f} deg s (run '
-              f'{summary["best_run"]}).\nProduced by: {summary["command"]}')
-    outputs.write_parameter_file(out_dir / f'{v}.yaml', best, header)
+    if params is not None:
+        stats = summary['statistics']
+        chosen = summary.get('chosen', {})
+        header = (f'Tuned by GWO ({summary["runs_requested"]} runs x {summary["agents"]} agents x '
+                  f'{summary["iterations"]} iterations, seed {summary["seed"]}, protocol '
+                  f'{summary.get("protocol", "paper")}) on {summary["scenario"]}: best J = '
+                  f'{chosen.get("train_cost", stats["best"]):.4f} deg s '
+                  f'({chosen.get("source", "run %d" % summary["best_run"])}).\n'
+                  f'Produced by: {summary["command"]}')
+        outputs.write_parameter_file(out_dir / f'{v}.yaml', params, header)
     outputs.write_json(out_dir / f'{v}.summary.json', summary)
     outputs.write_curves_csv(out_dir / f'{v}.curves.csv', result.curves, summary['agents'])
     outputs.plot_curves(out_dir / f'{v}.curves.png', {v: result.curves},
                         f'GWO convergence, {v} ({result.curves.shape[0]} runs)')
 
 
+def default_out_dir():
+    """Return results/tuning/<UTC time>/ (a folder per study; never config/tuned by default)."""
+    from quad_attitude_control.paths import results_dir
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    return results_dir() / 'tuning' / stamp
+
+
+def _choose(space, result, refined, nested, accept, plant_params, scenario):
+    """Return (params, chosen dict, rejected list): the best training cost that passes."""
+    options = []
+    if refined is not None:
+        for k, (x, j) in enumerate(zip(*refined)):
+            options.append((float(j), f'refinement of start {k}', x))
+    order = np.argsort(result.best_cost, kind='stable')
+    for r in order:
+        options.append((float(result.best_cost[r]), f'run {int(r)}', result.best_x[r]))
+    if nested is not None:
+        options.append((nested[1], 'nested it2_fopid point', nested[0]))
+    options.sort(key=lambda o: o[0])
+    rejected = []
+    for j, source, x in options:
+        params = space.to_params(x)
+        check = None
+        if accept:
+            from .experiments import longrun
+            check = longrun.acceptance(space.variant, params, plant_params=plant_params,
+                                       seed=ACCEPT_SEED)
+            if not check['accepted']:
+                rejected.append({'source': source, 'train_cost': j,
+                                 'last_vs_first': check['last_vs_first'],
+                                 'projection_bound_reached': check['projection_bound_reached']})
+                continue
+        chosen = {'source': source, 'train_cost': j, 'vector': [float(v) for v in x]}
+        if check is not None:
+            chosen['long_run'] = {k: check[k] for k in ('cycles', 'last_vs_first',
+                                                        'projection_bound_reached',
+                                                        'cycle_iae_deg_s')}
+        return params, chosen, rejected
+    return None, None, rejected
+
+
+def heldout_gap(space, params, scenario, plant_params, train_cost, evaluator_options):
+    """Return the chosen set's mean cost over HELDOUT_SEEDS unseen seeds and its gap [%]."""
+    from .batch_eval import BatchEvaluator
+    seeds = range(HELDOUT_SEED0, HELDOUT_SEED0 + HELDOUT_SEEDS)
+    opts = {k: v for k, v in (evaluator_options or {}).items() if k not in ('seeds',)}
+    ev = BatchEvaluator(space, scenario, plant_params=plant_params, seeds=seeds, **opts)
+    per_seed = []
+    x = space.from_params(params)
+    for e in ev.all_episodes:
+        J, _ = e.costs(ev.packer.variant_id, ev.packer.pack(x[None, :]))
+        per_seed.append(float(J[0]))
+    n_sc = len(ev.all_episodes) // len(ev.seeds)
+    held = np.array(per_seed).reshape(n_sc, len(ev.seeds)).sum(axis=0)
+    mean = float(held.mean())
+    half = float(1.96 * held.std(ddof=1) / np.sqrt(held.size))
+    return {'seeds': [int(seeds[0]), int(seeds[-1])], 'mean': mean, 'ci95_half': half,
+            'train_cost': float(train_cost),
+            'gap_pct': float(100.0 * (train_cost - mean) / mean)}
+
+
 def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         scenario='pulse', bounds=None, out_dir=None, schedule='quadratic', command='',
-        sink=None, evaluator_options=None):
-    """Tune each variant and write its outputs; return the cross-variant summary dict."""
-    if out_dir is None:
-        from quad_attitude_control.paths import config_dir
-        out_dir = config_dir() / 'tuned'
+        sink=None, evaluator_options=None, protocol='paper', train_seeds=None,
+        warm_start=None, refine_iterations=None, accept=None, nested=None, plant_params=None):
+    """
+    Tune each variant and write its outputs; return the cross-variant summary dict.
+
+    `protocol` ('paper' or 'robust', PROTOCOLS) gives the defaults of `train_seeds` (K: the
+    candidates are scored on seeds 1..K; 0 = the stand's own seed, one table), `warm_start`
+    (one wolf per run at the nested it2_fopid point), `refine_iterations` (pattern search from
+    the best runs) and `accept` (the 10-minute long-run check before a set is written).
+    `nested`: it2_fopid parameters (dict or file) for the warm start when it2_fopid is not
+    tuned in this call (default: the out folder's it2_fopid.yaml, then config/tuned/).
+    `plant_params`: flat plant parameters (e.g. an identified twin) instead of
+    config/plant_sim.yaml. `out_dir` None: results/tuning/<UTC time>/.
+    """
+    if protocol not in PROTOCOLS:
+        raise ValueError(f'Unknown protocol {protocol!r}; use one of {", ".join(PROTOCOLS)}.')
+    proto = PROTOCOLS[protocol]
+    train_seeds = proto['train_seeds'] if train_seeds is None else int(train_seeds)
+    warm_start = proto['warm_start'] if warm_start is None else bool(warm_start)
+    refine_iterations = (proto['refine_iterations'] if refine_iterations is None
+                         else int(refine_iterations))
+    accept = proto['accept'] if accept is None else bool(accept)
+    out_dir = Path(default_out_dir() if out_dir is None else out_dir)
+    if isinstance(plant_params, (str, Path)):
+        from quad_plant_sim.params import BY_NAME
+        source = str(plant_params)
+        plant_params = {k: v for k, v in outputs.load_parameter_file(plant_params, 'plant_sim')
+                        .items() if k in BY_NAME}
+    else:
+        source = None
     wide = use_wide_vectors()       # before the first compilation of this process
+    seeds = list(range(1, train_seeds + 1)) if train_seeds > 0 else None
     settings = {'command': command, 'code_commit': code_commit(), 'threads': _threads(),
-                'vector_bits': 512 if wide else 'host default',
-                'scenario': scenario, 'evaluator': evaluator,
+                'vector_bits': 512 if wide else 'host default', 'machine': machine(),
+                'protocol': protocol, 'scenario': scenario, 'evaluator': evaluator,
                 'agents': agents, 'iterations': iterations, 'runs_requested': runs,
-                'seed': seed, 'schedule': schedule}
+                'seed': seed, 'schedule': schedule,
+                'train_seeds': seeds, 'warm_start': warm_start,
+                'refine_iterations': refine_iterations, 'long_run_acceptance': accept,
+                'plant_params_file': source}
+    options = dict(evaluator_options or {})
+    if seeds is not None:
+        options['seeds'] = seeds
+    if plant_params is not None:
+        options['plant_params'] = plant_params
+    it2 = _nested_source(nested, out_dir) if warm_start else None
     summaries = {}
     for v in variants:
+        steal0 = _steal_ticks()
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
-        cost = make_evaluator(evaluator, space, scenario, **(evaluator_options or {}))
+        cost = make_evaluator(evaluator, space, scenario, **options)
         progress = Progress(v, iterations, sink=sink)
+        nested_pt = None
+        initial = None
+        if warm_start and v not in ('it2_fopid', 'pid') and it2 is not None:
+            x0, exact = nested_start(space, it2[0])
+            j0 = float(np.asarray(cost(x0[None, :])).ravel()[0])
+            nested_pt = (x0, j0)
+            initial = x0[None, :]
         result, seconds, cpu = tune_variant(space, cost, agents, iterations, runs, seed,
-                                            schedule, progress)
+                                            schedule, progress, initial)
         summary = variant_summary(space, result, seconds, settings, cpu)
-        write_variant(out_dir, space, result, summary)
+        if nested_pt is not None:
+            summary['nested'] = {'source': it2[1], 'cost': nested_pt[1], 'exact': exact,
+                                 'gwo_gain': float(nested_pt[1] - result.best_cost.min())}
+        refined = None
+        if refine_iterations > 0:
+            top = np.argsort(result.best_cost, kind='stable')[:3]
+            t0 = time.monotonic()
+            rx, rj = refine(cost, space, result.best_x[top], result.best_cost[top],
+                            refine_iterations,
+                            progress=Progress(f'{v} refinement', refine_iterations, sink=sink))
+            refined = (rx, rj)
+            summary['refinement'] = {
+                'starts': [f'run {int(r)}' for r in top], 'iterations': refine_iterations,
+                'costs_before': [float(c) for c in result.best_cost[top]],
+                'costs_after': [float(c) for c in rj],
+                'gain': float(result.best_cost.min() - rj.min()),
+                'wall_time_s': round(time.monotonic() - t0, 3)}
+        params, chosen, rejected = _choose(space, result, refined, nested_pt, accept,
+                                           plant_params, scenario)
+        summary['chosen'] = chosen
+        summary['rejected_by_long_run'] = rejected
+        if params is not None and evaluator == 'batch':
+            summary['heldout'] = heldout_gap(space, params, scenario, plant_params,
+                                             chosen['train_cost'], evaluator_options)
+        steal1 = _steal_ticks()
+        summary['steal_pct'] = round(100.0 * (steal1[0] - steal0[0])
+                                     / max(1, steal1[1] - steal0[1]), 2)
+        summary['total_wall_time_s'] = round(seconds + summary.get('refinement', {}).get(
+            'wall_time_s', 0.0), 3)
+        write_variant(out_dir, space, result, summary, params)
+        if params is None:
+            msg = (f'{v}: no tuned set passed the 10-minute long-run check; '
+                   f'{out_dir / (v + ".yaml")} not written (see {v}.summary.json)')
+            (sink or (lambda text: print(text, file=sys.stderr)))(msg)
         summaries[v] = summary
+        if v == 'it2_fopid' and params is not None:
+            it2 = (params, 'it2_fopid of this study')
     if len(variants) > 1:
-        return merge(out_dir, variants, command)
-    return summary_of(summaries)
+        total = merge(out_dir, variants, command)
+    else:
+        total = summary_of(summaries)
+    total['out_dir'] = str(out_dir)
+    return total
+
+
+def _nested_source(nested, out_dir):
+    """Return (it2_fopid params, source) for the warm start, or None when there is none."""
+    if isinstance(nested, dict):
+        return nested, 'given parameters'
+    from quad_attitude_control.paths import config_dir
+    paths = ([Path(nested)] if nested
+             else [Path(out_dir) / 'it2_fopid.yaml', config_dir() / 'tuned' / 'it2_fopid.yaml'])
+    for path in paths:
+        if path.exists():
+            return outputs.load_parameter_file(path), str(path)
+    if nested:
+        raise ValueError(f'The nested it2_fopid file {nested} does not exist.')
+    return None
 
 
 def summary_of(summaries, costs=None, command=''):
@@ -184,18 +448,33 @@ def summary_of(summaries, costs=None, command=''):
     if costs is None:
         costs = {v: np.array([r['best_cost'] for r in s['runs']]) for v, s in summaries.items()}
     first = next(iter(summaries.values()))
+    keys = ('protocol', 'train_seeds', 'warm_start', 'refine_iterations',
+            'long_run_acceptance', 'machine', 'plant_params_file')
     return {'command': command or first['command'],
             'variant_commands': {v: s['command'] for v, s in summaries.items()},
             'scenario': first['scenario'], 'agents': first['agents'],
             'iterations': first['iterations'], 'runs': first['runs_requested'],
             'seed': first['seed'], 'code_commit': first.get('code_commit'),
+            **{k: first.get(k) for k in keys},
             'variants': {v: {**s['statistics'], 'wall_time_s': s['wall_time_s'],
+                             'total_wall_time_s': s.get('total_wall_time_s'),
                              'cpu_time_s': s.get('cpu_time_s'),
                              'evaluations_per_s': s['evaluations_per_s'],
-                             'threads': s.get('threads')}
+                             'threads': s.get('threads'),
+                             'steal_pct': s.get('steal_pct'),
+                             'chosen': {k: (s.get('chosen') or {}).get(k)
+                                        for k in ('source', 'train_cost')},
+                             'nested': s.get('nested'),
+                             'refinement_gain': (s.get('refinement') or {}).get('gain'),
+                             'heldout': s.get('heldout'),
+                             'convergence': {k: s.get('convergence', {}).get(k)
+                                             for k in ('median', 'max',
+                                                       'runs_improving_over_0_5')},
+                             'written': s.get('chosen') is not None}
                          for v, s in summaries.items()},
             'wilcoxon_ranksum_p': outputs.wilcoxon_table(costs) if len(costs) > 1 else {},
-            'total_wall_time_s': round(sum(s['wall_time_s'] for s in summaries.values()), 3)}
+            'total_wall_time_s': round(sum(s.get('total_wall_time_s', s['wall_time_s'])
+                                           for s in summaries.values()), 3)}
 
 
 def merge(out_dir, variants, command='', note=''):
@@ -227,16 +506,34 @@ def build_parser():
     p = argparse.ArgumentParser(prog='python -m quad_tuning.tune', description=__doc__.split(
         '\n\n')[0].strip())
     p.add_argument('--variant', default='all', help="a variant, comma list, 'fuzzy' or 'all'")
-    p.add_argument('--agents', type=int, default=30)
-    p.add_argument('--iterations', type=int, default=100)
-    p.add_argument('--runs', type=int, default=30)
+    p.add_argument('--protocol', choices=tuple(PROTOCOLS), default='robust',
+                   help='robust (default): K training seeds, nested warm start, refinement, '
+                        'long-run acceptance; paper: 30 x 30 x 100 on pulse, one noise table')
+    p.add_argument('--agents', type=int, default=None, help='default: the protocol (30)')
+    p.add_argument('--iterations', type=int, default=None, help='default: the protocol (100)')
+    p.add_argument('--runs', type=int, default=None, help='default: the protocol (30)')
+    p.add_argument('--train-seeds', type=int, default=None, metavar='K',
+                   help='score each candidate on noise seeds 1..K (0: the stand seed; '
+                        'default: the protocol, robust 2)')
+    p.add_argument('--refine-iterations', type=int, default=None,
+                   help='pattern-search iterations after GWO (default: the protocol)')
+    p.add_argument('--no-acceptance', action='store_true',
+                   help='write the best set even if it fails the 10-minute long-run check')
+    p.add_argument('--nested', default=None,
+                   help='it2_fopid parameter file for the warm start of the larger variants')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--evaluator', choices=('batch', 'graph'), default='batch')
-    p.add_argument('--scenario', default='pulse', help='name in config/scenarios or a path')
+    p.add_argument('--scenario', default='pulse',
+                   help='name in config/scenarios or a path; a comma list sums their costs')
+    p.add_argument('--plant-params', default=None, metavar='FILE',
+                   help='plant_sim parameter file of the stand to tune on (default '
+                        'config/plant_sim.yaml), e.g. an identified twin')
     p.add_argument('--bounds', default=None, help='bounds YAML (one variant only)')
     p.add_argument('--schedule', choices=gwo.SCHEDULES, default='quadratic',
                    help='k schedule: quadratic = Eq. (37), linear = original GWO')
-    p.add_argument('--out', default=None, help='output folder (default config/tuned)')
+    p.add_argument('--out', default=None,
+                   help='output folder (default results/tuning/<UTC time>/; pass config/tuned '
+                        'to replace the committed gains)')
     p.add_argument('--merge', action='store_true',
                    help='only write summary.json (Wilcoxon) from the variants already in --out')
     p.add_argument('--note', default='', help='a note stored in summary.json (with --merge)')
@@ -251,25 +548,42 @@ def main(argv=None):
         variants = parse_variants(args.variant)
         if args.bounds and len(variants) > 1:
             raise ValueError('--bounds applies to one variant; pass --variant with one name.')
-        for name in ('agents', 'iterations', 'runs'):
-            if getattr(args, name) < (3 if name == 'agents' else 1):
+        proto = PROTOCOLS[args.protocol]
+        sizes = {n: proto[n] if getattr(args, n) is None else getattr(args, n)
+                 for n in ('agents', 'iterations', 'runs')}
+        for name, value in sizes.items():
+            if value < (3 if name == 'agents' else 1):
                 raise ValueError(f'--{name} is too small.')
+        if args.train_seeds is not None and args.train_seeds < 0:
+            raise ValueError('--train-seeds must be 0 or more.')
+        if args.plant_params and not Path(args.plant_params).is_file():
+            raise ValueError(f'--plant-params: {args.plant_params} does not exist.')
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
         if args.merge:
-            from quad_attitude_control.paths import config_dir
-            total = merge(args.out or config_dir() / 'tuned', variants, command, args.note)
+            if not args.out:
+                raise ValueError('--merge needs --out (the folder holding the variants).')
+            total = merge(args.out, variants, command, args.note)
             print(json.dumps(total['wilcoxon_ranksum_p'], indent=1))
             return 0
-        total = run(variants, args.agents, args.iterations, args.runs, args.seed,
+        total = run(variants, sizes['agents'], sizes['iterations'], sizes['runs'], args.seed,
                     args.evaluator, args.scenario, args.bounds, args.out, args.schedule,
-                    command)
+                    command, protocol=args.protocol, train_seeds=args.train_seeds,
+                    refine_iterations=args.refine_iterations,
+                    accept=False if args.no_acceptance else None, nested=args.nested,
+                    plant_params=args.plant_params)
     except ValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
     for v, s in total['variants'].items():
+        held = s.get('heldout') or {}
+        extra = (f'  held-out {held["mean"]:.4f} +- {held["ci95_half"]:.3f} (gap '
+                 f'{held["gap_pct"]:+.2f} %)' if held else '')
+        state = '' if s.get('written', True) else '  NOT WRITTEN (long-run check)'
         print(f'{v:<24} best {s["best"]:.4f}  median {s["median"]:.4f}  worst {s["worst"]:.4f}'
-              f'  ({s["wall_time_s"]:.1f} s, {s["evaluations_per_s"]:,.0f} eval/s)')
+              f'  ({s["wall_time_s"]:.1f} s, {s["evaluations_per_s"]:,.0f} eval/s){extra}'
+              f'{state}')
     print(f'total {total["total_wall_time_s"] / 60:.2f} min')
+    print(f'outputs in {total["out_dir"]}')
     return 0
 
 

@@ -155,3 +155,14 @@ def test_bounded_costs_give_the_same_search():
     np.testing.assert_array_equal(early.best_x, exact.best_x)
     np.testing.assert_array_equal(early.curves, exact.curves)
     assert np.all(np.isinf(calls[0])) and np.all(np.isfinite(calls[-1]))
+
+
+def test_warm_start_replaces_the_first_wolves_and_keeps_the_streams():
+    from quad_tuning.gwo import GreyWolfPacks
+    lo, hi = np.zeros(3), np.ones(3)
+    cold = GreyWolfPacks(lo, hi, agents=5, runs=2, seed=3)
+    warm = GreyWolfPacks(lo, hi, agents=5, runs=2, seed=3, initial=[[0.5, 0.25, 2.0]])
+    assert (warm.x[:, 0] == [0.5, 0.25, 1.0]).all()          # clipped to the box
+    assert (warm.x[:, 1:] == cold.x[:, 1:]).all()
+    with pytest.raises(ValueError):
+        GreyWolfPacks(lo, hi, agents=3, runs=1, initial=np.zeros((3, 3)))

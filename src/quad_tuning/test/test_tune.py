@@ -40,3 +40,53 @@ def test_cli_rejects_bad_input_with_one_sentence(capsys):
     assert 'Unknown variant' in capsys.readouterr().err
     assert tune.main(['--variant', 'all', '--bounds', 'x.yaml']) == 2
     assert 'one variant' in capsys.readouterr().err
+
+
+def test_nested_point_flies_exactly_as_it2_fopid():
+    """Nested point (gamma = 0, K_i2 = 0, alpha = 0, beta = 1): every larger variant gives it2_fopid's cost."""
+    from quad_attitude_control.paths import config_dir
+    from quad_tuning.batch_eval import BatchEvaluator
+    from quad_tuning.design import FUZZY_VARIANTS, load_space
+    it2 = outputs.load_parameter_file(config_dir() / 'tuned' / 'it2_fopid.yaml')
+    costs = {}
+    for v in FUZZY_VARIANTS:
+        space = load_space(v)
+        x, exact = tune.nested_start(space, it2)
+        assert exact, f'the nested point lies outside the bounds of {v}'
+        costs[v] = BatchEvaluator(space, 'pulse', seeds=[1, 2])(x[None, :])[0]
+    assert len(set(costs.values())) == 1, costs
+
+
+def test_robust_study_never_ends_worse_than_the_nested_point(tmp_path):
+    total = tune.run(['it2_fopid', 'adaptive_it2_nl_fopid'], agents=5, iterations=3, runs=2,
+                     seed=4, out_dir=tmp_path, command='test', sink=lambda text: None,
+                     protocol='robust', train_seeds=2, refine_iterations=1, accept=False)
+    s = json.loads((tmp_path / 'adaptive_it2_nl_fopid.summary.json').read_text())
+    it2 = json.loads((tmp_path / 'it2_fopid.summary.json').read_text())
+    assert s['train_seeds'] == [1, 2] and s['warm_start']
+    assert s['nested']['cost'] == it2['chosen']['train_cost']
+    assert max(r['best_cost'] for r in s['runs']) <= s['nested']['cost']
+    assert s['chosen']['train_cost'] <= s['nested']['cost']
+    assert s['refinement']['costs_after'][0] <= s['refinement']['costs_before'][0]
+    assert s['convergence']['to_iteration'] == 3 and len(s['convergence']['change_per_run']) == 2
+    held = s['heldout']
+    assert held['seeds'] == [tune.HELDOUT_SEED0, tune.HELDOUT_SEED0 + tune.HELDOUT_SEEDS - 1]
+    assert np.isclose(held['gap_pct'], 100 * (held['train_cost'] - held['mean']) / held['mean'])
+    assert total['variants']['adaptive_it2_nl_fopid']['nested']['cost'] == s['nested']['cost']
+
+
+def test_the_tuner_never_overwrites_config_tuned_unless_told(tmp_path, monkeypatch, capsys):
+    """Without --out the study goes to results/tuning/<time>/ and says where."""
+    from quad_attitude_control import paths
+    from quad_attitude_control.paths import config_dir
+    committed = {p.name: p.read_bytes() for p in (config_dir() / 'tuned').iterdir()}
+    monkeypatch.setattr(paths, 'results_dir', lambda: tmp_path / 'results')
+    assert tune.main(['--variant', 'pid', '--agents', '3', '--iterations', '1', '--runs', '1',
+                      '--protocol', 'paper']) == 0
+    out = capsys.readouterr().out
+    written = list((tmp_path / 'results' / 'tuning').iterdir())
+    assert len(written) == 1 and (written[0] / 'pid.yaml').exists()
+    assert f'outputs in {written[0]}' in out
+    assert {p.name: p.read_bytes() for p in (config_dir() / 'tuned').iterdir()} == committed
+    assert tune.main(['--variant', 'pid', '--merge']) == 2
+    assert '--merge needs --out' in capsys.readouterr().err
