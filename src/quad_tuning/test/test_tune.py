@@ -43,7 +43,7 @@ def test_cli_rejects_bad_input_with_one_sentence(capsys):
 
 
 def test_nested_point_flies_exactly_as_it2_fopid():
-    """Nested point (gamma = 0, K_i2 = 0, alpha = 0, beta = 1): every larger variant gives it2_fopid's cost."""
+    """Nested point (gamma, K_i2, alpha = 0, beta = 1): larger variants give it2_fopid's cost."""
     from quad_attitude_control.paths import config_dir
     from quad_tuning.batch_eval import BatchEvaluator
     from quad_tuning.design import FUZZY_VARIANTS, load_space
