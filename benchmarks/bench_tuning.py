@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchlib import emit, figure, parse_args
+from benchlib import emit, figure, parse_args, StealMeter
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'src' / 'quad_tuning'))
@@ -157,21 +157,57 @@ def episode_figures(quick):
     return {'episodes_per_s_batch': batch, 'episodes_per_s_naive': naive}
 
 
+def _machine_state(fig, meter):
+    """Add the hypervisor steal over the run and the load average at its end to a figure."""
+    import os
+    fig['steal_pct'] = meter.rounded()
+    fig['load_1min'] = round(os.getloadavg()[0], 2)
+    return fig
+
+
 def protocol_figure(quick):
     """Time the paper's protocol for the four fuzzy variants (--quick: 10 iterations, x10)."""
     import tempfile
     from quad_tuning import tune
     iterations = 10 if quick else 100
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as out, StealMeter() as meter:
         start = time.perf_counter()
         tune.run(list(tune.FUZZY_VARIANTS), 30, iterations, 30, 1, out_dir=out,
                  command='bench_tuning', sink=lambda text: None)
         seconds = time.perf_counter() - start
-    fig = figure(seconds / 60.0 * 100 / iterations, 'min', '<= 5', iterations)
+    fig = _machine_state(figure(seconds / 60.0 * 100 / iterations, 'min', '<= 5', iterations),
+                         meter)
     fig['note'] = ('4 fuzzy variants x 30 runs x 30 agents x 100 iterations on pulse'
                    + (f'; extrapolated from {iterations} iterations (the first ones, '
                       'the slowest)' if quick else '; measured end to end'))
     return {'paper_protocol_minutes': fig}
+
+
+def robust_protocol_figure(quick):
+    """Time the default (robust) protocol for the four fuzzy variants (--quick: 1/10 budget)."""
+    import tempfile
+    from quad_tuning import tune
+    proto = tune.PROTOCOLS['robust']
+    scale = 10 if quick else 1
+    iterations = proto['iterations'] // scale
+    refine_iterations = max(1, proto['refine_iterations'] // scale)
+    with tempfile.TemporaryDirectory() as out, StealMeter() as meter:
+        start = time.perf_counter()
+        total = tune.run(list(tune.FUZZY_VARIANTS), proto['agents'], iterations, proto['runs'],
+                         1, out_dir=out, command='bench_tuning', sink=lambda text: None,
+                         protocol='robust', refine_iterations=refine_iterations)
+        seconds = time.perf_counter() - start
+    fig = _machine_state(figure(seconds / 60.0 * scale, 'min', '<= 10', iterations), meter)
+    gaps = {v: (s.get('heldout') or {}).get('gap_pct') for v, s in total['variants'].items()}
+    fig['note'] = (f'4 fuzzy variants x {proto["runs"]} runs x {proto["agents"]} agents x '
+                   f'{proto["iterations"]} iterations, K = {proto["train_seeds"]} training '
+                   f'seeds, nested warm start, {proto["refine_iterations"]} refinement '
+                   'iterations, 10-minute acceptance flights'
+                   + (f'; extrapolated from 1/{scale} of the budget' if quick
+                      else '; measured end to end')
+                   + '; held-out gap [%] ' + ', '.join(f'{v} {g:+.2f}' for v, g in gaps.items()
+                                                       if g is not None))
+    return {'robust_protocol_minutes': fig}
 
 
 def main():
@@ -185,7 +221,8 @@ def main():
     figures.update(gwo_figures(args.quick))
     figures.update(episode_figures(args.quick))
     figures.update(protocol_figure(args.quick))
-    for name in ('episodes_per_s_batch', 'paper_protocol_minutes'):
+    figures.update(robust_protocol_figure(args.quick))
+    for name in ('episodes_per_s_batch', 'paper_protocol_minutes', 'robust_protocol_minutes'):
         figures[name]['note'] += f'; {vectors}'
     emit(figures, args.out)
     return 0
