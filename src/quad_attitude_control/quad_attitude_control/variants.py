@@ -288,14 +288,14 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                 kp = PT[o + A_KP, c]
                 kd = PT[o + A_KD, c]
                 if adaptive:
-                    lam = PT[o + A_LS, c]
-                    if PT[G_LFUZZY, c] > 0.5:
-                        # [I-8]: lambda(t) from |e|, low-passed; restarts at its raw value.
-                        raw = fuzzy_slope(abs(e), PT[o + A_LSM, c], PT[o + A_LMD, c],
-                                          PT[o + A_LLG, c])
-                        lp = MT[s + S_LAM, c]
-                        lam = raw if (fi[j] or sw[j]) else lp + PT[o + A_LCOEF, c] * (raw - lp)
-                        MT[s + S_LAM, c] = lam
+                    # [I-8]: lambda(t) from |e|, low-passed, restarting at its raw value; fixed
+                    # mode keeps lambda_s (computed either way and selected: no branch).
+                    raw = fuzzy_slope(abs(e), PT[o + A_LSM, c], PT[o + A_LMD, c],
+                                      PT[o + A_LLG, c])
+                    lp = MT[s + S_LAM, c]
+                    lp = raw if (fi[j] or sw[j]) else lp + PT[o + A_LCOEF, c] * (raw - lp)
+                    MT[s + S_LAM, c] = lp
+                    lam = lp if PT[G_LFUZZY, c] > 0.5 else PT[o + A_LS, c]
                     kp, kd = adapt_gains(MT[s + S_KP, c], MT[s + S_KD, c], e, edot, PT[G_TS, c],
                                          PT[o + A_GP, c], PT[o + A_GD, c], lam,
                                          PT[o + A_ASIGN, c], PT[o + A_KPMIN, c],
