@@ -113,3 +113,17 @@ class SeedStudy:
         J_true = np.where(lost, batch_eval.PENALTY, out[:, em.TRUE, em.IAE].sum(axis=1))
         return {'seeds': list(self.seeds), 'J': J, 'J_true': J_true, 'status': status,
                 'metrics': out, 'J_noise_free': float(Jc[0]), 'metrics_noise_free': outc[0]}
+
+
+def plant_file_params(path=None):
+    """Return the plant parameters of a plant_sim parameter file (None: config/plant_sim.yaml)."""
+    if path is None:
+        return batch_eval.default_plant_params()
+    from pathlib import Path
+
+    from quad_plant_sim.params import BY_NAME
+    from quad_tuning.outputs import load_parameter_file
+    if not Path(path).is_file():
+        raise FileNotFoundError(f'{path} does not exist; give a plant_sim parameter file such as '
+                                'config/plant_sim.yaml or config/plant_profiles/noisy.yaml.')
+    return {k: v for k, v in load_parameter_file(path, 'plant_sim').items() if k in BY_NAME}
