@@ -38,14 +38,14 @@ plant_sim:
       coulomb_smoothing_rate: 0.05  # [rad/s] Rate at which the smooth Coulomb term reaches 71 % of its magnitude.
       stop_angle: 0.6108652381980153  # [rad] Roll/pitch hard stops at +-this angle (35 deg).
       cg_height: 0.0  # [m] Centre of gravity above the pivot (0 = pivot at the CG, as in the paper).
-    sensor:
-      attitude_noise_std: 0.0035  # [rad] White noise on roll/pitch/yaw.
-      rate_noise_std: 0.02  # [rad/s] White noise on the rates.
+    sensor:   # noise calibrated to the paper's held yaw (docs/noise_calibration.md); 10x: plant_profiles/noisy.yaml
+      attitude_noise_std: 0.00035  # [rad] White noise on roll/pitch/yaw.
+      rate_noise_std: 0.002  # [rad/s] White noise on the rates.
       attitude_bias_roll: 0.0  # [rad] Constant roll estimate bias.
       attitude_bias_pitch: 0.0  # [rad] Constant pitch estimate bias.
       attitude_bias_yaw: 0.0  # [rad] Constant yaw estimate bias.
-      vibration_attitude: 1.5e-05  # [rad per rad/s] Attitude vibration noise std per unit mean rotor speed.
-      vibration_rate: 0.0003  # [rad/s per rad/s] Rate vibration noise std per unit mean rotor speed.
+      vibration_attitude: 1.5e-06  # [rad per rad/s] Attitude vibration noise std per unit mean rotor speed.
+      vibration_rate: 3.0e-05  # [rad/s per rad/s] Rate vibration noise std per unit mean rotor speed.
       delay_samples: 1  # [samples] Samples of delay of the estimate (0 or 1; the Arduino link adds one).
       noise: true  # [bool] Noise and vibration on (1) or off (0, deterministic); bias and delay stay.
       seed: 0  # Seed of the sensor noise and the uncertainty draw.

@@ -11,6 +11,9 @@ from collections import namedtuple
 Param = namedtuple('Param', 'name default low high unit description')
 
 # Model constants that enter the packed array Pp (column order = order of this list).
+# The four sensor noise terms are 0.1 x the former default (config/plant_profiles/noisy.yaml):
+# the scale at which a held yaw on `pulse` gives the paper's Table 5 yaw MAE/RMSE
+# (python -m quad_tuning.experiments.calibration; docs/noise_calibration.md).
 PLANT_PARAMS = (
     Param('model.ixx', 0.007, 1e-5, 10.0, 'kg m^2', 'Inertia about x (roll), Table 2.'),
     Param('model.iyy', 0.007, 1e-5, 10.0, 'kg m^2', 'Inertia about y (pitch), Table 2.'),
@@ -43,14 +46,14 @@ PLANT_PARAMS = (
     Param('stand.cg_height', 0.0, -0.2, 0.2, 'm',
           'Centre of gravity above the pivot (0 = pivot at the CG, as in the paper).'),
     Param('model.gravity', 9.81, 0.0, 20.0, 'm/s^2', 'Gravity.'),
-    Param('sensor.attitude_noise_std', 0.0035, 0.0, 0.5, 'rad', 'White noise on roll/pitch/yaw.'),
-    Param('sensor.rate_noise_std', 0.02, 0.0, 5.0, 'rad/s', 'White noise on the rates.'),
+    Param('sensor.attitude_noise_std', 0.00035, 0.0, 0.5, 'rad', 'White noise on roll/pitch/yaw.'),
+    Param('sensor.rate_noise_std', 0.002, 0.0, 5.0, 'rad/s', 'White noise on the rates.'),
     Param('sensor.attitude_bias_roll', 0.0, -0.5, 0.5, 'rad', 'Constant roll estimate bias.'),
     Param('sensor.attitude_bias_pitch', 0.0, -0.5, 0.5, 'rad', 'Constant pitch estimate bias.'),
     Param('sensor.attitude_bias_yaw', 0.0, -0.5, 0.5, 'rad', 'Constant yaw estimate bias.'),
-    Param('sensor.vibration_attitude', 1.5e-5, 0.0, 1e-2, 'rad per rad/s',
+    Param('sensor.vibration_attitude', 1.5e-6, 0.0, 1e-2, 'rad per rad/s',
           'Attitude vibration noise std per unit mean rotor speed.'),
-    Param('sensor.vibration_rate', 3.0e-4, 0.0, 1e-1, 'rad/s per rad/s',
+    Param('sensor.vibration_rate', 3.0e-5, 0.0, 1e-1, 'rad/s per rad/s',
           'Rate vibration noise std per unit mean rotor speed.'),
     Param('sensor.delay_samples', 1, 0, 1, 'samples',
           'Samples of delay of the estimate (0 or 1; the Arduino link adds one).'),
