@@ -61,10 +61,16 @@ def ros_value(value):
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()
 
 
-def start_graph(procs, plant_file, scenario, mode='lockstep'):
-    """Start plant_sim (with the scenario's plant options) and attitude_controller, sim time."""
+# The graph-flown episodes use this noise seed: held out (the tuner never uses it) and the
+# first seed of the seed study, so the flown episode is one of the study's rows.
+DEMO_SEED = 1000
+
+
+def start_graph(procs, plant_file, scenario, mode='lockstep', seed=DEMO_SEED):
+    """Start plant_sim (scenario's plant options, noise seed) and attitude_controller."""
     sim = ['-p', 'use_sim_time:=true']
     overrides = [a for k, v in scenario.plant.items() for a in ('-p', f'{k}:={ros_value(v)}')]
+    overrides += ['-p', f'sensor.seed:={int(seed)}']
     procs.start('quad_plant_sim', 'plant_sim',
                 ['--params-file', str(plant_file), '-p', f'mode:={mode}', *overrides])
     procs.start('quad_attitude_control', 'controller', sim)
@@ -100,8 +106,14 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
     return runs, sources
 
 
-def write_outputs(out, runs, sources, scenario_name, settings):
-    """Write bags, figures, report.json and report.md into `out`; return the metrics."""
+def write_outputs(out, runs, sources, scenario_name, settings, study=None):
+    """
+    Write bags, figures, report.json and report.md into `out`; return the metrics.
+
+    `study` (experiments.compare.run) is the held-out seed study whose statistics make the
+    report's tables and findings; the graph-flown episodes (one seed) give the figures and bags.
+    """
+    from quad_tuning.experiments import compare
     results = {v: run_metrics(run) for v, run in runs.items()}
     for variant, run in runs.items():
         run['bag'].write(out / 'bags' / variant)
@@ -116,12 +128,33 @@ def write_outputs(out, runs, sources, scenario_name, settings):
     if curves:
         figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png')
     settings['gains'] = {v: {'file': str(p), 'tuned': t} for v, (p, t) in sources.items()}
-    report.write_json(out / 'report.json', results, settings)
-    text = report.table_text(results)
-    findings = report.ordering_findings(results)
-    md = [f'# Demo report: {scenario_name}', '', '```', text, '```', '', '## Findings', '']
-    md += [f'- {f}' for f in findings] + ['', '## Figures', '']
+    seed = settings.get('sensor_seed', DEMO_SEED)
+    doc = report.write_json(out / 'report.json', results, settings)
+    text = report.table_text(results, f'the graph-flown episode, noise seed {seed}, one sample')
+    md = [f'# Demo report: {scenario_name}', '']
+    if study is not None:
+        findings = study['findings']
+        n = len(study['settings']['seeds'])
+        doc['seed_study'] = study
+        doc['graph_episode_note'] = (f'variants.* are one graph-flown episode (noise seed '
+                                     f'{seed}); seed_study holds the statistics')
+        (out / 'report.json').write_text(json.dumps(doc, indent=2, sort_keys=True,
+                                                    default=str) + '\n')
+        md += [f'The tables and findings below come from the seed study: every variant over {n} '
+               f"held-out noise seeds, {study['settings']['seed_range']}, through the batch "
+               'evaluator\'s kernels (bit-identical to the graph). The figures and bags are the '
+               f'graph-flown episodes (lockstep plant_sim + attitude_controller) on noise seed '
+               f'{seed}, one of those held-out seeds; their single-episode table is at the end.',
+               '', '## Findings (paired Wilcoxon signed-rank tests, p < 0.05)', '']
+        tables = compare.tables.markdown(study['summary'], compare.gains_labels(study))
+        md += [f'- {f}' for f in findings] + ['', '## Seed study', '', tables]
+    else:
+        findings = report.ordering_findings(results)
+        md += ['## Findings (one episode: no statistics)', ''] + [f'- {f}' for f in findings]
+    md += ['', '## Figures', '']
     md += [f'### {title}\n\n![{title}]({Path(p).name})\n' for title, p in figs.items()]
+    md += ['## The graph-flown episode (one seed; not the comparison)', '', '```', text, '```',
+           '']
     md += ['## Settings', '', '```json', json.dumps(settings, indent=2, default=str), '```']
     (out / 'report.md').write_text('\n'.join(md) + '\n')
     return results, text, findings
@@ -152,7 +185,24 @@ def parse_args(argv):
     parser.add_argument('--out', type=Path, default=None, help='default: results/demo')
     parser.add_argument('--plant-params', type=Path, default=None,
                         help='default: config/plant_sim.yaml')
-    return parser.parse_args(argv)
+    parser.add_argument('--seeds', type=int, default=30,
+                        help='held-out noise seeds of the seed study (0: none)')
+    parser.add_argument('--no-floor', action='store_true', help='skip the floor')
+    args = parser.parse_args(argv)
+    if args.seeds == 1 or args.seeds < 0:
+        parser.error('--seeds must be 0 (no study) or at least 2 (30 recommended).')
+    return args
+
+
+def seed_study(args, variants, plant_file):
+    """Return the held-out seed study of the variants (experiments.compare.run), or None."""
+    if args.seeds == 0 or len(variants) < 2:
+        return None
+    from quad_tuning.experiments import compare
+    print(f'Seed study: {len(variants)} variants x {args.seeds} held-out seeds (batch kernels)',
+          file=sys.stderr)
+    return compare.run(args.scenario, variants, args.seeds, plant_file=plant_file,
+                       with_floor=not args.no_floor)
 
 
 def run_demo(argv):
@@ -196,12 +246,18 @@ def run_demo(argv):
     settings = {'scenario': args.scenario, 'duration_s': scenario.duration_s,
                 'rate_hz': scenario.rate_hz, 'plant_params': str(plant_file),
                 'mode': 'lockstep', 'domain_id': os.environ['ROS_DOMAIN_ID'],
-                'versions': versions(), 'machine': platform.platform()}
-    results, text, findings = write_outputs(out, runs, sources, args.scenario, settings)
+                'sensor_seed': DEMO_SEED, 'versions': versions(),
+                'machine': platform.platform()}
+    study = seed_study(args, variants, plant_file)
+    results, text, findings = write_outputs(out, runs, sources, args.scenario, settings, study)
     print(text)
     print()
-    for finding in findings:
-        print(finding)
+    if study is not None:
+        from quad_tuning.experiments import compare
+        print(compare.markdown(study))
+    else:
+        for finding in findings:
+            print(finding)
     print(f'\nWrote {out}/report.md, report.json, figures and bags/ '
           f'in {time.monotonic() - started:.0f} s.')
     return 0

@@ -66,23 +66,24 @@ def _fmt(x, digits=2):
     return 'n/a' if x is None else f'{x:.{digits}f}'
 
 
-def table_text(results):
-    """Return the Table 5 analog as fixed-width text (ours, then the paper's beside it)."""
+def table_text(results, title='simulated stand, lockstep graph'):
+    """Return the Table 5 analog as fixed-width text with units (ours, then the paper's)."""
     ours = changes(results)
     paper = changes({v: paper_metrics(v) for v in FUZZY_VARIANTS})
     lines = []
     head = f"{'controller':<34}" + ''.join(
-        f'{axis + " " + m.upper():>12}' for axis in AXES for m in METRICS)
-    lines += ['Ours (simulated stand, lockstep graph):', head]
+        f'{axis + " " + m.upper() + " [" + UNITS[m] + "]":>20}' for axis in AXES for m in METRICS)
+    lines += [f'Ours ({title}):', head]
     for variant in [v for v in ALL_VARIANTS if v in results]:
         lines.append(f'{LABELS[variant]:<34}' + ''.join(
-            f'{results[variant][axis][m]:>12.3f}' for axis in AXES for m in METRICS))
+            f'{results[variant][axis][m]:>20.3f}' for axis in AXES for m in METRICS))
     lines += ['', 'Paper Table 5 (HIL test):', head]
     for variant in FUZZY_VARIANTS:
         pm = paper_metrics(variant)
         lines.append(f'{LABELS[variant]:<34}' + ''.join(
-            f'{pm[axis][m]:>12.2f}' for axis in AXES for m in METRICS))
-    lines += ['', f'Change against {LABELS[BASELINE]} [%]  (ours | paper Table 5 | paper text):']
+            f'{pm[axis][m]:>20.2f}' for axis in AXES for m in METRICS))
+    lines += ['', f'Change against {LABELS[BASELINE]} [%] of IAE [deg s] and RMSE [deg]  '
+              '(ours | paper Table 5 | paper text):']
     lines.append(f"{'controller':<34}" + ''.join(f'{axis + " IAE":>24}' for axis in AXES)
                  + ''.join(f'{axis + " RMSE":>16}' for axis in AXES))
     for variant in [v for v in ALL_VARIANTS if v in ours]:

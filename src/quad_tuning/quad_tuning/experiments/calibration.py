@@ -154,7 +154,8 @@ def main(argv=None):
         print(f'{s:>6.2f}' + ''.join(
             f"{c['mae'][n]['mean']:>11.3f} /{c['rmse'][n]['mean']:>6.3f} deg " for c in
             curves.values()))
-    print(f'\nchosen f = {f:g}, margin {margin(curves, i):.3f} in log inside the range (yaw MAE / RMSE [deg], mean over held-out seeds, per variant; '
+    print(f'\nchosen f = {f:g}, margin {margin(curves, i):.3f} in log inside the range '
+          '(yaw MAE / RMSE [deg], mean over held-out seeds, per variant; '
           f'paper: MAE {PAPER_YAW["mae"]}, RMSE {PAPER_YAW["rmse"]} deg)')
     for k in NOISE_TERMS:
         print(f'  {k}: {ref[k]:.6g} -> {ref[k] * f:.6g}')

@@ -68,8 +68,8 @@ def floor_sentence(summary):
     best = min(variants, key=lambda v: variants[v]['cost']['true']['mean'])
     xf = variants[best]['x_floor']['true']
     return (f"The floor (an upper bound from a local optimiser) is {floor['true']:.2f} deg s on "
-            f"the true attitude; the best variant there, {best}, is at {xf['mean']:.2f} ± "
-            f"{xf['half']:.2f} × floor.")
+            f"the true attitude; the best variant there, {best}, is at {xf['mean']:.3f} ± "
+            f"{xf['half']:.3f} × floor.")
 
 
 def findings(summary):

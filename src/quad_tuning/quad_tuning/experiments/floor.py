@@ -16,9 +16,10 @@ cost is the floor against which each variant is shown as × floor. Rules, so the
 
 The optimiser is local (L-BFGS-B on |e| smoothed by SMOOTH_RAD, from the commands the tuned
 WARM_VARIANT flies noise-free, gradients by forward differences flown in one batch; a plan is
-kept only where it beats its starting guess on the exact cost), so the floor it reports is an **upper bound on the true
-floor**: a better optimiser could only lower it. The noise-free measured cost is optimised; the
-same sequence gives the true-attitude floor and, measured with each held-out seed's noise (the
+kept only where it beats its starting guess on the exact cost), so the floor it reports is an
+**upper bound on the true floor**: a better optimiser could only lower it. The noise-free
+measured cost is optimised; the same sequence gives the true-attitude floor and, measured with
+each held-out seed's noise (the
 sensor's noise does not move an open-loop stand), the per-seed measured floor.
 
 The optimised sequence is cached as <scenario>-<key>.npz, keyed by a hash of the scenario's
@@ -100,8 +101,9 @@ def open_loop_costs(Pp, Dp, X, S, rng, U, R, n_sub, h, ts, roundtrip, eps, block
 
     Pp, Dp, X, S, rng: [N, ...] start of each row (X, S, rng advanced in place, so the caller
     can chain plans). eps [rad] > 0 smooths |e| to sqrt(e^2 + eps^2) - eps on the measured
-    score (the optimiser's objective); eps = 0 is Eq. (38) itself. Adds Eq. (38) [deg s] on the measured estimate to J_meas [N] and on the
-    true attitude to J_true [N], in episode_costs' order (sample, score, hold the command).
+    score (the optimiser's objective); eps = 0 is Eq. (38) itself. Adds Eq. (38) [deg s] on
+    the measured estimate to J_meas [N] and on the true attitude to J_true [N], in
+    episode_costs' order (sample, score, hold the command).
     """
     n = U.shape[0]
     nb = (n + block - 1) // block
