@@ -98,6 +98,17 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
             for metric in ('iae', 'mae', 'rmse'):
                 assert first['variants'][variant][axis][metric] == pytest.approx(
                     again[axis][metric], rel=1e-9, abs=1e-9), (variant, axis, metric)
+    # the flown episodes are held-out seed 1000, the seed study's first row, bit-identical
+    study = first['seed_study']
+    assert settings['sensor_seed'] == 1000 and study['settings']['seeds'][0] == 1000
+    assert min(study['settings']['seeds']) >= 1000 and len(study['settings']['seeds']) >= 30
+    for variant in VARIANTS.split(','):
+        graph_J = sum(first['variants'][variant][axis]['iae'] for axis in itf.AXES)
+        row = study['summary']['variants'][variant]
+        assert graph_J == pytest.approx(row['per_seed']['measured'][0], rel=1e-9), variant
+    md = (out / 'report.md').read_text()
+    assert 'come from the seed study' in md and 'Wilcoxon' in md and '[deg s]' in md
+    assert 'floor' in md
     second, _ = run_demo(tmp_path / 'b', tag_b)
     assert second['variants'] == first['variants']
     assert tagged_processes(tag_a) == [] and tagged_processes(tag_b) == []
