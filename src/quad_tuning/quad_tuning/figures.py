@@ -40,8 +40,19 @@ def _legend_below(fig, axes, ncol=3):
     fig.legend(handles, labels, loc='lower center', ncol=ncol, fontsize=8, frameon=False)
 
 
+def _saved(fig, path):
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _full_and_zoom(runs, path, title, ylabel, series, setpoint):
     """Rows per axis: the whole episode (left) and a zoom on its first step (right)."""
+    return _saved(full_and_zoom_figure(runs, title, ylabel, series, setpoint), path)
+
+
+def full_and_zoom_figure(runs, title, ylabel, series, setpoint):
+    """Return the figure of _full_and_zoom (one legend below the axes) without saving it."""
     fig, axes = plt.subplots(3, 2, figsize=(12, 8.5), gridspec_kw={'width_ratios': (2.2, 1)})
     first = next(iter(runs.values()))
     for i, name in enumerate(AXES):
@@ -63,9 +74,7 @@ def _full_and_zoom(runs, path, title, ylabel, series, setpoint):
         ax.set_xlabel('time [s]')
     _legend_below(fig, axes)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def _fit_y(ax, runs, series, i, t0, t1, setpoint_run):
@@ -100,6 +109,11 @@ def tracking_errors(runs, path):
 
 def esc_commands(runs, path):
     """Fig. 10: the four ESC pulse widths [us], one panel per variant (small multiples)."""
+    return _saved(esc_figure(runs), path)
+
+
+def esc_figure(runs):
+    """Return the Fig. 10 figure without saving it."""
     n = max(1, len(runs))
     fig, axes = plt.subplots(n, 1, figsize=(10, 1.9 * n + 1.2), sharex=True, sharey=True,
                              squeeze=False)
@@ -113,9 +127,7 @@ def esc_commands(runs, path):
     axes[-1, 0].set_xlabel('time [s]')
     _legend_below(fig, axes, ncol=4)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 GAIN_UNITS = {'kp': ('Kp', '1/rad'), 'kd': ('Kd', 's/rad'), 'lam': ('λ', '-')}
@@ -127,6 +139,11 @@ def adaptive_gains(runs, path):
 
     A third column shows the fractional order λ(t) [-] when the runs carry `<axis>.lam`.
     """
+    return _saved(adaptive_gains_figure(runs), path)
+
+
+def adaptive_gains_figure(runs):
+    """Return the Fig. 8 figure (see adaptive_gains) without saving it."""
     adaptive = {v: r for v, r in runs.items() if v.startswith('adaptive')}
     gains = ['kp', 'kd']
     if any(f'{a}.lam' in r['signals'] for r in adaptive.values() for a in AXES):
@@ -155,9 +172,7 @@ def adaptive_gains(runs, path):
     for ax in axes[-1]:
         ax.set_xlabel('time [s]')
     fig.tight_layout(rect=(0, 0.06, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def convergence(curves, path):

@@ -72,7 +72,7 @@ def test_floor_below_every_tuned_variant(comparison):
 def test_floor_sequence_stays_in_the_esc_range():
     sc = load_scenario('pulse')
     params = seed_study.scenario_stand_params(sc, None)
-    key = fl.cache_key(sc, params, fl.warm_start(sc, params))
+    key = fl.cache_key(sc, params)
     with np.load(config_dir() / 'floor' / f'pulse-{key}.npz') as doc:
         U = doc['U']
     assert U.shape == (sc.n_samples, 4)

@@ -14,10 +14,11 @@ cost is the floor against which each variant is shown as × floor. Rules, so the
 - The plan's free part is the first `FREE_S` of each cut (4 ESC commands per period, within the
   ESC range); after it the four ESCs hold the hover command.
 
-The optimiser is local (L-BFGS-B on |e| smoothed by SMOOTH_RAD, from the commands the tuned
-WARM_VARIANT flies noise-free, gradients by forward differences flown in one batch; a plan is
-kept only where it beats its starting guess on the exact cost), so the floor it reports is an
-**upper bound on the true floor**: a better optimiser could only lower it. The noise-free
+The optimiser is local (L-BFGS-B on |e| smoothed by SMOOTH_RAD, from the commands that the
+tuned variant with the lowest noise-free cost flies, gradients by forward differences flown in
+one batch; a plan is kept only where it beats its starting guess on the exact cost), so the
+floor it reports is an **upper bound on the true floor**: a better optimiser could only lower
+it. The noise-free
 measured cost is optimised; the same sequence gives the true-attitude floor and, measured with
 each held-out seed's noise (the
 sensor's noise does not move an open-loop stand), the per-seed measured floor.
@@ -50,7 +51,6 @@ FREE_S = 0.5          # [s] free ESC commands at the start of each plan
 MAX_ITER = 120        # L-BFGS-B iterations per cut
 FD_STEP_US = 0.01     # [us] forward-difference step
 SMOOTH_RAD = 1e-3     # [rad] |e| -> sqrt(e^2 + eps^2) - eps while optimising (then exact)
-WARM_VARIANT = 'pid'  # the plans start from this tuned controller's noise-free commands
 # Parameters that only shape the noise: they do not move an open-loop stand.
 NOISE_ONLY = ('sensor.attitude_noise_std', 'sensor.rate_noise_std', 'sensor.vibration_attitude',
               'sensor.vibration_rate', 'sensor.noise', 'sensor.seed')
@@ -162,8 +162,29 @@ def _stand_state(params):
             'n_sub': st.substeps_per_step, 'h': st.h}, float(st.hover_esc_us()[0])
 
 
-def warm_start(scenario, params, variant=WARM_VARIANT):
-    """Return the ESC commands [K, 4] [us] a tuned controller flies on the noise-free stand."""
+def best_tuned_variant(scenario, params):
+    """Return the tuned variant (config/tuned) with the lowest noise-free cost, or None."""
+    from quad_tuning.report import ALL_VARIANTS
+    from .compare import gains
+    study = seed_study.SeedStudy(scenario, params, seeds=[seed_study.HELD_OUT_FIRST,
+                                                          seed_study.HELD_OUT_FIRST + 1])
+    costs = {}
+    for v in ALL_VARIANTS:
+        row, _, tuned = gains(v)
+        if tuned:
+            costs[v] = study.run(v, row)['J_noise_free']
+    return min(costs, key=costs.get) if costs else None
+
+
+def warm_start(scenario, params, variant=None):
+    """
+    Return the ESC commands [K, 4] [us] a tuned controller flies on the noise-free stand.
+
+    variant None: the tuned variant with the lowest noise-free cost (best_tuned_variant).
+    """
+    variant = variant or best_tuned_variant(scenario, params)
+    if variant is None:
+        return None
     from quad_attitude_control import interface as itf
     from quad_attitude_control.law import AttitudeLaw
     from quad_attitude_control.paths import config_dir
@@ -251,8 +272,13 @@ def evaluate(scenario, params, U, seeds):
             'measured_per_seed': [float(v) for v in meas], 'seeds': list(seeds)}
 
 
-def cache_key(scenario, params, U0=None):
-    """Return the hash of what the floor's sequence depends on (setpoints, stand, settings)."""
+def cache_key(scenario, params):
+    """
+    Return the hash of what the floor's sequence depends on (setpoints, stand, settings).
+
+    Not the warm start: it only helps the optimiser (re-tuned gains keep the cached floor;
+    `--refresh` plans again from the new best controller).
+    """
     R = scenario.setpoints(scenario.sample_times())
     stand = {k: v for k, v in sorted(params.items()) if k not in NOISE_ONLY}
     doc = {'version': FLOOR_VERSION, 'horizon_s': HORIZON_S, 'free_s': FREE_S,
@@ -260,12 +286,10 @@ def cache_key(scenario, params, U0=None):
            'rate_hz': scenario.rate_hz}
     h = hashlib.sha256(json.dumps(doc, sort_keys=True, default=float).encode())
     h.update(np.ascontiguousarray(R).tobytes())
-    if U0 is not None:
-        h.update(np.ascontiguousarray(U0).tobytes())
     return h.hexdigest()[:16]
 
 
-def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr):
+def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr, refresh=False):
     """
     Return the floor of a scenario + stand (flat params as seed_study.scenario_stand_params).
 
@@ -274,19 +298,21 @@ def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr):
     """
     from .stats import mean_ci
     cache_dir = results_dir() / 'cache' / 'floor' if cache_dir is None else cache_dir
-    U0 = warm_start(scenario, params)
-    key = cache_key(scenario, params, U0)
+    key = cache_key(scenario, params)
     name = f'{scenario.name}-{key}.npz'
     shipped = config_dir() / 'floor' / name
-    path = shipped if shipped.exists() else cache_dir / name
-    cached = path.exists()
+    path = shipped if shipped.exists() and not refresh else cache_dir / name
+    cached = path.exists() and not refresh
     if cached:
         with np.load(path) as doc:
             U, info = doc['U'], json.loads(str(doc['info']))
     else:
-        progress.write(f'Computing the floor of {scenario.name} (about 2 min; cached '
+        progress.write(f'Computing the floor of {scenario.name} (1-4 min; cached '
                        f'afterwards in {path}) ...\n')
-        U, info = optimise(scenario, params, U0, progress=progress)
+        variant = best_tuned_variant(scenario, params)
+        U, info = optimise(scenario, params, warm_start(scenario, params, variant) if variant
+                           else None, progress=progress)
+        info['warm_start'] = variant or 'hover'
         cache_dir.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix('.tmp.npz')
         np.savez(tmp, U=U, info=json.dumps(info))
@@ -295,7 +321,8 @@ def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr):
     out.update(scenario=scenario.name, measured=mean_ci(out['measured_per_seed']),
                method=f'open loop, L-BFGS-B, replanned at {len(info["cuts_s"])} cuts, '
                       f'no preview; upper bound',
-               note=NOTE, key=key, cache=str(path), cached=cached, cuts_s=info['cuts_s'])
+               note=NOTE, key=key, cache=str(path), cached=cached, cuts_s=info['cuts_s'],
+               warm_start=info.get('warm_start'))
     return out
 
 
@@ -313,11 +340,14 @@ def main(argv=None):
     parser.add_argument('--seeds', type=int, default=seed_study.DEFAULT_SEEDS)
     parser.add_argument('--out', type=Path, default=None,
                         help='cache folder (default: results/cache/floor; config/floor ships it)')
+    parser.add_argument('--refresh', action='store_true',
+                        help='plan again even if a cached floor exists (e.g. after re-tuning)')
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario)
     params = seed_study.scenario_stand_params(scenario, seed_study.plant_file_params(
         args.plant_params))
-    out = floor(scenario, params, seed_study.held_out_seeds(args.seeds), args.out)
+    out = floor(scenario, params, seed_study.held_out_seeds(args.seeds), args.out,
+                refresh=args.refresh)
     print(f"floor of {scenario.name}: true attitude {out['true']:.3f} deg s, noise-free "
           f"{out['noise_free']:.3f} deg s, measured {out['measured']['mean']:.3f} ± "
           f"{out['measured']['half']:.3f} deg s over {len(out['seeds'])} held-out seeds "
