@@ -17,10 +17,28 @@ from quad_tuning.experiments.compare import run
 from quad_tuning.scenario import load_scenario
 
 
+def closed_loop_commands(scenario, params, variant):
+    """Return the ESC commands [K, 4] a tuned controller flies on the noise-free stand."""
+    from quad_attitude_control import interface as itf
+    from quad_attitude_control.law import AttitudeLaw
+    row = outputs.load_parameter_file(config_dir() / 'tuned' / f'{variant}.yaml')
+    row.pop('variant')
+    ctrl = AttitudeLaw(variant, dict(row, rate_hz=scenario.rate_hz))
+    stand = seed_study.Stand(dict(params, **{'sensor.noise': False}), n=1)
+    R = scenario.setpoints(scenario.sample_times())
+    U = np.empty((R.shape[0], 4))
+    for k in range(R.shape[0]):
+        att, rates = stand.measure()
+        y = itf.quaternion_to_euler(*itf.euler_to_quaternion(*att[0]))
+        U[k] = ctrl.step(R[k], y, rates[0])
+        stand.advance(U[k])
+    return U
+
+
 def test_open_loop_replay_of_a_controller_is_its_cost():
     sc = load_scenario('pulse')
     params = seed_study.scenario_stand_params(sc, None)
-    U = fl.warm_start(sc, params, 'it2_fopid')
+    U = closed_loop_commands(sc, params, 'it2_fopid')
     st = seed_study.seed_stands(dict(params, **{'sensor.noise': False}), [0])
     Jm, Jt = np.zeros(1), np.zeros(1)
     fl.open_loop_costs(st.Pp, st.Dp, st.X, st.S, st.rng, U[None].copy(),

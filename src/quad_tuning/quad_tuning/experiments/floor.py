@@ -11,12 +11,15 @@ cost is the floor against which each variant is shown as × floor. Rules, so the
 - **The 50 Hz sample hold and the sensor's delay are included**: the sequence is one ESC vector
   per control period, held for the period, and the cost is taken on the published (delayed)
   estimate through the /attitude quaternion, exactly as episode_costs scores a controller.
-- The plan's free part is the first `FREE_S` of each cut (4 ESC commands per period, within the
-  ESC range); after it the four ESCs hold the hover command.
+- Each plan starts from a guess: the PID law flown on the model's true, undelayed state with
+  the setpoint held (the best of several gain scalings on that plan's own objective, `_Oracle`;
+  the optimiser knows the model's state, so a guess may use it). The plan's first `FREE_S`
+  (4 ESC commands per period, within the ESC range) are then optimised with the rest of the
+  guess held.
 
-The optimiser is local (L-BFGS-B on |e| smoothed by SMOOTH_RAD, from the commands that the
-tuned variant with the lowest noise-free cost flies, gradients by forward differences flown in
-one batch; a plan is kept only where it beats its starting guess on the exact cost), so the
+The optimiser is local (L-BFGS-B on |e| smoothed by SMOOTH_RAD from that guess, gradients by
+forward differences flown in one batch; the optimised plan is kept only where it beats the
+guess on the exact cost), so the
 floor it reports is an **upper bound on the true floor**: a better optimiser could only lower
 it. The noise-free
 measured cost is optimised; the same sequence gives the true-attitude floor and, measured with
@@ -45,7 +48,7 @@ from quad_tuning import batch_eval as be
 
 from . import seed_study
 
-FLOOR_VERSION = 1
+FLOOR_VERSION = 3
 HORIZON_S = 2.0       # [s] planned after each cut, setpoint held
 FREE_S = 0.5          # [s] free ESC commands at the start of each plan
 MAX_ITER = 120        # L-BFGS-B iterations per cut
@@ -115,27 +118,37 @@ def open_loop_costs(Pp, Dp, X, S, rng, U, R, n_sub, h, ts, roundtrip, eps, block
 
 
 def cuts(scenario, params):
-    """Return the sample indices where a plan starts: 0, setpoint changes, disturbance onsets."""
+    """
+    Return the sample indices where a plan starts, and K.
+
+    0, every setpoint change, every disturbance onset, and every HORIZON_S within a longer hold.
+    """
     K = scenario.n_samples
     times = [t for t, _ in scenario.setpoint_changes()]
     for key in ('disturbance.step_time_s', 'disturbance.gust_start_s'):
         if params.get(key, -1.0) >= 0.0:
             times.append(float(params[key]))
     idx = sorted({int(round(t * scenario.rate_hz)) for t in times} | {0})
-    return [k for k in idx if k < K] + [K]
+    idx = [k for k in idx if k < K] + [K]
+    # a long hold is replanned every HORIZON_S (from the state reached; still no preview)
+    n_plan = int(round(HORIZON_S * scenario.rate_hz))
+    out = []
+    for a, z in zip(idx, idx[1:]):
+        out += list(range(a, z, n_plan))
+    return out + [K]
 
 
 class _Plan:
     """The objective of one cut: free commands [F, 4] -> noise-free measured J over the plan."""
 
-    def __init__(self, stand, r, n_plan, n_free, hover, ts, block=34):
-        self.stand, self.n_plan, self.n_free, self.hover = stand, n_plan, n_free, hover
+    def __init__(self, stand, r, n_plan, n_free, tail, ts, block=34):
+        self.stand, self.n_plan, self.n_free, self.tail = stand, n_plan, n_free, tail
         self.R = np.ascontiguousarray(np.repeat(r[None, :], n_plan, axis=0))
         self.ts, self.block = ts, block
         self.eps = 0.0
 
     def sequences(self, rows):
-        U = np.full((rows.shape[0], self.n_plan, 4), self.hover)
+        U = np.repeat(self.tail[None], rows.shape[0], axis=0)
         U[:, :self.n_free] = rows.reshape(rows.shape[0], self.n_free, 4)
         return U
 
@@ -162,60 +175,83 @@ def _stand_state(params):
             'n_sub': st.substeps_per_step, 'h': st.h}, float(st.hover_esc_us()[0])
 
 
-def best_tuned_variant(scenario, params):
-    """Return the tuned variant (config/tuned) with the lowest noise-free cost, or None."""
-    from quad_tuning.report import ALL_VARIANTS
+ORACLE_GAINS = [(gp, gd) for gp in (2.0, 3.0, 4.0, 6.0, 8.0) for gd in (1.5, 2.0, 3.0, 4.0, 6.0)]
+
+
+def _oracle_rows():
+    """
+    Return the guess laws: the PID (config/tuned/pid.yaml, else its preset) with Kp, Kd scaled.
+
+    One parameter dict per (gp, gd) of ORACLE_GAINS.
+    """
     from .compare import gains
-    study = seed_study.SeedStudy(scenario, params, seeds=[seed_study.HELD_OUT_FIRST,
-                                                          seed_study.HELD_OUT_FIRST + 1])
-    costs = {}
-    for v in ALL_VARIANTS:
-        row, _, tuned = gains(v)
-        if tuned:
-            costs[v] = study.run(v, row)['J_noise_free']
-    return min(costs, key=costs.get) if costs else None
+    base = gains('pid')[0]
+    base.pop('variant', None)
+    rows = []
+    for gp, gd in ORACLE_GAINS:
+        row = dict(base)
+        for axis in ('roll', 'pitch', 'yaw'):
+            row[f'{axis}.pid_kp'] = base[f'{axis}.pid_kp'] * gp
+            row[f'{axis}.pid_kd'] = base[f'{axis}.pid_kd'] * gd
+        rows.append(row)
+    return rows
 
 
-def warm_start(scenario, params, variant=None):
+class _Oracle:
     """
-    Return the ESC commands [K, 4] [us] a tuned controller flies on the noise-free stand.
+    The plans' first guess: a PID law flown on the model's true state with the setpoint held.
 
-    variant None: the tuned variant with the lowest noise-free cost (best_tuned_variant).
+    The optimiser knows the model's state, so a guess may use it (no delay, no noise). Each
+    plan flies every gain scaling of ORACLE_GAINS from its own start state with its own held
+    setpoint and keeps the one whose commands cost least on the plan's objective: nothing
+    depends on a later setpoint.
     """
-    variant = variant or best_tuned_variant(scenario, params)
-    if variant is None:
-        return None
-    from quad_attitude_control import interface as itf
-    from quad_attitude_control.law import AttitudeLaw
-    from quad_attitude_control.paths import config_dir
-    from quad_tuning.outputs import load_parameter_file
-    path = config_dir() / 'tuned' / f'{variant}.yaml'
-    if not path.exists():
-        return None
-    row = load_parameter_file(path)
-    row.pop('variant', None)
-    row['rate_hz'] = scenario.rate_hz
-    ctrl = AttitudeLaw(variant, row)
-    stand = seed_study.Stand(dict(params, **{'sensor.noise': False}), n=1)
-    R = scenario.setpoints(scenario.sample_times())
-    U = np.empty((R.shape[0], 4))
-    for k in range(R.shape[0]):
-        att, rates = stand.measure()
-        y = itf.quaternion_to_euler(*itf.euler_to_quaternion(*att[0]))
-        U[k] = ctrl.step(R[k], y, rates[0])
-        stand.advance(U[k])
-    return U
+
+    def __init__(self, scenario, params):
+        from quad_attitude_control.law import AttitudeLaw
+        self.rows = [dict(r, rate_hz=scenario.rate_hz) for r in _oracle_rows()]
+        self.law = AttitudeLaw
+        self.stand = seed_study.Stand(dict(params, **{'sensor.noise': False,
+                                                      'sensor.delay_samples': 0}), n=1)
+        self.chosen = []
+
+    def _fly(self, row, state, r, n_plan):
+        ctrl = self.law('pid', row)
+        self.stand.X[:] = state['X']
+        U = np.empty((n_plan, 4))
+        for k in range(n_plan):
+            att, rates = self.stand.measure()
+            U[k] = ctrl.step(r, att[0], rates[0])
+            self.stand.advance(U[k])
+        return U
+
+    def plan(self, state, r, n_plan, ts):
+        """Return the best guess law's commands [n_plan, 4] [us] from `state` with r held."""
+        U = np.stack([self._fly(row, state, r, n_plan) for row in self.rows])
+        n = U.shape[0]
+        rep = lambda a: np.ascontiguousarray(np.repeat(a, n, axis=0))  # noqa: E731
+        Jm, Jt = np.zeros(n), np.zeros(n)
+        R = np.ascontiguousarray(np.repeat(r[None, :], n_plan, axis=0))
+        open_loop_costs(rep(state['Pp']), rep(state['Dp']), rep(state['X']), rep(state['S']),
+                        np.repeat(state['rng'], n), U, R, state['n_sub'], state['h'], ts, True,
+                        0.0, 8, Jm, Jt)
+        i = int(np.argmin(Jm))
+        self.chosen.append(ORACLE_GAINS[i])
+        return U[i]
 
 
-def optimise(scenario, params, U0=None, max_iter=MAX_ITER, progress=sys.stderr):
+def optimise(scenario, params, max_iter=MAX_ITER, progress=sys.stderr):
     """
     Return (U [K, 4] us, info): the no-preview open-loop sequence of a scenario + stand.
 
-    U0 [K, 4] (e.g. warm_start) gives each plan's starting guess for its free commands
-    (default: hover). Each plan sees only the setpoint of its cut.
+    At each cut the oracle (_Oracle) plans HORIZON_S with the cut's setpoint held; L-BFGS-B
+    then optimises the plan's first FREE_S (the rest of the plan stays the oracle's), and the
+    better of the two on the exact cost is flown to the next cut. A plan sees only the setpoint
+    of its cut.
     """
     quiet = dict(params, **{'sensor.noise': False})
-    state, hover = _stand_state(quiet)
+    state, _ = _stand_state(quiet)
+    oracle = _Oracle(scenario, quiet)
     R = scenario.setpoints(scenario.sample_times())
     ts = scenario.dt
     n_plan = int(round(HORIZON_S * scenario.rate_hz))
@@ -223,23 +259,18 @@ def optimise(scenario, params, U0=None, max_iter=MAX_ITER, progress=sys.stderr):
     lo = float(quiet.get('esc.min_us', 1000.0))
     hi = float(quiet.get('esc.max_us', 2000.0))
     marks = cuts(scenario, quiet)
-    K = scenario.n_samples
-    U0 = np.full((K + n_free, 4), hover) if U0 is None else np.concatenate(
-        [U0, np.full((n_free, 4), hover)])
-    U = np.empty((K, 4))
+    U = np.empty((scenario.n_samples, 4))
     start = time.monotonic()
     for c, (a, z) in enumerate(zip(marks, marks[1:])):
-        plan = _Plan(state, R[a], n_plan, n_free, hover, ts)
-        x0 = np.clip(U0[a:a + n_free].ravel(), lo, hi)
+        guess = np.clip(oracle.plan(state, R[a], n_plan, ts), lo, hi)
+        plan = _Plan(state, R[a], n_plan, n_free, guess, ts)
+        x0 = guess[:n_free].ravel().copy()
         plan.eps = SMOOTH_RAD
         res = minimize(plan.fun_grad, x0, jac=True, method='L-BFGS-B',
                        bounds=[(lo, hi)] * x0.size, options={'maxiter': max_iter})
         plan.eps = 0.0
         best = res.x if plan.costs(res.x[None])[0] <= plan.costs(x0[None])[0] else x0
-        seq = plan.sequences(best[None, :])[0]
-        if z - a > n_plan:
-            seq = np.concatenate([seq, np.full((z - a - n_plan, 4), hover)])
-        U[a:z] = seq[:z - a]
+        U[a:z] = plan.sequences(best[None, :])[0][:z - a]
         # fly the plan up to the next cut: the state the next plan starts from
         Jm, Jt = np.zeros(1), np.zeros(1)
         open_loop_costs(state['Pp'], state['Dp'], state['X'], state['S'], state['rng'],
@@ -249,7 +280,10 @@ def optimise(scenario, params, U0=None, max_iter=MAX_ITER, progress=sys.stderr):
                        f'{a * ts:5.2f} s: J {Jm[0]:.3f} deg s to the next cut ({res.nit} '
                        f'iterations, {time.monotonic() - start:.0f} s)\n')
         progress.flush()
-    return U, {'cuts_s': [k * ts for k in marks[:-1]], 'seconds': time.monotonic() - start}
+    info = {'cuts_s': [k * ts for k in marks[:-1]], 'seconds': time.monotonic() - start,
+            'warm_start': 'pid law on the true state, (Kp, Kd) scaling per plan: '
+                          + ', '.join(f'{gp:g}/{gd:g}' for gp, gd in oracle.chosen)}
+    return U, info
 
 
 def evaluate(scenario, params, U, seeds):
@@ -309,10 +343,7 @@ def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr, refresh=
     else:
         progress.write(f'Computing the floor of {scenario.name} (1-4 min; cached '
                        f'afterwards in {path}) ...\n')
-        variant = best_tuned_variant(scenario, params)
-        U, info = optimise(scenario, params, warm_start(scenario, params, variant) if variant
-                           else None, progress=progress)
-        info['warm_start'] = variant or 'hover'
+        U, info = optimise(scenario, params, progress=progress)
         cache_dir.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix('.tmp.npz')
         np.savez(tmp, U=U, info=json.dumps(info))
