@@ -123,7 +123,7 @@ def esc_figure(runs):
         ax.set_title(LABELS[variant], fontsize=9, loc='left')
         ax.set_ylabel('[us]')
         ax.grid(alpha=0.3)
-    axes[0, 0].set_title('ESC commands of all motors (cf. paper Fig. 10)', fontsize=10)
+    fig.suptitle('ESC commands of all motors (cf. paper Fig. 10)', fontsize=11)
     axes[-1, 0].set_xlabel('time [s]')
     _legend_below(fig, axes, ncol=4)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
