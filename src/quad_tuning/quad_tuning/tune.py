@@ -10,7 +10,7 @@ training noise seeds (TRAIN_SEEDS, common to all candidates), the larger variant
 of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and a
 batched pattern search refines the best runs, so a larger variant never ends worse than that
 point; the chosen set must stay well-behaved over 10 minutes of repeated pulses
-(experiments.longrun) or it is not written. Both write, per variant, the tuned parameter file,
+(quad_tuning.longrun) or it is not written. Both write, per variant, the tuned parameter file,
 the statistics over runs, convergence curves and figures, and across variants the Wilcoxon
 rank-sum p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a
 folder (config/tuned only when asked for). All runs of a variant advance in lockstep, so each
@@ -282,7 +282,7 @@ def _choose(space, result, refined, nested, accept, plant_params, scenario):
         params = space.to_params(x)
         check = None
         if accept:
-            from .experiments import longrun
+            from . import longrun
             check = longrun.acceptance(space.variant, params, plant_params=plant_params,
                                        seed=ACCEPT_SEED)
             if not check['accepted']:

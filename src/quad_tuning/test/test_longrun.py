@@ -2,7 +2,7 @@
 import pytest
 
 from quad_attitude_control.paths import config_dir
-from quad_tuning.experiments import longrun
+from quad_tuning import longrun
 from quad_tuning.outputs import load_parameter_file
 from quad_tuning.scenario import load_scenario
 

@@ -1,1 +1,6 @@
-"""Experiments on the tuned controllers: long runs, seed studies, the floor, calibration."""
+"""
+Experiments: the held-out seed study, the floor, the comparison and the noise calibration.
+
+Imports one way: experiments use the tuning side (batch_eval's kernels, scenarios, metrics),
+never the reverse.
+"""

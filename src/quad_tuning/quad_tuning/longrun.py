@@ -1,7 +1,7 @@
 """
 Long flights of a controller: adaptive gains, lambda(t) and the per-cycle IAE over minutes.
 
-    python -m quad_tuning.experiments.longrun --variant adaptive_it2_fopid \
+    python -m quad_tuning.longrun --variant adaptive_it2_fopid \
         --params config/tuned/adaptive_it2_fopid.yaml --scenario pulse_10min
 
 flies the variant on the scenario (default `pulse_10min`: 20 cycles of `pulse`) with the same
@@ -22,8 +22,8 @@ from quad_attitude_control import params as cparams
 from quad_attitude_control.law import AttitudeLaw
 from quad_plant_sim.stand import Stand
 
-from ..batch_eval import default_plant_params
-from ..scenario import load_scenario
+from .batch_eval import default_plant_params
+from .scenario import load_scenario
 
 AXES = cparams.AXES
 ADAPTIVE = ('adaptive_it2_fopid', 'adaptive_it2_nl_fopid')
@@ -128,8 +128,8 @@ def acceptance(variant, params, scenario='pulse_10min', plant_params=None, max_g
 
 def main(argv=None):
     """Fly one controller for the scenario and print its long-run figures as JSON."""
-    from ..outputs import load_parameter_file
-    p = argparse.ArgumentParser(prog='python -m quad_tuning.experiments.longrun',
+    from .outputs import load_parameter_file
+    p = argparse.ArgumentParser(prog='python -m quad_tuning.longrun',
                                 description=__doc__.split('\n\n')[0].strip())
     p.add_argument('--variant', required=True, choices=cparams.VARIANTS)
     p.add_argument('--params', default=None, help='controller parameter file (ROS YAML)')
