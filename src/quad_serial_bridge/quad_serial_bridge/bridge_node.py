@@ -9,17 +9,27 @@ ignores) and publishes /diagnostics at 1 Hz. The safety rules live in quad_seria
 (pure); this module only moves bytes and messages.
 The serial port is read in its own thread, so a port that vanishes or spews garbage never
 blocks the executor; a missing port is logged once and retried every reconnect_period_s.
+The timeouts, keepalives and resends run in a third thread that sleeps until the supervisor's
+next deadline (LinkSupervisor.next_deadline), not on an executor timer: a busy executor (a
+burst of messages, a garbage collection, a slow log) cannot delay the stop pulse.
+Parameter changes are checked (ranges, esc_stop_us <= esc_min_us < esc_max_us) and take
+effect at once: the next frame obeys new limits; port and baud are fixed at start.
 """
+import gc
+import os
 import statistics
+import sys
 import threading
 import time
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
-from rcl_interfaces.msg import ParameterDescriptor, FloatingPointRange, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 import serial
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -27,20 +37,42 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
+from quad_attitude_control.spinning import set_realtime_priority
 from .link import LinkConfig, LinkSupervisor
+from .loop_timing import GcPauses, Window
 
 # name: (default, low, high, unit, description) -- the one place the parameters are declared.
 FLOAT_PARAMS = {
-    'telemetry_timeout_s': (0.1, 0.02, 2.0, 's', 'Telemetry older than this is stale.'),
-    'command_timeout_s': (0.1, 0.02, 2.0, 's', '/esc_command older than this: stop, disarm.'),
+    'telemetry_timeout_s': (0.1, 0.05, 2.0, 's',
+                            'The stop pulse at most this long after the last good telemetry.'),
+    'command_timeout_s': (0.1, 0.05, 2.0, 's',
+                          'The stop pulse at most this long after the last /esc_command.'),
     'reconnect_period_s': (0.5, 0.05, 10.0, 's', 'Retry period of a missing serial port.'),
     'arm_timeout_s': (0.5, 0.05, 5.0, 's', 'How long ~/arm waits for the firmware to confirm.'),
     'esc_min_us': (1000.0, 800.0, 2200.0, 'us', 'Lowest pulse width sent.'),
     'esc_max_us': (2000.0, 800.0, 2200.0, 'us', 'Highest pulse width sent.'),
-    'esc_stop_us': (1000.0, 800.0, 2200.0, 'us', 'The stop pulse width.'),
+    'esc_stop_us': (1000.0, 800.0, 1100.0, 'us',
+                    'The stop pulse width (<= esc_min_us; the firmware arms at <= 1100 us).'),
     'arm_max_tilt_rad': (0.5236, 0.0, 1.0, 'rad', 'Arming needs |roll|, |pitch| below this.'),
 }
+SWITCH_INTERVAL_S = 0.0005            # the interpreter's thread switch interval (default 5 ms)
 FRAME_TIME_S = 33 * 10 / 115200.0   # a telemetry frame on the wire; subtracted from the stamp
+
+
+def _limits_problem(p):
+    """Return why the float parameters `p` do not fit together (None if they do)."""
+    if not p['esc_min_us'] < p['esc_max_us']:
+        return (f"esc_min_us ({p['esc_min_us']:g}) must be below esc_max_us "
+                f"({p['esc_max_us']:g}).")
+    if p['esc_stop_us'] > p['esc_min_us']:
+        return (f"esc_stop_us ({p['esc_stop_us']:g}) must not exceed esc_min_us "
+                f"({p['esc_min_us']:g}): the stop pulse is the lowest one sent.")
+    return None
+
+
+def _link_config(p):
+    return LinkConfig(p['telemetry_timeout_s'], p['command_timeout_s'], p['esc_min_us'],
+                      p['esc_max_us'], p['esc_stop_us'], p['arm_max_tilt_rad'])
 
 
 class SerialBridge(Node):
@@ -52,23 +84,29 @@ class SerialBridge(Node):
         self.declare_parameter('port', '/dev/ttyACM0', ParameterDescriptor(
             description='Serial port of the stand (the virtual Arduino prints or links its own).'))
         self.declare_parameter('baud', 115200, ParameterDescriptor(
-            description='Baud rate [bit/s]; the firmware runs at 115200.'))
+            description='Baud rate [bit/s]; the firmware runs at 115200.',
+            integer_range=[IntegerRange(from_value=300, to_value=2_000_000, step=1)]))
         for name, (default, low, high, unit, text) in FLOAT_PARAMS.items():
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=f'{text} [{unit}]', floating_point_range=[
                     FloatingPointRange(from_value=low, to_value=high)]))
         self.add_on_set_parameters_callback(self._check_params)
+        self.add_post_set_parameters_callback(self._apply_params)
         p = {n: self.get_parameter(n).value for n in FLOAT_PARAMS}
+        reason = _limits_problem(p)
+        if reason:
+            raise ValueError(reason)
         self.port_name = self.get_parameter('port').value
         self.baud = int(self.get_parameter('baud').value)
         self.reconnect_period_s = p['reconnect_period_s']
         self.arm_timeout_s = p['arm_timeout_s']
-        self.link = LinkSupervisor(LinkConfig(
-            p['telemetry_timeout_s'], p['command_timeout_s'], p['esc_min_us'], p['esc_max_us'],
-            p['esc_stop_us'], p['arm_max_tilt_rad']))
+        self.link = LinkSupervisor(_link_config(p))
         self.lock = threading.Lock()
         self.ser = None
         self.graph_latency_ms = []
+        self.tick_late = Window()       # the tick thread's wake-up after its deadline [ms]
+        self.write_ms = Window()        # one port write [ms]
+        self.gc_pauses = GcPauses()
         group = ReentrantCallbackGroup()
         self.pub = self.create_publisher(Imu, itf.ATTITUDE_TOPIC, qos_profile_sensor_data)
         self.diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, 10)
@@ -77,18 +115,38 @@ class SerialBridge(Node):
                                  callback_group=group)
         self.create_service(SetBool, '~/arm', self._on_arm, callback_group=group)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
-        self.create_timer(0.01, self._tick, callback_group=group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=group)
         self._running = True
+        self._wake = threading.Event()
         self._thread = threading.Thread(target=self._serial_loop, daemon=True)
         self._thread.start()
+        self._tick_thread = threading.Thread(target=self._tick_loop, daemon=True)
+        self._tick_thread.start()
 
     def _check_params(self, params):
+        p = {n: self.get_parameter(n).value for n in FLOAT_PARAMS}
         for prm in params:
             if prm.name in ('port', 'baud'):
                 return SetParametersResult(
                     successful=False, reason=f'{prm.name} is read at start: restart the node.')
-        return SetParametersResult(successful=True)
+            if prm.name in FLOAT_PARAMS:
+                p[prm.name] = prm.value
+        reason = _limits_problem(p)
+        return SetParametersResult(successful=reason is None, reason=reason or '')
+
+    def _apply_params(self, params):
+        """Take accepted changes at once: the next frame and the next check obey them."""
+        if not any(prm.name in FLOAT_PARAMS for prm in params):
+            return
+        p = {n: self.get_parameter(n).value for n in FLOAT_PARAMS}
+        with self.lock:
+            self.link.configure(_link_config(p))
+            self.reconnect_period_s = p['reconnect_period_s']
+            self.arm_timeout_s = p['arm_timeout_s']
+        self._wake.set()        # the deadlines may be earlier now
+        changed = ', '.join(f'{prm.name} = {prm.value:g}' for prm in params
+                            if prm.name in FLOAT_PARAMS)
+        self.get_logger().info(f'applied {changed}')
 
     # ---- serial port thread ---------------------------------------------------------------
     def _serial_loop(self):
@@ -146,7 +204,9 @@ class SerialBridge(Node):
         if frame is None or self.ser is None:
             return False
         try:
+            t0 = time.perf_counter()
             self.ser.write(frame)
+            self.write_ms.add((time.perf_counter() - t0) * 1e3)
             return True
         except (serial.SerialException, OSError):
             return False
@@ -178,6 +238,21 @@ class SerialBridge(Node):
         if not ok and self.link.armed:
             self._lose_port('write failed')
 
+    def _tick_loop(self):
+        """Run `_tick` at the supervisor's deadlines (timeouts, keepalive, resend, arming)."""
+        while self._running:
+            with self.lock:
+                deadline = self.link.next_deadline(time.monotonic())
+            delay = deadline - time.monotonic()
+            if delay > 0.0:
+                self._wake.wait(delay)
+                self._wake.clear()
+            late = time.monotonic() - deadline
+            if late > 0.0:
+                self.tick_late.add(late * 1e3)
+            if self._running:
+                self._tick()
+
     def _tick(self):
         with self.lock:
             was_armed = self.link.armed
@@ -195,13 +270,12 @@ class SerialBridge(Node):
             else:
                 ok, reason = self.link.request_arm(time.monotonic())
         if ok and request.data and not self.link.armed:
-            # One executor thread: _tick cannot run while this waits, so send the arming edge
-            # (and its 10 ms repeats) here; the serial thread sees the firmware confirm it.
+            # The tick thread sends the arming edge (and its 10 ms repeats); the serial thread
+            # sees the firmware confirm it.
+            self._wake.set()
             deadline = time.monotonic() + self.arm_timeout_s
             while time.monotonic() < deadline and self.link.arming:
-                with self.lock:
-                    self._write(self.link.tick(time.monotonic())[0])
-                time.sleep(0.01)
+                time.sleep(0.005)
             ok = self.link.armed
             reason = 'armed' if ok else f'the firmware did not arm: {self.link.disarm_reason}' \
                 if not self.link.arming else 'the firmware did not confirm the arming in time'
@@ -228,6 +302,12 @@ class SerialBridge(Node):
             values = self.link.counters(now)
         lat = self.graph_latency_ms
         values['attitude_to_esc_ms_median'] = '%.2f' % statistics.median(lat) if lat else 'nan'
+        values['attitude_to_esc_ms_max'] = '%.2f' % max(lat) if lat else 'nan'
+        values['tick_late_ms_p99'] = self.tick_late.p99()
+        values['tick_late_ms_max'] = self.tick_late.max()
+        values['write_ms_max'] = self.write_ms.max()
+        values['gc_pause_ms_max'] = self.gc_pauses.window.max()
+        values['gc_collections'] = str(self.gc_pauses.collections)
         values['port'] = self.port_name
         status = DiagnosticStatus(name='serial_bridge: link', hardware_id=self.port_name)
         state = values['link_state']
@@ -242,23 +322,51 @@ class SerialBridge(Node):
     def stop(self):
         """Send the stop pulse disarmed, stop the port thread and close the port."""
         self._running = False
+        self._wake.set()
+        self._tick_thread.join(timeout=1.0)
         with self.lock:
             self.link.disarm('node shutting down')
-            self._write(self.link.tick(time.monotonic())[0])
+            self._write(self.link.stop_frame(time.monotonic()))
         self._thread.join(timeout=1.0)
         if self.ser is not None:
             self.ser.close()
 
 
+def _realtime_priority(node):
+    """QUAD_RT_PRIORITY=N (1-99): every thread of the bridge on SCHED_FIFO N, as the graph."""
+    value = os.environ.get('QUAD_RT_PRIORITY', '').strip()
+    if not value:
+        return
+    try:
+        reason = set_realtime_priority(int(value))
+    except ValueError:
+        reason = f'QUAD_RT_PRIORITY must be an integer 1-99, got {value!r}.'
+    if reason:
+        node.get_logger().warning(reason)
+    else:
+        node.get_logger().info(f'SCHED_FIFO priority {value} on every thread')
+
+
 def main(args=None):
     """Run the node until Ctrl-C."""
+    # The tick thread must get the interpreter within a fraction of a millisecond when its
+    # deadline comes, not after the default 5 ms switch interval of whichever thread holds it
+    # (measured under two busy processes: tick thread late by 5-7 ms at p99 with 5 ms).
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     rclpy.init(args=args)
-    node = SerialBridge()
+    try:
+        node = SerialBridge()
+    except (ValueError, InvalidParameterValueException) as exc:
+        print(f'serial_bridge: {exc}', flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2)
     # One thread: the MultiThreadedExecutor cost ~30-50 % of a core at 50 Hz and let the 10 ms
     # timer and /esc_command wait up to ~110 ms on a loaded 2-core machine (longer than the
     # firmware's 100 ms watchdog); the serial port keeps its own thread.
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    _realtime_priority(node)
+    gc.freeze()             # start-up objects out of the collector's scans (spinning.py)
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

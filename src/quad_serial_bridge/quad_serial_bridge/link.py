@@ -7,12 +7,19 @@ what to publish and which command frame to write. All times are time.monotonic()
 Safety rules (docs/serial_protocol.md, "Safety"):
 - disarmed, every command sent is the stop pulse with the arm flag 0 (which also primes the
   firmware's arming edge);
-- arming is refused with a reason unless the link is up, telemetry is fresh, the IMU is ok, the
-  attitude is inside the arm limits and /esc_command is fresh; then one stop-pulse command with
-  the arm flag set is the edge the firmware arms on;
+- arming is refused with a reason unless the link is up, telemetry is fresh, the board has
+  echoed a recent command (no echo yet is not fresh), the IMU is ok, the attitude is inside
+  the arm limits and /esc_command is fresh; then one stop-pulse command with the arm flag set
+  is the edge the firmware arms on;
 - armed, an /esc_command older than command_timeout_s, telemetry older than
-  telemetry_timeout_s, the port going away, a HELLO (the board restarted) or the firmware
-  reporting itself disarmed disarm the bridge (latched: re-arming is an explicit request).
+  telemetry_timeout_s, no echo of a command for as long, the port going away, a HELLO (the
+  board restarted) or the firmware reporting itself disarmed disarm the bridge (latched:
+  re-arming is an explicit request). The timeouts are bounds on the board's stop pulse, from
+  the last good frame: the bridge acts STOP_LEAD_S before them (`next_deadline` says when);
+- armed, a command goes out per /esc_command and, if none came for RESEND_S, the last one is
+  sent again (the board holds it anyway), so the board's watchdog sees 50 Hz while the
+  controller is late; the command timeout still counts from the last /esc_command.
+- `configure` takes new limits at once: the next frame obeys them.
 """
 from dataclasses import dataclass
 import math
@@ -21,6 +28,12 @@ import statistics
 from . import protocol as P
 
 KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
+RESEND_S = 0.022     # armed: the last command again when no /esc_command came for this long
+ARMING_REPEAT_S = 0.01   # arming: the arming edge repeated until the firmware confirms it
+# A timeout bounds the board's stop pulse after the last good frame: the bridge disarms this
+# much earlier, for the telemetry frame's wire time (2.9 ms), the stop command's (1.4 ms) and
+# its own wake-up and write (~10 ms on a loaded machine, see bench_serial).
+STOP_LEAD_S = 0.015
 
 
 @dataclass
@@ -33,6 +46,13 @@ class LinkConfig:
     esc_max_us: float = 2000.0
     esc_stop_us: float = 1000.0
     arm_max_tilt_rad: float = 0.5236
+
+
+def _p99(values):
+    if not values:
+        return 'nan'
+    ordered = sorted(values)
+    return '%.2f' % ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))]
 
 
 class LinkSupervisor:
@@ -59,7 +79,12 @@ class LinkSupervisor:
         self._sent = {}             # command seq -> send time, for the round-trip latency
         self.latencies_ms = []
         self._keepalive_s = -1.0
-        self.echo_s = 0.0           # last round trip: command written -> telemetry echoing it
+        self.echo_s = None          # last round trip: command written -> telemetry echoing it
+        self.echo_rx_s = None       # when that echo arrived (None: no echo on this link yet)
+        self._tx_s = None           # when the last command frame was made
+        self._board_seq = None      # cmd_seq of the previous telemetry frame
+        self.tx_gaps_ms = []        # armed: time between consecutive command frames [ms]
+        self.resends = 0
         self.sim_resets = 0
 
     # ---- port ----------------------------------------------------------------------------
@@ -72,8 +97,19 @@ class LinkSupervisor:
         self.rx_seq.reset()
         self.last = None
         self.last_rx_s = None
-        self.echo_s = 0.0
+        self._forget_echoes()
         self._disarm('port reopened')
+
+    def _forget_echoes(self):
+        # A new port or a restarted board: its cmd_seq says nothing about commands sent before.
+        self._sent.clear()
+        self.echo_s = None
+        self.echo_rx_s = None
+        self._board_seq = None
+
+    def configure(self, config):
+        """Take new limits (a LinkConfig) at once: the next frame and the next check use them."""
+        self.config = config
 
     def port_lost(self):
         """Disarm (latched): the port vanished or failed."""
@@ -100,14 +136,20 @@ class LinkSupervisor:
         self.hello = msg
         self.hellos += 1
         self.rx_seq.reset()
+        self._forget_echoes()
         self._disarm('board restarted (HELLO)')
 
     def _on_telemetry(self, msg, now_s):
         self.last = msg
         self.last_rx_s = now_s
-        sent = self._sent.pop(msg.cmd_seq, None)
+        # An echo is a cmd_seq the board moved to: a board that never changes it (a frozen or
+        # never-echoing one, or one booted at 0) never matches a command by chance.
+        moved = self._board_seq is not None and msg.cmd_seq != self._board_seq
+        self._board_seq = msg.cmd_seq
+        sent = self._sent.pop(msg.cmd_seq, None) if moved else None
         if sent is not None:
             self.echo_s = now_s - sent
+            self.echo_rx_s = now_s
             self.latencies_ms.append(self.echo_s * 1e3)
             del self.latencies_ms[:-500]
         if self.arming and msg.armed:
@@ -129,22 +171,53 @@ class LinkSupervisor:
     def tick(self, now_s):
         """Run the timeouts; return (frame to write or None, disarm reason or None)."""
         c = self.config
-        reason = None
-        if self.armed or self.arming:
-            if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
-                reason = 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
-            elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
-                reason = '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
-            elif self._lagging():
-                reason = self._lag_reason()
-            if reason:
-                self._disarm(reason)
+        reason = self._stale_reason(now_s) if self.armed or self.arming else None
+        if reason:
+            self._disarm(reason)
         if self.armed:
-            return None, reason     # commands go out as /esc_command arrives
-        if not self.connected or (not self.arming and now_s - self._keepalive_s < KEEPALIVE_S):
+            # Commands go out as /esc_command arrives; a late one is covered by a resend.
+            if self._tx_s is not None and now_s - self._tx_s >= RESEND_S:
+                self.resends += 1
+                return self._command(self._clamp(self.last_esc[1]), True, now_s), None
+            return None, reason
+        if not self.connected:
+            return None, reason
+        due = ARMING_REPEAT_S if self.arming else KEEPALIVE_S
+        if now_s - self._keepalive_s < due:
             return None, reason
         self._keepalive_s = now_s
         return self._command((c.esc_stop_us,) * 4, self.arming, now_s), reason
+
+    def _stale_reason(self, now_s):
+        """Return why the link is not fit to fly now (None if it is), STOP_LEAD_S early."""
+        c = self.config
+        if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s - STOP_LEAD_S:
+            return 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
+        if self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s - STOP_LEAD_S:
+            return '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
+        return self._echo_problem(now_s)
+
+    def next_deadline(self, now_s):
+        """Return the monotonic time [s] by which `tick` must run again."""
+        c = self.config
+        if self.arming:
+            return min(self._keepalive_s + ARMING_REPEAT_S, now_s + ARMING_REPEAT_S)
+        if not self.armed:
+            return max(self._keepalive_s + KEEPALIVE_S, now_s + 0.001)
+        times = [self._tx_s + RESEND_S if self._tx_s is not None else now_s]
+        lead = c.telemetry_timeout_s - STOP_LEAD_S
+        times.append(self.last_rx_s + lead if self.last_rx_s is not None else now_s)
+        times.append(self.last_esc[0] + c.command_timeout_s - STOP_LEAD_S
+                     if self.last_esc is not None else now_s)
+        times.append(self.echo_rx_s + lead if self.echo_rx_s is not None else now_s)
+        return max(min(times), now_s + 0.0005)
+
+    def stop_frame(self, now_s):
+        """Return the stop command with the arm flag 0 to write now (None if no port)."""
+        if not self.connected:
+            return None
+        self._keepalive_s = now_s
+        return self._command((self.config.esc_stop_us,) * 4, False, now_s)
 
     def request_arm(self, now_s):
         """Return (accepted, reason); on acceptance the next tick sends the arming edge."""
@@ -154,8 +227,12 @@ class LinkSupervisor:
             return False, 'the serial port is not open'
         if t is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
             return False, 'no telemetry in the last %.0f ms' % (c.telemetry_timeout_s * 1e3)
-        if self._lagging():
-            return False, self._lag_reason()
+        echo = self._echo_problem(now_s)
+        if echo:
+            return False, echo
+        if self.hello is not None and self.hello.protocol != P.PROTOCOL_VERSION:
+            return False, ('the firmware speaks protocol %d, this bridge %d: flash the matching '
+                           'firmware' % (self.hello.protocol, P.PROTOCOL_VERSION))
         if not t.imu_ok:
             return False, 'the firmware reports the IMU not ok'
         if abs(t.roll) > c.arm_max_tilt_rad or abs(t.pitch) > c.arm_max_tilt_rad:
@@ -170,12 +247,19 @@ class LinkSupervisor:
         self.arming = True
         return True, 'arming'
 
-    def _lagging(self):
+    def _echo_problem(self, now_s):
+        """Return why the command round trip is not fresh (None if it is)."""
         # The echo waits up to one telemetry period (20 ms) at the board; allow for it.
-        return self.echo_s > self.config.telemetry_timeout_s + 0.02
-
-    def _lag_reason(self):
-        return 'telemetry lags the commands by %.0f ms (round trip)' % (self.echo_s * 1e3)
+        limit = self.config.telemetry_timeout_s + 0.02
+        if self.echo_rx_s is None:
+            return ('the board has not echoed any command yet (telemetry cmd_seq): no round '
+                    'trip measured')
+        if now_s - self.echo_rx_s > self.config.telemetry_timeout_s - STOP_LEAD_S:
+            return 'the board echoed no command in the last %.0f ms (telemetry cmd_seq)' % (
+                self.config.telemetry_timeout_s * 1e3)
+        if self.echo_s > limit:
+            return 'telemetry lags the commands by %.0f ms (round trip)' % (self.echo_s * 1e3)
+        return None
 
     def disarm(self, reason='disarm requested'):
         """Disarm on request."""
@@ -203,6 +287,10 @@ class LinkSupervisor:
         seq = self.tx_seq
         self.tx_seq = (seq + 1) & 0xFF
         self._sent[seq] = now_s
+        if arm and self.armed and self._tx_s is not None:
+            self.tx_gaps_ms.append((now_s - self._tx_s) * 1e3)
+            del self.tx_gaps_ms[:-500]
+        self._tx_s = now_s
         if len(self._sent) > 64:
             self._sent.pop(next(iter(self._sent)))
         return P.encode(P.Command(esc_us, arm), seq)
@@ -236,6 +324,10 @@ class LinkSupervisor:
             'telemetry_age_ms': age,
             'command_echo_ms_median': '%.2f' % statistics.median(lat) if lat else 'nan',
             'command_echo_ms_max': '%.2f' % max(lat) if lat else 'nan',
+            # Armed, the time between command frames (50 Hz: 20 ms) over the last 500.
+            'command_period_ms_p99': _p99(self.tx_gaps_ms),
+            'command_period_ms_max': '%.2f' % max(self.tx_gaps_ms) if self.tx_gaps_ms else 'nan',
+            'command_resends': str(self.resends),
             'reconnects': str(self.reconnects),
             'hellos': str(self.hellos),
             'sim_resets': str(self.sim_resets),

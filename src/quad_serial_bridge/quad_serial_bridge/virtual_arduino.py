@@ -28,6 +28,14 @@ Faults, by line on the control FIFO (--control PATH) or at random rates from the
   stall S        hang S seconds: send nothing, ignore what arrives (the watchdog still runs)
   disconnect S   the port disappears for S seconds, then comes back at the same link path
                  (the board restarts: HELLO, disarmed)
+  echo 0|1       0: telemetry keeps reporting the cmd_seq it has now (a board that does not
+                 echo commands); 1: echo again
+Opening the port resets an Uno (DTR): with --reset-on-open the virtual board does the same.
+Each time a program opens the port (the pty's slave; this process does not hold it open), the
+board goes through reset: outputs stop, nothing is sent or read for --boot-delay seconds (the
+bootloader), then it boots: HELLO, disarmed, telemetry. Without it (the default) the board
+sends HELLO once at start and a program that opens the port later never sees it (pyserial
+drops what arrived before the open), as with a board whose DTR reset is cut.
 Events (outputs changed, watchdog trips, faults, HELLO) go to --events as JSON lines with
 time.monotonic() stamps, so a test can see when the motors got the stop pulse: a frame or a
 fault at the moment this process read it, a watchdog trip at the firmware's deadline (100 ms
@@ -62,6 +70,7 @@ class PtyPort:
         self.master = None
         self._slave = None
         self.path = None
+        self._poll = None
 
     def open(self):
         """Create the pty in raw mode and point the link at it (atomically)."""
@@ -76,6 +85,22 @@ class PtyPort:
             os.symlink(self.path, tmp)
             os.replace(tmp, self.link)
 
+    def release_slave(self):
+        """Close this process's copy of the slave, so `host_open` sees when others open it."""
+        if self._slave is not None:
+            os.close(self._slave)
+            self._slave = None
+        self._poll = select.poll()
+        self._poll.register(self.master, select.POLLHUP)
+
+    def host_open(self):
+        """Return True while some program has the serial port (the slave) open."""
+        if self.master is None:
+            return False
+        if self._poll is None:
+            return True
+        return not any(ev & select.POLLHUP for _, ev in self._poll.poll(0))
+
     def close(self):
         """Remove the link and close both ends: the port has disappeared."""
         if self.link and os.path.lexists(self.link):
@@ -84,6 +109,7 @@ class PtyPort:
             if fd is not None:
                 os.close(fd)
         self.master = self._slave = None
+        self._poll = None
 
     def write(self, data):
         """Write what fits; a UART with nobody listening loses bytes, it does not block."""
@@ -141,7 +167,7 @@ class VirtualArduino:
     """The 50 Hz loop of the virtual board: plant, telemetry, commands, watchdog, faults."""
 
     def __init__(self, port, stand, faults, rate_hz=50.0, events=None, control=None,
-                 apply='arrival'):
+                 apply='arrival', reset_on_open=False, boot_delay_s=0.5):
         """Wire the pty, the stand adapter, the faults, and optional event and control files."""
         if apply not in ('arrival', 'tick'):
             raise ValueError(f"apply must be 'arrival' or 'tick', got {apply!r}.")
@@ -162,6 +188,12 @@ class VirtualArduino:
         self.reconnect_at = None
         self.t0 = time.monotonic()
         self.logic = FirmwareLogic(self.t0)
+        self.reset_on_open = reset_on_open
+        self.boot_delay_s = boot_delay_s
+        self._host_open = False
+        self._boot_at = None        # in reset (bootloader) until this monotonic time [s]
+        self._frozen_echo = None    # `echo 0`: the cmd_seq telemetry keeps reporting
+        self._last_tel_t = None     # when the last telemetry frame went out
 
     def log(self, event, t=None, **fields):
         """Append one JSON event line (monotonic time t [s], now unless given)."""
@@ -188,27 +220,59 @@ class VirtualArduino:
         return seq
 
     def _send(self, data):
+        if self.reset_on_open and not (self._host_open and self.port.host_open()):
+            return      # nobody listening (a USB serial chip drops it), or the reset is due
         if data and self.port.master is not None:
             self.port.write(data)
 
+    def _open_port(self):
+        self.port.open()
+        if self.reset_on_open:
+            self.port.release_slave()
+            self._host_open = False
+
+    def _watch_dtr(self, now):
+        """--reset-on-open: a program opening the port resets the board; return True if open."""
+        if not self.reset_on_open:
+            return True
+        is_open = self.port.host_open()
+        if is_open and not self._host_open:
+            self.logic = FirmwareLogic(now)     # in reset the ESC pins float: motors stop
+            self._segments.append((now, self.logic.esc_us))
+            self._boot_at = now + self.boot_delay_s
+            self.log('dtr_reset', boot_at=self._boot_at)
+        self._host_open = is_open
+        if self._boot_at is not None and now >= self._boot_at:
+            self._boot_at = None
+            self.boot()
+        return is_open
+
     def run(self):
         """Loop until interrupted."""
-        self.port.open()
+        self._open_port()
         print(f'virtual_arduino: serial port {self.port.path}'
-              + (f' (link {self.port.link})' if self.port.link else ''), flush=True)
+              + (f' (link {self.port.link})' if self.port.link else '')
+              + (' (resets when opened)' if self.reset_on_open else ''), flush=True)
         self.boot()
         next_tick = time.monotonic() + self.period_s
         while True:
             now = time.monotonic()
+            host = self._watch_dtr(now)
             wake = [next_tick]
             if self.logic.armed:
                 wake.append(self.logic.deadline_s() + 1e-4)
             if self.delayed:
                 wake.append(self.delayed[0][0])
-            fds = [fd for fd in (self.port.master, self.control) if fd is not None]
+            if self._boot_at is not None:
+                wake.append(self._boot_at)
+            if self.reset_on_open:
+                wake.append(now + 0.005)    # a pty reports no open: look every 5 ms
+            # Nobody has the port open: the master end only reports a hang-up, do not wait on it.
+            master = self.port.master if host else None
+            fds = [fd for fd in (master, self.control) if fd is not None]
             ready, _, _ = select.select(fds, [], [], max(0.0, min(wake) - now))
             now = time.monotonic()
-            if self.port.master is not None and self.port.master in ready:
+            if master is not None and master in ready:
                 self._receive(self.port.read(), now)
             if self.control is not None and self.control in ready:
                 self._read_control(now)
@@ -223,7 +287,7 @@ class VirtualArduino:
                 self._send(self.delayed.popleft()[1])
 
     def _receive(self, data, now):
-        if not data or now < self.faults.stall_until:
+        if not data or now < self.faults.stall_until or self._boot_at is not None:
             return
         for frame in self.parser.feed(data):
             if frame.type == P.TYPE_SIM_RESET and not frame.payload:
@@ -277,13 +341,17 @@ class VirtualArduino:
 
     def _tick(self, now):
         self._integrate(now)
-        if self.port.master is None or now < self.faults.stall_until:
+        if self.port.master is None or now < self.faults.stall_until or \
+                self._boot_at is not None:
             return
         (roll, pitch, yaw), (p, q, r) = self.stand.measure()
         t_us = int((now - self.t0) * 1e6) & 0xFFFFFFFF
+        cmd_seq = self.logic.cmd_seq if self._frozen_echo is None else self._frozen_echo
         msg = P.Telemetry(t_us, roll, pitch, yaw, p, q, r, self.logic.flags(),
-                          self.logic.cmd_seq, self.logic.esc_us)
+                          cmd_seq, self.logic.esc_us)
         data = self.faults.apply(P.encode(msg, self._next_seq()))
+        if data:
+            self._last_tel_t = now
         if self.faults.delay_s > 0.0:
             self.delayed.append((now + self.faults.delay_s, data))
         else:
@@ -307,6 +375,11 @@ class VirtualArduino:
             self._send(bytes(f.rng.getrandbits(8) for _ in range(int(arg))))
         elif kind in ('bitflip', 'drop', 'truncate'):
             f.pending[kind] += int(arg)
+            # The last frame that went out whole: a telemetry loss counts from it.
+            self.log('fault', kind=kind, arg=arg, last_telemetry_t=self._last_tel_t)
+            return
+        elif kind == 'echo':
+            self._frozen_echo = None if arg else self.logic.cmd_seq
         elif kind == 'delay':
             f.delay_s = arg
         elif kind == 'stall':
@@ -324,7 +397,7 @@ class VirtualArduino:
     def _maybe_reconnect(self, now):
         if self.reconnect_at is not None and now >= self.reconnect_at:
             self.reconnect_at = None
-            self.port.open()
+            self._open_port()
             print(f'virtual_arduino: serial port back at {self.port.path}', flush=True)
             self.boot()
 
@@ -356,11 +429,18 @@ def parse_args(argv):
                     help='plant parameter override, e.g. sensor.noise=false (repeatable)')
     ap.add_argument('--apply', choices=('arrival', 'tick'), default='arrival',
                     help='when a command takes effect: at its arrival (sub-step) or per tick')
+    ap.add_argument('--reset-on-open', action='store_true',
+                    help='reset like an Uno when a program opens the port (DTR): HELLO after '
+                    '--boot-delay')
+    ap.add_argument('--boot-delay', type=float, default=0.5, metavar='S',
+                    help='--reset-on-open: seconds in the bootloader before the firmware runs')
     args, _ros = ap.parse_known_args(argv)
     try:
         args.plant_values = plant_values(args.plant_params, args.plant)
     except (OSError, ValueError) as exc:
         ap.error(str(exc))
+    if not 0.0 <= args.boot_delay <= 10.0:
+        ap.error(f'--boot-delay must be within [0, 10] s, got {args.boot_delay}.')
     for name in ('bitflip_rate', 'drop_rate', 'garbage_rate'):
         if not 0.0 <= getattr(args, name) <= 1.0:
             ap.error(f'--{name.replace("_", "-")} must be a probability in [0, 1].')
@@ -392,7 +472,7 @@ def main(argv=None):
                     args.garbage_rate)
     stand = StandAdapter(args.plant_values, attitude0=args.initial)
     board = VirtualArduino(PtyPort(args.link), stand, faults, args.rate, events, control,
-                           args.apply)
+                           args.apply, args.reset_on_open, args.boot_delay)
     try:
         board.run()
     except KeyboardInterrupt:
