@@ -21,6 +21,7 @@ import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
@@ -32,6 +33,7 @@ from . import interface as itf
 from . import params as prm
 from . import wire
 from .law import AttitudeLaw
+from .param_names import NamedParameterErrors
 from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
 
@@ -99,7 +101,7 @@ class SetpointSchedule:
         return self.current
 
 
-class AttitudeController(Node):
+class AttitudeController(NamedParameterErrors, Node):
     """Runs one of the five variants per axis on /attitude, answering with /esc_command."""
 
     def __init__(self):
@@ -285,7 +287,13 @@ class AttitudeController(Node):
 def main(args=None):
     """Run the node until shut down."""
     rclpy.init(args=args)
-    spin_until_shutdown(AttitudeController())
+    try:
+        node = AttitudeController()
+    except InvalidParameterValueException as exc:     # a bad -p or parameter file value
+        print(f'attitude_controller: {exc}', flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2)
+    spin_until_shutdown(node)
 
 
 if __name__ == '__main__':

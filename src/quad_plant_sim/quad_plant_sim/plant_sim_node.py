@@ -40,10 +40,12 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
 from quad_attitude_control import interface, wire
+from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import Periodic, spin_until_shutdown
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
@@ -66,16 +68,37 @@ class SerializedTemplate(wire.SerializedTemplate):
         super().__init__(msg, setters, serialize_message)
 
 
+# The largest stamp a builtin_interfaces/Time carries (int32 seconds) [ns].
+MAX_STAMP_NS = (2 ** 31 - 1) * 10 ** 9 + 999_999_999
+
+# name: (default, description, range (low, high) or the allowed strings).
 NODE_PARAMS = {
-    'mode': ('realtime', 'realtime (wall clock) or lockstep (publishes /clock).'),
-    'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].'),
-    'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].'),
-    'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).'),
+    'mode': ('realtime', 'realtime (wall clock) or lockstep (publishes /clock).',
+             ('realtime', 'lockstep')),
+    'lockstep_retry_s': (0.05, 'Republish /attitude after this long without a command [s].',
+                         (0.001, 10.0)),
+    'lockstep_timeout_s': (1.0, 'Report a stall on /diagnostics after this long [s].',
+                           (0.01, 3600.0)),
+    'lockstep_clock_every': (10, 'Publish /clock every this many lockstep steps (>= 1).',
+                             (1, 1_000_000)),
     'lockstep_pause_at_ns': (0, 'Lockstep: pause by itself instead of publishing a sample '
-                             'stamped at or after this sim time [ns]; 0 = never.'),
+                             'stamped at or after this sim time [ns]; 0 = never.',
+                             (0, MAX_STAMP_NS)),
     'realtime_tick': ('deadline', 'realtime: deadline (absolute monotonic deadlines, polled '
-                      'tail) or timer (a ROS wall timer).'),
+                      'tail) or timer (a ROS wall timer).', ('deadline', 'timer')),
 }
+
+
+def _node_descriptor(default, desc, allowed):
+    if isinstance(default, str):
+        return ParameterDescriptor(description=f"{desc} One of: {', '.join(allowed)}.")
+    low, high = allowed
+    d = ParameterDescriptor(description=f'{desc} Range {low:g} .. {high:g}.')
+    if isinstance(default, int):
+        d.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
+    else:
+        d.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    return d
 
 
 def _set_stamp(m, v):
@@ -108,7 +131,7 @@ def _descriptor(p):
     return d
 
 
-class PlantSim(Node):
+class PlantSim(NamedParameterErrors, Node):
     """The stand model as a node: /attitude out, /esc_command in, ~/reset, ~/pause."""
 
     def __init__(self):
@@ -116,8 +139,8 @@ class PlantSim(Node):
         super().__init__('plant_sim')
         for p in ALL_PARAMS:
             self.declare_parameter(p.name, p.default, _descriptor(p))
-        for name, (default, desc) in NODE_PARAMS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=desc))
+        for name, (default, desc, allowed) in NODE_PARAMS.items():
+            self.declare_parameter(name, default, _node_descriptor(default, desc, allowed))
         self.mode = self.get_parameter('mode').value
         if self.mode not in ('realtime', 'lockstep'):
             raise ValueError(f"mode must be 'realtime' or 'lockstep', got {self.mode!r}.")
@@ -388,7 +411,7 @@ def main(args=None):
     rclpy.init(args=args)
     try:
         node = PlantSim()
-    except ValueError as exc:
+    except (ValueError, InvalidParameterValueException) as exc:
         print(f'plant_sim: {exc}')
         rclpy.try_shutdown()
         raise SystemExit(2)

@@ -37,6 +37,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
+from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
@@ -75,7 +76,7 @@ def _link_config(p):
                       p['esc_max_us'], p['esc_stop_us'], p['arm_max_tilt_rad'])
 
 
-class SerialBridge(Node):
+class SerialBridge(NamedParameterErrors, Node):
     """The /serial_bridge node."""
 
     def __init__(self):
