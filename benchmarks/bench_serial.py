@@ -8,11 +8,27 @@ reference workload timed in interleaved blocks of the same run, so a loaded (sha
 can be compared across runs: the ratio moves much less than the absolute time.
 serial_link_utilisation: telemetry + command frame bytes at 50 Hz, 10 bits a byte (8N1), as a
 fraction of one direction's 115200 baud (both directions summed: the conservative figure).
+bridge_stop_after_telemetry_loss_ms: the real graph (virtual_arduino on a pty, serial_bridge,
+test/pd_controller.py holding the stand near hover, each its own process on a private ROS
+domain) with two busy processes (`while True: pass`) on the two cores: armed, the board drops
+its telemetry (fault `drop 25`, it still takes commands); the figure is the p99 over the losses
+of the time from the last telemetry frame the board sent whole to the board's stop pulse (the
+bridge's disarm command as the board read it; both stamps on the board's timeline, its event
+log). A stop by the board's own watchdog instead counts as a failure (the bridge missed it).
+bridge_command_period_p99_ms / _max_ms: armed, the time between the bridge's command frames
+(its /diagnostics command_period_ms_*, the last 500 frames), same run: 20 ms at 50 Hz.
+The _sched_fifo figures: the same with the bridge on SCHED_FIFO 10 (QUAD_RT_PRIORITY=10; skipped
+where not permitted); the _unloaded figures: normal scheduling without the busy processes.
 """
 import argparse
 import json
 import os
+from pathlib import Path
+import signal
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 from quad_serial_bridge import protocol as P
@@ -49,6 +65,170 @@ def codec_cycle_us(repeats=31, block=1000):
     return times, ref
 
 
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / 'install'
+
+
+class _Graph:
+    """virtual_arduino + serial_bridge + the PD controller on a private domain, and a probe."""
+
+    def __init__(self, tmp, domain, rt_priority=0):
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
+                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.env.pop('QUAD_RT_PRIORITY', None)
+        os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.link, self.control = f'{tmp}/stand', f'{tmp}/control'
+        self.events = Path(tmp) / 'events.jsonl'
+        self.procs = []
+        self._start(sys.executable, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
+                    self.link, '--control', self.control, '--events', str(self.events))
+        deadline = time.monotonic() + 30.0
+        while not os.path.exists(self.link) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        bridge = INSTALL / 'quad_serial_bridge' / 'lib' / 'quad_serial_bridge' / 'serial_bridge'
+        env = dict(self.env, QUAD_RT_PRIORITY=str(rt_priority)) if rt_priority else None
+        self._start(str(bridge), '--ros-args', '-p', f'port:={self.link}', env=env)
+        self._start(sys.executable, str(ROOT / 'test' / 'pd_controller.py'))
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from std_srvs.srv import SetBool
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('bench_serial_probe', context=self.context)
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.SetBool, self.diag = SetBool, []
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, 10)
+        self.arm_cli = self.node.create_client(SetBool, '/serial_bridge/arm')
+
+    def _start(self, *argv, env=None):
+        self.procs.append(subprocess.Popen(argv, env=env or self.env, stdout=subprocess.DEVNULL,
+                                           stderr=subprocess.DEVNULL, start_new_session=True))
+
+    def spin(self, seconds, until=None):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline and not (until and until()):
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def arm(self, tries=30):
+        """Arm; retry refusals for a moment (a starved process makes a link stale briefly)."""
+        if not self.arm_cli.wait_for_service(timeout_sec=30.0):
+            raise RuntimeError('serial_bridge offers no ~/arm: is it built (make build)?')
+        for _ in range(tries):
+            future = self.arm_cli.call_async(self.SetBool.Request(data=True))
+            self.spin(5.0, future.done)
+            if future.done() and future.result().success:
+                return
+            self.spin(0.3)
+        raise RuntimeError(f'the bridge refused to arm: {future.result().message}')
+
+    def diagnostics(self):
+        n = len(self.diag)
+        self.spin(3.0, lambda: any(s.name == 'serial_bridge: link'
+                                   for m in self.diag[n:] for s in m.status))
+        for m in reversed(self.diag):
+            for s in m.status:
+                if s.name == 'serial_bridge: link':
+                    return {kv.key: kv.value for kv in s.values}
+        raise RuntimeError('no /diagnostics from serial_bridge')
+
+    def fault(self, line):
+        t = time.monotonic()
+        with open(self.control, 'w') as fifo:
+            fifo.write(line + '\n')
+        return t
+
+    def stop(self):
+        self.node.destroy_node()
+        import rclpy
+        rclpy.shutdown(context=self.context)
+        for p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+
+def _stop_latency_ms(graph, t_fault):
+    """Return (ms from the last whole telemetry frame to the stop pulse, the stop's cause)."""
+    events = [json.loads(x) for x in graph.events.read_text().splitlines() if x.strip()]
+    fault = next(e for e in events if e['t'] >= t_fault - 0.5 and e['event'] == 'fault'
+                 and e['kind'] == 'drop')
+    t_last = fault['last_telemetry_t']
+    stop = next(e for e in events if e['t'] > t_last and e['event'] in ('outputs', 'watchdog_trip')
+                and not e['armed'])
+    return (stop['t'] - t_last) * 1e3, stop['event']
+
+
+def bridge_stop_latency(losses, busy=2, rt_priority=0):
+    """Return (stop latencies [ms], their causes, the bridge's diagnostics) of one run."""
+    hogs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        graph = _Graph(tmp, 120 + os.getpid() % 50, rt_priority)
+        try:
+            graph.spin(3.0)             # the controller and the bridge find each other
+            hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                    for _ in range(busy)]
+            latencies, causes = [], []
+            for k in range(losses):
+                graph.arm()
+                graph.spin(1.5)
+                t_fault = graph.fault('drop 25')
+                graph.spin(0.8)
+                ms, cause = _stop_latency_ms(graph, t_fault)
+                latencies.append(ms)
+                causes.append(cause)
+                print(f'  loss {k + 1}/{losses}: stop {ms:.1f} ms after the last good frame '
+                      f'({cause}); load {os.getloadavg()[0]:.2f}', flush=True)
+            d = graph.diagnostics()
+        finally:
+            for hog in hogs:
+                hog.kill()
+                hog.wait()
+            graph.stop()
+    return latencies, causes, d
+
+
+def _rt_refused(priority):
+    code = ('from quad_attitude_control.spinning import set_realtime_priority; '
+            f'print(set_realtime_priority({priority}) or "")')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    return out.stdout.strip() or None
+
+
+def _stop_figures(suffix, latencies, causes, d, meter):
+    import numpy as np
+    bridge_missed = sum(c != 'outputs' for c in causes)
+    lat = float(np.percentile(latencies, 99))
+    figs = {
+        'bridge_stop_after_telemetry_loss_ms' + suffix: {
+            'value': lat, 'unit': 'ms', 'target': '<= 100' if not suffix else 'informative',
+            'runs': len(latencies), 'max': round(max(latencies), 2),
+            'median': round(float(np.median(latencies)), 2),
+            'stopped_by_board_watchdog': bridge_missed},
+        'bridge_command_period_p99_ms' + suffix: {
+            'value': float(d['command_period_ms_p99']), 'unit': 'ms',
+            'target': '<= 25' if not suffix else 'informative', 'runs': 1},
+        'bridge_command_period_max_ms' + suffix: {
+            'value': float(d['command_period_ms_max']), 'unit': 'ms', 'target': 'informative',
+            'runs': 1, 'tick_late_ms_p99': d['tick_late_ms_p99'],
+            'gc_pause_ms_max': d['gc_pause_ms_max'], 'write_ms_max': d['write_ms_max'],
+            'command_resends': d['command_resends']},
+    }
+    for f in figs.values():
+        f['load_1min'] = round(os.getloadavg()[0], 2)
+        f['steal_pct'] = meter.rounded()
+    if bridge_missed:
+        print(f'  WARNING: {bridge_missed} losses were stopped by the board\'s watchdog, not by '
+              'the bridge', flush=True)
+    return figs
+
+
 def main():
     """Measure, print and write the figures."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
@@ -66,8 +246,25 @@ def main():
         'serial_link_utilisation': {'value': P.link_utilisation(50.0), 'unit': 'fraction',
                                     'target': '< 0.30', 'runs': 1},
     }
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from benchlib import StealMeter
+    rt = 0 if _rt_refused(10) else 10
+    for suffix, busy, prio, losses in (('', 2, 0, 8 if args.quick else 30),
+                                       ('_sched_fifo', 2, rt, 4 if args.quick else 10),
+                                       ('_unloaded', 0, 0, 4 if args.quick else 10)):
+        if suffix == '_sched_fifo' and not prio:
+            print('bridge with SCHED_FIFO: not permitted here (CAP_SYS_NICE), skipped')
+            continue
+        print(f'bridge stop after telemetry loss, {busy} busy processes, {losses} losses, '
+              + (f'bridge on SCHED_FIFO {prio}:' if prio else 'normal scheduling:'))
+        with StealMeter() as meter:
+            latencies, causes, d = bridge_stop_latency(losses, busy, prio)
+        figures.update(_stop_figures(suffix, latencies, causes, d, meter))
+        print(f'  {meter.label()}; tick late p99 {d["tick_late_ms_p99"]} ms, max '
+              f'{d["tick_late_ms_max"]} ms; gc pause max {d["gc_pause_ms_max"]} ms; write max '
+              f'{d["write_ms_max"]} ms; resends {d["command_resends"]}')
     for name, f in figures.items():
-        print(f"{name:28s} {f['value']:10.4f} {f['unit']:9s} target {f['target']}")
+        print(f"{name:44s} {f['value']:10.4f} {f['unit']:9s} target {f['target']}")
     print(f'(codec blocks min {min(times):.2f} / max {max(times):.2f} us; reference median '
           f'{statistics.median(ref):.2f} us; load average {os.getloadavg()[0]:.2f})')
     if args.out:

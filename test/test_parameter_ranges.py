@@ -1,4 +1,4 @@
-"""Every declared parameter of the three nodes refuses NaN, +-inf, negative, huge, wrong-type values.
+"""Every declared parameter of the three nodes refuses NaN, +-inf, negative, huge, wrong types.
 
 Issue 15 item 3. Each node runs as its own process; the probe lists its parameters
 (list_parameters), reads their types and ranges (describe_parameters) and values, then asks to

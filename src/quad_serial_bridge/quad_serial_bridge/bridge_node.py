@@ -309,6 +309,9 @@ class SerialBridge(NamedParameterErrors, Node):
         values['write_ms_max'] = self.write_ms.max()
         values['gc_pause_ms_max'] = self.gc_pauses.window.max()
         values['gc_collections'] = str(self.gc_pauses.collections)
+        values['gc_pause_ms_max_by_generation'] = ' '.join(
+            w.max() for w in self.gc_pauses.by_generation)
+        values['gc_count'] = ' '.join(str(c) for c in gc.get_count())
         values['port'] = self.port_name
         status = DiagnosticStatus(name='serial_bridge: link', hardware_id=self.port_name)
         state = values['link_state']

@@ -41,6 +41,7 @@ class GcPauses:
         """Register the timing callback in gc.callbacks."""
         self.window = Window()
         self.collections = 0
+        self.by_generation = [Window(100) for _ in range(3)]
         self._start = None
         gc.callbacks.append(self._on_gc)
 
@@ -48,7 +49,9 @@ class GcPauses:
         if phase == 'start':
             self._start = time.perf_counter()
         elif self._start is not None:
-            self.window.add((time.perf_counter() - self._start) * 1e3)
+            ms = (time.perf_counter() - self._start) * 1e3
+            self.window.add(ms)
+            self.by_generation[info['generation']].add(ms)
             self.collections += 1
             self._start = None
 
