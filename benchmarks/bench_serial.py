@@ -17,6 +17,10 @@ bridge's disarm command as the board read it; both stamps on the board's timelin
 log). A stop by the board's own watchdog instead counts as a failure (the bridge missed it).
 bridge_command_period_p99_ms / _max_ms: armed, the time between the bridge's command frames
 (its /diagnostics command_period_ms_*, the last 500 frames), same run: 20 ms at 50 Hz.
+serial_cut_frame_next_loss: the framing's one known loss (docs/serial_protocol.md): of frames
+cut one byte early and followed by whole frames, the fraction that cost the next frame (1/256
+expected: the cut frame's CRC high byte is the next sync byte 0xA5); `wrong` counts frames
+accepted with content that was never sent (0 expected).
 The _sched_fifo figures: the same with the bridge on SCHED_FIFO 10 (QUAD_RT_PRIORITY=10; skipped
 where not permitted); the _unloaded figures: normal scheduling without the busy processes.
 """
@@ -246,6 +250,14 @@ def main():
         'serial_link_utilisation': {'value': P.link_utilisation(50.0), 'unit': 'fraction',
                                     'target': '< 0.30', 'runs': 1},
     }
+    from quad_serial_bridge.framing_loss import cut_frame_loss
+    trials = 50_000 if args.quick else 1_000_000
+    lost, wrong = cut_frame_loss(trials, cut=1)
+    figures['serial_cut_frame_next_loss'] = {
+        'value': lost / trials, 'unit': 'fraction', 'target': 'informative (1/256 = 0.0039)',
+        'runs': trials, 'lost': lost, 'wrong': wrong}
+    print(f'frames cut one byte early: {lost} of {trials} cost the next frame '
+          f'({100.0 * lost / trials:.3f} %), {wrong} wrong frames accepted')
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from benchlib import StealMeter
     rt = 0 if _rt_refused(10) else 10
