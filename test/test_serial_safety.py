@@ -10,7 +10,7 @@ import subprocess
 import sys
 import time
 
-from conftest import PYTHON, spin_until
+from conftest import executable, PYTHON, spin_until
 import pytest
 from test_serial_bridge import _first, _start_board, CONTROLLER, Graph
 
@@ -45,12 +45,12 @@ def _set(node, name, value):
     return future.result().results[0]
 
 
-def _start(start_node, start_process, graph, *board_args, wait_s=0.0):
+def _start(start_node, start_process, graph, *board_args, wait_s=0.0, prefix=(), env=None):
     board = _start_board(start_process, graph, *board_args)
     assert spin_until(graph.node, lambda: os.path.exists(graph.link), timeout=30.0), board.log()
     graph.spin(wait_s)
-    bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
-                        f'port:={graph.link}')
+    bridge = start_process(*prefix, executable('quad_serial_bridge', 'serial_bridge'),
+                           '--ros-args', '-p', f'port:={graph.link}', env=env)
     assert spin_until(graph.node, lambda: len(graph.attitude) > 10, timeout=30.0), bridge.log()
     graph.assert_alone({'serial_bridge'})
     return board, bridge
@@ -156,16 +156,34 @@ def test_boot_handshake_with_a_board_that_does_not_reset(graph, start_node, star
     assert board.alive() and bridge.alive()
 
 
+def _rt_refused():
+    code = ('from quad_attitude_control.spinning import set_realtime_priority; '
+            'print(set_realtime_priority(10) or "")')
+    return subprocess.run([sys.executable, '-c', code], capture_output=True,
+                          text=True).stdout.strip()
+
+
+@pytest.mark.parametrize('sched', ['normal', 'sched_fifo'])
 def test_stop_after_telemetry_loss_and_send_period_with_two_busy_processes(
-        graph, start_node, start_process, tmp_path):
+        sched, graph, start_node, start_process, tmp_path):
     """
     Issue 15 items 4 and 5, with two busy processes on the two cores.
 
     Telemetry lost while armed (the board drops its frames, still takes commands): the stop
     pulse within 100 ms of the last good frame (the board's own timeline). Armed, the bridge's
-    command frames keep their 50 Hz: the period's p99 within a few ms of 20 ms.
+    command frames keep their 50 Hz: the period's p99 within a few ms of 20 ms. Run with the
+    bridge on normal scheduling and on SCHED_FIFO 10 (QUAD_RT_PRIORITY=10, as docs advise for
+    a stand on a shared PC). Normal scheduling meets the bounds with two busy processes on an
+    otherwise idle machine; a machine loaded far beyond that (load > 8 on 2 cores) can delay
+    the bridge's wake-ups by tens of ms, which only the real-time priority bounds.
     """
-    _start(start_node, start_process, graph)
+    env = None
+    if sched == 'sched_fifo':
+        refused = _rt_refused()
+        if refused:
+            pytest.skip(f'SCHED_FIFO not permitted here: {refused}')
+        env = dict(os.environ, QUAD_RT_PRIORITY='10')
+    _start(start_node, start_process, graph, env=env)
     script = tmp_path / 'pd_controller.py'
     script.write_text(CONTROLLER)
     start_process(PYTHON, str(script))
