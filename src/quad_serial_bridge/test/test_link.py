@@ -145,3 +145,24 @@ def test_a_board_stuck_at_one_cmd_seq_never_counts_as_an_echo():
         assert link.echo_rx_s is None
         assert not link.request_arm(board.t)[0]
     assert link.tx_seq != 0 and link.counters(board.t)['command_echo_ms_median'] == 'nan'
+
+
+def test_every_limit_applies_at_once():
+    link, board = _link()
+    link.configure(LinkConfig(arm_max_tilt_rad=0.0))
+    board.link.last = board.link.last._replace(roll=0.01)
+    ok, reason = link.request_arm(board.t)
+    assert not ok and 'arm limit' in reason, reason
+    link.configure(LinkConfig())
+    assert link.request_arm(board.t)[0]
+    board.run(0.2, esc=(1400.0,) * 4)
+    assert link.armed
+    link.configure(LinkConfig(esc_min_us=1100.0, esc_stop_us=1000.0))
+    seq, cmd = _command(link.esc_command((1050.0, 1400.0, 1500.0, 3000.0), board.t + 0.001))
+    assert cmd.esc_us == (1100, 1400, 1500, 2000)
+    link.configure(LinkConfig(command_timeout_s=0.05))
+    link.tick(board.t + 0.001 + 0.05 - STOP_LEAD_S + 0.001)
+    assert not link.armed and '/esc_command older than 50 ms' in link.disarm_reason
+    link.configure(LinkConfig(esc_stop_us=950.0))
+    (f,) = P.Parser().feed(link.stop_frame(board.t + 0.1))
+    assert P.decode(f).esc_us == (950,) * 4
