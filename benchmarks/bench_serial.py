@@ -22,7 +22,8 @@ cut one byte early and followed by whole frames, the fraction that cost the next
 expected: the cut frame's CRC high byte is the next sync byte 0xA5); `wrong` counts frames
 accepted with content that was never sent (0 expected).
 The _sched_fifo figures: the same with the bridge on SCHED_FIFO 10 (QUAD_RT_PRIORITY=10; skipped
-where not permitted); the _unloaded figures: normal scheduling without the busy processes.
+where not permitted); the _no_busy figures: normal scheduling without the two busy processes
+(the machine's other load, recorded as load_1min, stays).
 """
 import argparse
 import json
@@ -263,7 +264,7 @@ def main():
     rt = 0 if _rt_refused(10) else 10
     for suffix, busy, prio, losses in (('', 2, 0, 8 if args.quick else 30),
                                        ('_sched_fifo', 2, rt, 4 if args.quick else 10),
-                                       ('_unloaded', 0, 0, 4 if args.quick else 10)):
+                                       ('_no_busy', 0, 0, 4 if args.quick else 10)):
         if suffix == '_sched_fifo' and not prio:
             print('bridge with SCHED_FIFO: not permitted here (CAP_SYS_NICE), skipped')
             continue

@@ -353,9 +353,11 @@ def _realtime_priority(node):
 
 def main(args=None):
     """Run the node until Ctrl-C."""
-    # The tick thread must get the interpreter within a fraction of a millisecond when its
-    # deadline comes, not after the default 5 ms switch interval of whichever thread holds it
-    # (measured under two busy processes: tick thread late by 5-7 ms at p99 with 5 ms).
+    # A thread holding the interpreter hands it over after at most this switch interval
+    # (default 5 ms), so the tick thread never waits longer than that for it. In the runs here
+    # that made no measurable difference (tick lateness p99 4.9-7.1 ms before, 5.4-6.2 after,
+    # two busy processes on a machine loaded by other jobs): the lateness is the CPU
+    # scheduler's, ~0.3-0.5 ms with QUAD_RT_PRIORITY=10 (docs/serial_protocol.md).
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     rclpy.init(args=args)
     try:
