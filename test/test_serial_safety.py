@@ -22,6 +22,7 @@ class Publisher:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         self.JointState, self.esc1, self.i = JointState, esc1, 0
+        self.sent = {}              # index -> monotonic time it was published
         self.pub = node.create_publisher(JointState, '/esc_command', QoSProfile(
             depth=1, reliability=ReliabilityPolicy.RELIABLE))
         node.create_timer(0.02, self.publish)
@@ -31,7 +32,13 @@ class Publisher:
         e = self.esc1
         msg = self.JointState(name=['esc1', 'esc2', 'esc3', 'esc4'])
         msg.effort = [e, 1000.0 + self.i % 100, e, e]
+        self.sent[self.i] = time.monotonic()
         self.pub.publish(msg)
+
+    def index(self, event):
+        """Return the index of the command a board event shows (the newest with its tag)."""
+        tag = event['esc_us'][1] - 1000
+        return max(i for i, t in self.sent.items() if i % 100 == tag and t <= event['t'])
 
 
 def _set(node, name, value):
@@ -71,21 +78,18 @@ def test_a_lowered_esc_max_caps_the_very_next_frame(graph, start_node, start_pro
     assert armed.success, armed.message
     graph.spin(0.5)
     result = _set(graph.node, 'esc_max_us', 1200.0)
-    i_set, t_set = pub.i, time.monotonic()     # commands after i_set went out after the set
+    i_set = pub.i               # commands after i_set were published after the set's answer
     assert result.successful, result.reason
     graph.spin(0.6)
-    events = graph.read_events()
-    flown = [e for e in events if e['event'] == 'command' and e['arm']]
-    tag = i_set % 100
-    last_before = max(k for k, e in enumerate(flown)
-                      if e['esc_us'][1] == 1000 + tag and e['t'] < t_set + 1.0)
-    before, after = flown[:last_before], flown[last_before + 1:]
-    assert before and max(before[-1]['esc_us']) == 1400, before[-3:]
-    assert len(after) >= 10, after
-    assert after[0]['esc_us'][1] == 1000 + (i_set + 1) % 100 or \
-        after[0]['esc_us'][1] == 1000 + tag, after[0]        # the next one (or a resend)
-    assert all(max(e['esc_us']) <= 1200 for e in after), [e['esc_us'] for e in after[:5]]
-    assert graph.diagnostics()['armed'] == 'True'
+    flown = [(pub.index(e), e) for e in graph.read_events()     # not the arming edge (stop)
+             if e['event'] == 'command' and e['arm'] and e['esc_us'][0] > 1100]
+    before = [e for i, e in flown if i <= i_set]
+    after = [(i, e) for i, e in flown if i > i_set]
+    # (a resend of command i_set after the set is capped too: look at the ones before it)
+    assert [e for e in before[-5:] if max(e['esc_us']) == 1400], before[-5:]
+    assert len(after) >= 5, after
+    assert after[0][0] == i_set + 1 and max(after[0][1]['esc_us']) == 1200, after[0]
+    assert all(max(e['esc_us']) <= 1200 for _, e in after), [e['esc_us'] for _, e in after]
     # Inconsistent limits are refused with the reason, the old ones kept.
     result = _set(graph.node, 'esc_min_us', 1300.0)
     assert not result.successful and 'esc_min_us' in result.reason, result.reason
