@@ -165,8 +165,10 @@ def _stop_latency_ms(graph, t_fault):
     fault = next(e for e in events if e['t'] >= t_fault - 0.5 and e['event'] == 'fault'
                  and e['kind'] == 'drop')
     t_last = fault['last_telemetry_t']
-    stop = next(e for e in events if e['t'] > t_last and e['event'] in ('outputs', 'watchdog_trip')
-                and not e['armed'])
+    stop = next((e for e in events if e['t'] > t_last and not e.get('armed', True)
+                 and e['event'] in ('outputs', 'watchdog_trip')), None)
+    if stop is None:        # nothing to stop: it had disarmed before the loss (spuriously)
+        return None, 'disarmed before the loss'
     return (stop['t'] - t_last) * 1e3, stop['event']
 
 
@@ -186,8 +188,11 @@ def bridge_stop_latency(losses, busy=2, rt_priority=0):
                 t_fault = graph.fault('drop 25')
                 graph.spin(0.8)
                 ms, cause = _stop_latency_ms(graph, t_fault)
-                latencies.append(ms)
                 causes.append(cause)
+                if ms is None:
+                    print(f'  loss {k + 1}/{losses}: {cause}', flush=True)
+                    continue
+                latencies.append(ms)
                 print(f'  loss {k + 1}/{losses}: stop {ms:.1f} ms after the last good frame '
                       f'({cause}); load {os.getloadavg()[0]:.2f}', flush=True)
             d = graph.diagnostics()
@@ -208,14 +213,16 @@ def _rt_refused(priority):
 
 def _stop_figures(suffix, latencies, causes, d, meter):
     import numpy as np
-    bridge_missed = sum(c != 'outputs' for c in causes)
+    bridge_missed = sum(c == 'watchdog_trip' for c in causes)
+    spurious = sum(c == 'disarmed before the loss' for c in causes)
     lat = float(np.percentile(latencies, 99))
     figs = {
         'bridge_stop_after_telemetry_loss_ms' + suffix: {
             'value': lat, 'unit': 'ms', 'target': '<= 100' if not suffix else 'informative',
             'runs': len(latencies), 'max': round(max(latencies), 2),
             'median': round(float(np.median(latencies)), 2),
-            'stopped_by_board_watchdog': bridge_missed},
+            'stopped_by_board_watchdog': bridge_missed,
+            'disarmed_before_the_loss': spurious},
         'bridge_command_period_p99_ms' + suffix: {
             'value': float(d['command_period_ms_p99']), 'unit': 'ms',
             'target': '<= 25' if not suffix else 'informative', 'runs': 1},
