@@ -150,6 +150,20 @@ def test_boot_handshake_with_an_uno_that_resets_on_open(graph, start_node, start
     assert board.alive()
 
 
+def test_boot_handshake_when_the_bridge_waits_for_the_board(graph, start_node, start_process):
+    # The bridge first (port missing), then the Uno is plugged in: the open resets it too.
+    bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
+                        f'port:={graph.link}')
+    graph.spin(2.0)
+    assert bridge.alive() and 'is missing' in bridge.log()
+    board = _start_board(start_process, graph, '--reset-on-open', '--boot-delay', '0.5')
+    assert spin_until(graph.node, lambda: len(graph.attitude) > 10, timeout=30.0), bridge.log()
+    d = graph.diagnostics()
+    assert d['hellos'] == '1' and d['firmware'] == '1.0 (protocol 1)' and d['reconnects'] == '0'
+    assert len([e for e in graph.read_events() if e['event'] == 'dtr_reset']) == 1
+    assert board.alive() and bridge.alive()
+
+
 def test_boot_handshake_with_a_board_that_does_not_reset(graph, start_node, start_process):
     # The other way: no reset on open (DTR cut, or the virtual default): HELLO was sent before
     # the bridge opened the port and is gone; the first valid telemetry brings the link up.
