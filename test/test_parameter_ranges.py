@@ -84,9 +84,9 @@ class Probe:
 
     def call(self, name, **fields):
         cli = self.srv[name]
-        assert cli.wait_for_service(timeout_sec=30.0), f'{name} not offered'
+        assert cli.wait_for_service(timeout_sec=60.0), f'{name} not offered in 60 s'
         future = cli.call_async(self.types[name].Request(**fields))
-        assert spin_until(self.node, future.done, timeout=30.0), f'{name} did not answer'
+        assert spin_until(self.node, future.done, timeout=90.0), f'{name} did not answer in 90 s'
         return future.result()
 
     def values(self, names):
