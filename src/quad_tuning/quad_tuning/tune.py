@@ -100,11 +100,12 @@ def _threads():
 HELDOUT_SEED0 = 1000
 HELDOUT_SEEDS = 30
 ACCEPT_SEED = 500
+VALIDATION_SEED0 = 100
 PROTOCOLS = {
     'paper': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 0, 'warm_start': False,
-              'refine_iterations': 0, 'accept': False},
-    'robust': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
-               'refine_iterations': 40, 'accept': True},
+              'refine_iterations': 0, 'accept': False, 'validation_seeds': 0},
+    'robust': {'agents': 30, 'iterations': 60, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
+               'refine_iterations': 20, 'accept': True, 'validation_seeds': 8},
 }
 
 
@@ -265,20 +266,35 @@ def default_out_dir():
     return results_dir() / 'tuning' / stamp
 
 
-def _choose(space, result, refined, nested, accept, plant_params, scenario):
-    """Return (params, chosen dict, rejected list): the best training cost that passes."""
+def _choose(space, result, refined, nested, accept, plant_params, validate=None):
+    """
+    Return (params, chosen dict, rejected list): the best candidate that passes the checks.
+
+    The candidates are the refined points, every run's best and the nested point. With
+    `validate` (a cost on the validation seeds), each is scored there too and they are ranked
+    by the mean over the training and validation seeds (`train_cost` of the result): GWO's
+    minimum over thousands of candidates on K seeds is biased low on those seeds (the winner's
+    curse), a ranking of a few dozen on K + V seeds hardly is.
+    """
     options = []
     if refined is not None:
         for k, (x, j) in enumerate(zip(*refined)):
-            options.append((float(j), f'refinement of start {k}', x))
-    order = np.argsort(result.best_cost, kind='stable')
-    for r in order:
-        options.append((float(result.best_cost[r]), f'run {int(r)}', result.best_x[r]))
+            options.append([float(j), f'refinement of start {k}', x])
+    for r in np.argsort(result.best_cost, kind='stable'):
+        options.append([float(result.best_cost[r]), f'run {int(r)}', result.best_x[r]])
     if nested is not None:
-        options.append((nested[1], 'nested it2_fopid point', nested[0]))
+        options.append([nested[1], 'nested it2_fopid point', nested[0]])
+    if validate is not None:
+        X = np.array([o[2] for o in options])
+        jv = np.asarray(validate(X), dtype=float)
+        k, v = validate.weights
+        for o, j in zip(options, jv):
+            o.append(float(j))
+            o[0] = (k * o[0] + v * float(j)) / (k + v)
     options.sort(key=lambda o: o[0])
     rejected = []
-    for j, source, x in options:
+    for o in options:
+        j, source, x = o[:3]
         params = space.to_params(x)
         check = None
         if accept:
@@ -291,6 +307,8 @@ def _choose(space, result, refined, nested, accept, plant_params, scenario):
                                  'projection_bound_reached': check['projection_bound_reached']})
                 continue
         chosen = {'source': source, 'train_cost': j, 'vector': [float(v) for v in x]}
+        if validate is not None:
+            chosen['validation_cost'] = o[3]
         if check is not None:
             chosen['long_run'] = {k: check[k] for k in ('cycles', 'last_vs_first',
                                                         'projection_bound_reached',
@@ -322,14 +340,16 @@ def heldout_gap(space, params, scenario, plant_params, train_cost, evaluator_opt
 def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         scenario='pulse', bounds=None, out_dir=None, schedule='quadratic', command='',
         sink=None, evaluator_options=None, protocol='paper', train_seeds=None,
-        warm_start=None, refine_iterations=None, accept=None, nested=None, plant_params=None):
+        warm_start=None, refine_iterations=None, accept=None, nested=None, plant_params=None,
+        validation_seeds=None):
     """
     Tune each variant and write its outputs; return the cross-variant summary dict.
 
     `protocol` ('paper' or 'robust', PROTOCOLS) gives the defaults of `train_seeds` (K: the
     candidates are scored on seeds 1..K; 0 = the stand's own seed, one table), `warm_start`
     (one wolf per run at the nested it2_fopid point), `refine_iterations` (pattern search from
-    the best runs) and `accept` (the 10-minute long-run check before a set is written).
+    the best runs), `validation_seeds` (V: the final candidates are ranked on seeds 1..K and
+    VALIDATION_SEED0..+V) and `accept` (the 10-minute long-run check before a set is written).
     `nested`: it2_fopid parameters (dict or file) for the warm start when it2_fopid is not
     tuned in this call (default: the out folder's it2_fopid.yaml, then config/tuned/).
     `plant_params`: flat plant parameters (e.g. an identified twin) instead of
@@ -343,6 +363,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     refine_iterations = (proto['refine_iterations'] if refine_iterations is None
                          else int(refine_iterations))
     accept = proto['accept'] if accept is None else bool(accept)
+    n_val = proto['validation_seeds'] if validation_seeds is None else int(validation_seeds)
+    validation_seeds = list(range(VALIDATION_SEED0, VALIDATION_SEED0 + n_val))
     out_dir = Path(default_out_dir() if out_dir is None else out_dir)
     if isinstance(plant_params, (str, Path)):
         from quad_plant_sim.params import BY_NAME
@@ -360,6 +382,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'seed': seed, 'schedule': schedule,
                 'train_seeds': seeds, 'warm_start': warm_start,
                 'refine_iterations': refine_iterations, 'long_run_acceptance': accept,
+                'validation_seeds': validation_seeds,
                 'plant_params_file': source}
     options = dict(evaluator_options or {})
     if seeds is not None:
@@ -400,8 +423,13 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'costs_after': [float(c) for c in rj],
                 'gain': float(result.best_cost.min() - rj.min()),
                 'wall_time_s': round(time.monotonic() - t0, 3)}
+        validate = None
+        if validation_seeds and evaluator == 'batch':
+            validate = make_evaluator(evaluator, space, scenario,
+                                      **dict(options, seeds=validation_seeds))
+            validate.weights = (max(1, train_seeds), len(validation_seeds))
         params, chosen, rejected = _choose(space, result, refined, nested_pt, accept,
-                                           plant_params, scenario)
+                                           plant_params, validate)
         summary['chosen'] = chosen
         summary['rejected_by_long_run'] = rejected
         if params is not None and evaluator == 'batch':
@@ -448,7 +476,7 @@ def summary_of(summaries, costs=None, command=''):
     if costs is None:
         costs = {v: np.array([r['best_cost'] for r in s['runs']]) for v, s in summaries.items()}
     first = next(iter(summaries.values()))
-    keys = ('protocol', 'train_seeds', 'warm_start', 'refine_iterations',
+    keys = ('protocol', 'train_seeds', 'validation_seeds', 'warm_start', 'refine_iterations',
             'long_run_acceptance', 'machine', 'plant_params_file')
     return {'command': command or first['command'],
             'variant_commands': {v: s['command'] for v, s in summaries.items()},
@@ -517,6 +545,9 @@ def build_parser():
                         'default: the protocol, robust 2)')
     p.add_argument('--refine-iterations', type=int, default=None,
                    help='pattern-search iterations after GWO (default: the protocol)')
+    p.add_argument('--validation-seeds', type=int, default=None, metavar='V',
+                   help='rank the final candidates on V more seeds from %d (default: the '
+                        'protocol, robust 8)' % VALIDATION_SEED0)
     p.add_argument('--no-acceptance', action='store_true',
                    help='write the best set even if it fails the 10-minute long-run check')
     p.add_argument('--nested', default=None,
@@ -554,8 +585,9 @@ def main(argv=None):
         for name, value in sizes.items():
             if value < (3 if name == 'agents' else 1):
                 raise ValueError(f'--{name} is too small.')
-        if args.train_seeds is not None and args.train_seeds < 0:
-            raise ValueError('--train-seeds must be 0 or more.')
+        for name in ('train_seeds', 'validation_seeds', 'refine_iterations'):
+            if getattr(args, name) is not None and getattr(args, name) < 0:
+                raise ValueError(f'--{name.replace("_", "-")} must be 0 or more.')
         if args.plant_params and not Path(args.plant_params).is_file():
             raise ValueError(f'--plant-params: {args.plant_params} does not exist.')
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
@@ -569,6 +601,7 @@ def main(argv=None):
                     args.evaluator, args.scenario, args.bounds, args.out, args.schedule,
                     command, protocol=args.protocol, train_seeds=args.train_seeds,
                     refine_iterations=args.refine_iterations,
+                    validation_seeds=args.validation_seeds,
                     accept=False if args.no_acceptance else None, nested=args.nested,
                     plant_params=args.plant_params)
     except ValueError as exc:
