@@ -11,8 +11,9 @@ threads, each block stepping law_step_t 200 times inside compiled code), it2_eva
 exact evaluation inside compiled code) and it2_eval_call_us (the same called from Python), the
 pyit2fls speedups (pyit2fls 0.9.0 runs in its own venv .venv-bench, created here if missing, as
 a subprocess; its KM_algorithm output is first checked equal to ours to 1e-12 on random
-interval sets), and the fractional operators' measured errors. A figure that cannot be measured
-is null with the reason. Measured here: on the real system's firing intervals pyit2fls's
+interval sets), and the fractional operators' measured errors (fractional_errors). `--parts`
+runs a subset (e.g. `--parts step,batch,fractional`). A figure that cannot be measured is null
+with the reason. Measured here: on the real system's firing intervals pyit2fls's
 KM_algorithm is off the brute-force oracle by up to 8e-9 (its iteration stops on
 isclose(abs_tol=1e-6)), ours by 6e-16; pyit2fls_own_path_max_abs_diff shows it.
 """
@@ -42,6 +43,7 @@ from quad_attitude_control.packing import new_memory, new_outputs, pack_params  
 from quad_attitude_control.params import VARIANTS  # noqa: E402
 
 BENCH_VENV = ROOT / '.venv-bench'
+PARTS = ('step', 'batch', 'it2', 'fractional')
 HW = 0.05
 
 
@@ -297,59 +299,111 @@ def pyit2fls_figures(packed, arrays, xs, our_call_us):
     return out
 
 
-def _closed_forms(order, ts, t):
-    """Return (pointwise rel. error at t >= 1 s, error / range) of I^order 1 and D^order t^2."""
+FRACTIONAL_ORDERS = (0.01, 0.05, 0.3, 0.5, 0.7, 0.95, 1.0, 1.05, 1.3, 1.5, 1.7, 1.95, 1.99)
+
+
+@njit(cache=True)
+def _run_operator(p, x, derivative, ts):
+    # fractional.derivative_step / integral_step over a whole signal, fresh memory.
+    m = np.zeros(fr.MS_SIZE)
+    y = np.empty(len(x))
+    for k in range(len(x)):
+        if derivative:
+            y[k] = fr.derivative_step(p, 0, m, 0, x[k], k == 0, ts)
+        else:
+            y[k] = fr.integral_step(p, 0, m, 0, x[k], ts, 1e300, False)
+    return y
+
+
+def _operator(kind, order, x, ts):
+    """Return (ours, exact full-memory GL) of D^order or I^order of the samples x."""
     p = np.zeros(fr.OP_SIZE)
+    if kind == 'D':
+        fr.pack_derivative(p, order, ts)
+        return _run_operator(p, x, True, ts), fr.full_gl(fr.caputo_input(x, order), order, ts)
     fr.pack_integral(p, order, ts)
-    m = np.zeros(fr.MS_SIZE)
-    one = np.array([fr.integral_step(p, 0, m, 0, 1.0, ts, 1e12, False) for _ in t])
-    exact_i = (t + ts) ** order / math.gamma(order + 1)
-    p = np.zeros(fr.OP_SIZE)
-    fr.pack_derivative(p, order, ts)
-    m = np.zeros(fr.MS_SIZE)
-    d = np.array([fr.derivative_step(p, 0, m, 0, tv * tv, k == 0, ts) for k, tv in enumerate(t)])
-    exact_d = 2.0 / math.gamma(3.0 - order) * t ** (2.0 - order)
-    sel = t >= 1.0
-    point = max(np.max(np.abs(one[sel] - exact_i[sel]) / exact_i[sel]),
-                np.max(np.abs(d[sel] - exact_d[sel]) / exact_d[sel]))
-    rng = max(np.max(np.abs(one - exact_i)) / np.ptp(exact_i),
-              np.max(np.abs(d - exact_d)) / np.ptp(exact_d))
-    return point, rng
+    return _run_operator(p, x, False, ts), fr.full_gl(x, -order, ts)
+
+
+def _worst_relative(ours, ref, t):
+    """Return max |ours - ref| / |ref| over t >= 1 s (ref = 0 must be matched exactly)."""
+    zero = ref == 0.0
+    if np.any(ours[zero] != 0.0):
+        return math.inf
+    sel = (t >= 1.0) & ~zero
+    return float(np.max(np.abs(ours[sel] - ref[sel]) / np.abs(ref[sel]))) if sel.any() else 0.0
+
+
+def _vs_full_gl(seconds, with_pulse, ts=0.02):
+    """Return {(kind, order): worst relative error} over constant, step (and pulse) inputs."""
+    n = int(round(seconds / ts))
+    t = np.arange(n) * ts
+    inputs = [np.full(n, 0.26), 0.26 * (t >= 2.0)]
+    if with_pulse:
+        inputs.append(0.26 * ((t % 10.0 >= 2.0) & (t % 10.0 < 6.0)))
+    out = {}
+    for kind in ('D', 'I'):
+        for order in FRACTIONAL_ORDERS:
+            out[kind, order] = max(_worst_relative(*_operator(kind, order, x, ts), t)
+                                   for x in inputs)
+        print(f'  {kind}^order vs full GL over {seconds / 3600:g} h: done', file=sys.stderr)
+    return out
+
+
+def _closed_form_errors(ts):
+    """Return {case: pointwise relative error for 1 <= t <= 30 s} of D^mu t^2 and I^lambda 1."""
+    t = np.arange(int(round(30.0 / ts)) + 1) * ts
+    sel = t >= 1.0 - 1e-9
+    out = {}
+    for order in FRACTIONAL_ORDERS:
+        p = np.zeros(fr.OP_SIZE)
+        fr.pack_derivative(p, order, ts)
+        d = _run_operator(p, t * t, True, ts)
+        exact = 2.0 / math.gamma(3.0 - order) * t ** (2.0 - order)
+        out['D', order] = float(np.max(np.abs(d[sel] - exact[sel]) / exact[sel]))
+        if order != 1.0:            # I^1 is the rectangle integrator itself: exact
+            p = np.zeros(fr.OP_SIZE)
+            fr.pack_integral(p, order, ts)
+            i = _run_operator(p, np.ones(len(t)), False, ts)
+            exact = (t + ts) ** order / math.gamma(order + 1.0)
+            out['I', order] = float(np.max(np.abs(i[sel] - exact[sel]) / exact[sel]))
+    return out
 
 
 def fractional_errors():
-    """Return max errors of D^mu, I^lambda vs full-memory GL (30 s pulse) and closed forms."""
-    ts = 0.02
-    t = np.arange(1500) * ts
-    x = 0.26 * ((t % 10.0 >= 2.0) & (t % 10.0 < 6.0)) + 0.05 * np.sin(t)
-    worst_d = worst_i = worst_point = worst_range = 0.0
-    orders = (0.1, 0.3, 0.5, 0.7, 0.9, 1.0, 1.2, 1.5, 1.8, 1.95)
-    for order in orders:
-        p = np.zeros(fr.OP_SIZE)
-        m = np.zeros(fr.MS_SIZE)
-        fr.pack_derivative(p, order, ts)
-        d = np.array([fr.derivative_step(p, 0, m, 0, xv, k == 0, ts) for k, xv in enumerate(x)])
-        base = np.diff(x, prepend=x[0]) / ts if order > 1 else x - x[0]
-        ref = fr.full_gl(base, order - (1 if order > 1 else 0), ts)
-        worst_d = max(worst_d, np.max(np.abs(d - ref)) / np.ptp(ref))
-        p = np.zeros(fr.OP_SIZE)
-        m = np.zeros(fr.MS_SIZE)
-        fr.pack_integral(p, order, ts)
-        i = np.array([fr.integral_step(p, 0, m, 0, xv, ts, 1e12, False) for xv in x])
-        ref = fr.full_gl(x, -order, ts)
-        worst_i = max(worst_i, np.max(np.abs(i - ref)) / np.ptp(ref))
-        point, rng = _closed_forms(order, ts, t)
-        worst_point = max(worst_point, point)
-        worst_range = max(worst_range, rng)
-    n = len(orders)
-    return {
-        'fractional_d_vs_full_gl_error_pct': fig(100 * worst_d, '% of range', '< 1', n),
-        'fractional_i_vs_full_gl_error_pct': fig(100 * worst_i, '% of range', '< 1', n),
-        'fractional_closed_form_error_pct_of_range': fig(100 * worst_range, '% of range', '< 1',
-                                                         n),
-        'fractional_closed_form_error_pct_pointwise': fig(100 * worst_point, '% (t >= 1 s)', '',
-                                                          n),
-    }
+    """
+    Return the fractional operators' measured errors (DESIGN 10: <= 0.5 % vs full GL, 1 h).
+
+    vs full GL: the same discretisation with the whole memory (fractional.full_gl, exact),
+    relative at every sample t >= 1 s, worst over the orders FRACTIONAL_ORDERS and the inputs
+    constant, step and pulse (1 h, 180 000 samples) or constant and step (6 h). Closed forms:
+    D^mu t^2 = 2 t^(2-mu)/Gamma(3-mu) and I^lambda 1 = t^lambda/Gamma(1+lambda) pointwise for
+    1 s <= t <= 30 s at 50 Hz, and the observed order of convergence log2(e(h)/e(h/2)) over
+    h = 0.02, 0.01, 0.005, 0.0025 s (the discretisation error, not the memory's).
+    """
+    out = {}
+    hour = _vs_full_gl(3600.0, True)
+    six = _vs_full_gl(6 * 3600.0, False)
+    for kind, name in (('D', 'd'), ('I', 'i')):
+        worst = max((e, o) for (k, o), e in hour.items() if k == kind)
+        out[f'fractional_{name}_vs_full_gl_1h_error_pct'] = fig(
+            100 * worst[0], '% (t >= 1 s)', '<= 0.5', len(FRACTIONAL_ORDERS) * 3,
+            f'worst at order {worst[1]}; constant, step, pulse')
+        worst = max((e, o) for (k, o), e in six.items() if k == kind)
+        out[f'fractional_{name}_vs_full_gl_6h_error_pct'] = fig(
+            100 * worst[0], '% (t >= 1 s)', '', len(FRACTIONAL_ORDERS) * 2,
+            f'worst at order {worst[1]}; constant, step')
+    steps = (0.02, 0.01, 0.005, 0.0025)
+    errs = [_closed_form_errors(h) for h in steps]
+    worst = max((e, k, o) for (k, o), e in errs[0].items())
+    out['fractional_closed_form_error_pct_pointwise'] = fig(
+        100 * worst[0], '% (1 s <= t <= 30 s)', '', len(errs[0]),
+        f'worst {worst[1]}^{worst[2]} at 50 Hz')
+    orders = [math.log2(errs[-2][c] / errs[-1][c]) for c in errs[0]]
+    out['fractional_closed_form_convergence_order'] = fig(
+        min(orders), 'order in h (min)', '1 (first-order GL)', len(orders),
+        f'max {max(orders):.3f}; h = {", ".join(map(str, steps))} s')
+    return out
 
 
 def main():
@@ -358,13 +412,43 @@ def main():
     ap.add_argument('--out', default=str(ROOT / 'results' / 'bench_controller.json'))
     ap.add_argument('--quick', action='store_true',
                     help='accepted for make bench --quick; the figures take ~1 min anyway')
+    ap.add_argument('--parts', default=','.join(PARTS),
+                    help=f'comma-separated subset of {",".join(PARTS)} (default: all)')
     args = ap.parse_args()
+    parts = set(args.parts.split(','))
+    if not parts <= set(PARTS):
+        ap.error(f'unknown part(s) {", ".join(sorted(parts - set(PARTS)))}; '
+                 f'choose from {", ".join(PARTS)}')
+    figures = {}
+    if 'step' in parts:
+        figures.update(step_figures())
+    if 'batch' in parts:
+        figures.update(batch_figures())
+    if 'it2' in parts:
+        figures.update(it2_figures())
+    if 'fractional' in parts:
+        figures.update(fractional_errors())
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    Path(args.out).write_text(json.dumps(figures, indent=2) + '\n')
+    for name, f in figures.items():
+        value = 'null' if f['value'] is None else f'{f["value"]:.6g}'
+        print(f'{name:45s} {value:>14s} {f["unit"]:20s} {f["target"]:10s} {f.get("note", "")}')
+
+
+def step_figures():
+    """Return controller_step_us_<variant> for every variant."""
     figures = {}
     for variant in VARIANTS:
         times = step_times(variant)
         target = '<= 30' if variant == 'adaptive_it2_nl_fopid' else ''
         figures[f'controller_step_us_{variant}'] = fig(statistics.median(times), 'us', target,
                                                        len(times))
+    return figures
+
+
+def batch_figures():
+    """Return the batch throughput figures of adaptive_it2_nl_fopid."""
+    figures = {}
     tput = batch_throughput('adaptive_it2_nl_fopid')
     figures['controller_candidate_steps_per_s'] = fig(tput, 'candidate-steps/s', '>= 3e6', 3)
     figures['controller_candidate_steps_per_s_serial'] = fig(
@@ -374,18 +458,19 @@ def main():
         ep, 'candidate-steps/s', '>= 3e6', 3, f'load average {os.getloadavg()[0]:.1f}')
     figures['controller_paper_protocol_s'] = fig(5.4e8 / max(tput, ep), 's (controller only)',
                                                  '', 3)
+    return figures
+
+
+def it2_figures():
+    """Return the IT2 evaluation times and the pyit2fls comparison."""
+    figures = {}
     packed, arrays = system()
     xs = np.random.default_rng(3).uniform(-1, 1, (100000, 2))
     kernel_us, call_us = it2_times(packed, xs)
     figures['it2_eval_us'] = fig(kernel_us, 'us', '', len(xs))
     figures['it2_eval_call_us'] = fig(call_us, 'us', '', 5000)
     figures.update(pyit2fls_figures(packed, arrays, xs, call_us))
-    figures.update(fractional_errors())
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    Path(args.out).write_text(json.dumps(figures, indent=2) + '\n')
-    for name, f in figures.items():
-        value = 'null' if f['value'] is None else f'{f["value"]:.6g}'
-        print(f'{name:45s} {value:>14s} {f["unit"]:20s} {f["target"]:10s} {f.get("note", "")}')
+    return figures
 
 
 if __name__ == '__main__':

@@ -2,29 +2,64 @@
 Fractional operators D^mu and I^lambda at the loop rate (Eqs. 18-19), batch-ready.
 
 Realisation (DESIGN 4.3). Every operator is the Grunwald-Letnikov (GL) convolution
-h^-a * sum_k w_k x_{n-k}, w_k = w_{k-1} (1 - (a+1)/k), of a fractional order a in [0, 1],
+h^-a * sum_k w_k u_{n-k}, w_k = w_{k-1} (1 - (a+1)/k), of a fractional order a in [0, 1],
 combined with exact integer parts:
-- D^mu: mu <= 1 -> GL(a = mu) on x - x(0) (Caputo, no initial kick); mu in (1, 2) ->
-  backward difference first, then GL(a = mu - 1) (D^mu = D^(mu-1) D).
+- D^mu (Caputo, Eq. 18): mu <= 1 -> GL(a = mu) of x - x(0); mu in (1, 2) -> backward
+  difference v = (x_n - x_{n-1})/h first (v_0 = 0), then GL(a = mu - 1) of v - v_1, v_1 being
+  the first difference after the start, the discrete x'(0+). Eq. 18 with a = 2 is
+  I^(2-mu) x'', which ignores both x(0) and x'(0+); GL of v alone (what this module did before)
+  is the Riemann-Liouville D^(mu-1) of x', which adds x'(0+) t^(1-mu)/Gamma(2-mu) after every
+  start or variant switch (D^1.5 of 1 + 2t + t^2: +50 % of the value at t = 1 s). The price:
+  the baseline is one sample of a first difference, so the noise on that sample stays in the
+  output as a decaying step response of GL(mu - 1), as the kick did. In terms of x: D^mu is
+  exactly the full GL of order mu of x - x_0 - (x_1 - x_0) n (caputo_input), so D^mu of a
+  ramp is 0.
 - I^lambda = s^(1-lambda) (1/s): lambda <= 1 -> one rectangle integrator, then GL(a = 1 - lambda);
   lambda in (1, 2) -> two integrators, then GL(a = 2 - lambda). The product of the rectangle
   integrators and GL(a) is exactly the GL integral of order lambda, so nothing is lost at low
   frequency (a short-memory GL integral would lose most of it), and the integrator states are
   where anti-windup clamps.
 
-The GL memory is not truncated: the first K = 8 weights are exact and the tail k >= K is a sum
-of J = 16 decaying exponentials, from the exact integral w_k = -(sin(pi a)/pi) *
-int_0^inf exp(-k x) exp(a x) (1 - exp(-x))^a dx sampled with the trapezoid rule on a log grid
-(x from 1e-6 to 5, step 1 in ln x). Each exponential is a one-pole recursion, so a step costs
-K + 2J multiply-adds whatever the history length, and the memory reaches ~1e6 samples.
-Measured (test_fractional.py, benchmarks/bench_controller.py; 50 Hz, 30 s pulse signal, orders
-0.1 .. 1.95): the weight tail has a relative error below 0.4 % up to k = 3000, and the outputs
-differ from the exact full-memory GL by at most 0.003 % (D^mu) and 0.08 % (I^lambda) of the
-output range (requirement: 1 %). Against the closed forms D^mu t^2 and I^lambda 1 the error is
-the first-order GL discretisation itself (memory plays no part): at most 1 % for t >= 1 s for
-orders in [0.1, 1.8], 1.8 % at order 1.95; relative to the 30 s range it is 0.03-0.3 % for
-orders 0.5-1.2, 1.4 % at 1.5, 4.5 % at 0.1 and 36 % at 1.95, all of it in the first samples,
-where t^0.1 and t^0.05 are nearly singular (a sampling limit at 50 Hz, not a memory one).
+Memory. The first K = 8 weights are exact; the tail k >= K is a sum of J = 24 decaying
+exponentials b_j r_j^(k-K) from the exact integral w_k = -(sin(pi a)/pi) *
+int_0^inf exp(-k x) exp(a x) (1 - exp(-x))^a dx, trapezoid rule in ln x with step ETA = 0.8 on
+the nodes x_j = 3 e^(-0.8 j) (3 .. 3.1e-8; r_j = exp(-x_j) does not depend on the order, so it
+is a constant of the kernel, not a packed parameter), the geometric rest of the grid below
+x_23 folded into the last node, and all b_j rescaled by one factor so that the tail weights
+K .. HORIZON = 2^20 sum to the exact S_HORIZON - S_{K-1} (S_n = sum_{k<=n} w_k =
+Gamma(n+1-a)/(Gamma(1-a) Gamma(n+1)); partial_sums). That conservation is what keeps long
+runs exact: I^lambda of a constant is h^(1-a) sum_k w_k (n+1-k), a small difference of large
+terms, so any error in the tail's sum grows like n (the earlier tail, step 1 in ln x, 16 nodes
+from 1e-6, no conservation, drifted on I^0.05 of a constant by 0.19 % at 30 s, 1.66 % at
+5 min, 9.1 % at 30 min and 17.6 % at 1 h, and its D^0.95 of a step was off by 351 % at 1 h).
+Each exponential is a one-pole recursion, so a step costs K + 2J multiply-adds whatever the
+history length.
+
+Error vs time (benchmarks/bench_controller.py and test_fractional.py; 50 Hz; orders 0.01,
+0.05, 0.3, 0.5, 0.7, 0.95, 1, 1.05, 1.3, 1.5, 1.7, 1.95, 1.99; inputs constant, step, pulse;
+relative to the exact full-memory GL at every sample t >= 1 s, worst case):
+
+    window            D^mu       I^lambda
+    1 s - 30 s        0.071 %    0.0055 %
+    30 s - 5 min      0.067 %    0.0054 %
+    5 min - 30 min    0.066 %    0.0048 %
+    30 min - 1 h      0.066 %    0.0046 %    (the requirement, DESIGN 10: 0.5 %)
+    1 h - 3 h         0.052 %    0.0023 %    (constant and step only from here)
+    3 h - 6 h         0.051 %    0.0022 %
+    6 h - 10 h        0.10 %     0.0021 %
+
+The errors are the trapezoid rule's ripple in ln k (every tail weight within 5.3e-4 of w_k up
+to k = 2^20, test_fractional.py), and they do not grow with time until n passes HORIZON, where
+the conservation and the lowest node stop covering the tail (the 6 h - 10 h row: n = 1.1e6 ..
+1.8e6). The bound is in samples: at a loop rate f it holds for
+2^20 / f seconds (5.8 h at 50 Hz, 35 min at 500 Hz). The worst cases are D^mu near 2 on the
+pulse (the weights themselves, summed over the pulse's edges).
+
+Against closed forms (D^mu t^2 = 2 t^(2-mu)/Gamma(3-mu), I^lambda 1 = t^lambda/Gamma(1+lambda))
+the error is the first-order GL discretisation itself, O(h/t): at most 1.95 % for t >= 1 s at
+50 Hz (D^1.05, where the Caputo baseline v_1 is the slope at h/2, not at 0), halving with
+every halving of h (observed order 0.93-1.11 over h = 0.02 .. 0.0025 s). Memory plays no part
+in it.
 """
 import math
 
@@ -32,50 +67,120 @@ import numpy as np
 from numba import njit
 
 K_EXACT = 8
-J_EXP = 16
-_LOG_X = np.arange(math.log(1e-6), math.log(5.0) + 1e-9, 1.0)
-assert len(_LOG_X) == J_EXP
-# Packed layout of one operator: [n_int, scale h^-a, w_0..w_{K-1}, r_1..r_J, b_1..b_J].
+J_EXP = 24
+ETA = 0.8
+X_MAX = 3.0
+HORIZON = 2 ** 20
+# Tail nodes x_j = X_MAX exp(-ETA j), j = 0 .. J-1 (x_23 = 3.1e-8), and their poles r_j.
+_LOG_X = math.log(X_MAX) - ETA * np.arange(J_EXP)
+X_NODES = np.exp(_LOG_X)
+R_NODES = np.exp(-X_NODES)
+# Packed layout of one operator: [n_int, scale h^-a, w_0..w_{K-1}, b_1..b_J].
 OP_N, OP_SCALE, OP_W = 0, 1, 2
-OP_R = OP_W + K_EXACT
-OP_B = OP_R + J_EXP
+OP_B = OP_W + K_EXACT
 OP_SIZE = OP_B + J_EXP
-# Memory of one operator: [prev input, ring x_{n-1}..x_{n-K}, z_1..z_J, int1, int2, x0].
+# Memory of one operator: [prev input, ring x_{n-1}..x_{n-K}, z_1..z_J, int1, int2, baseline,
+# number of baseline samples taken].
 MS_PREV, MS_RING = 0, 1
 MS_Z = MS_RING + K_EXACT
 MS_INT1 = MS_Z + J_EXP
 MS_INT2 = MS_INT1 + 1
 MS_X0 = MS_INT2 + 1
-MS_SIZE = MS_X0 + 1
+MS_NBASE = MS_X0 + 1
+MS_SIZE = MS_NBASE + 1
 
 
 def gl_weights(a, n):
     """Return the first n GL weights of order a: w_k = w_{k-1} (1 - (a + 1)/k)."""
-    w = np.empty(n)
-    w[0] = 1.0
-    for k in range(1, n):
-        w[k] = w[k - 1] * (1.0 - (a + 1.0) / k)
+    w = np.ones(n)
+    if n > 1:
+        w[1:] = np.cumprod(1.0 - (a + 1.0) / np.arange(1, n))
     return w
 
 
+def head_weights(a):
+    """Return the exact weights w_0 .. w_{K-1} of the orders a [N] as an [N, K] array."""
+    a = np.asarray(a, dtype=float)
+    w = np.empty(a.shape + (K_EXACT,))
+    w[..., 0] = 1.0
+    for k in range(1, K_EXACT):
+        w[..., k] = w[..., k - 1] * (1.0 - (a + 1.0) / k)
+    return w
+
+
+def _log_gamma_ratio(z, a):
+    """Return ln Gamma(z - a) - ln Gamma(z) for z >= 64 (Stirling, error < 1e-16)."""
+    def s(v):
+        return 1.0 / (12.0 * v) - 1.0 / (360.0 * v ** 3) + 1.0 / (1260.0 * v ** 5)
+    return (z - a - 0.5) * np.log1p(-a / z) - a * math.log(z) + a + s(z - a) - s(z)
+
+
+def partial_sums(a):
+    """
+    Return (S_{K-1}, S_HORIZON) of the orders a [N]: S_n = sum_{k<=n} w_k = prod (1 - a/k).
+
+    The product is exact up to k = 64; from there the ratio of Gamma functions
+    S_n = Gamma(n + 1 - a) / (Gamma(1 - a) Gamma(n + 1)) continues it.
+    """
+    a = np.asarray(a, dtype=float)
+    s = np.ones_like(a)
+    s_head = s
+    for k in range(1, 65):
+        s = s * (1.0 - a / k)
+        if k == K_EXACT - 1:
+            s_head = s
+    s_h = s * np.exp(_log_gamma_ratio(HORIZON + 1.0, a) - _log_gamma_ratio(65.0, a))
+    return s_head, s_h
+
+
+# Per node: ETA x_j r_j^K, ln g_j / a = x_j + ln(1 - r_j) (see tail_coefficients) and the
+# sum of r_j^(k-K) over k = K .. HORIZON. Powers are written as exp(a ln) on purpose: numpy's
+# `**` takes a sqrt shortcut for a one-element exponent 0.5, so pack_operator (one order) and
+# packing (N orders) would differ in the last bit.
+_B_NODE = ETA * X_NODES * np.exp(-K_EXACT * X_NODES)
+_LOG_G = X_NODES + np.log(-np.expm1(-X_NODES))
+_R_SUM = np.expm1(-(HORIZON - K_EXACT + 1) * X_NODES) / np.expm1(-X_NODES)
+
+
+def tail_coefficients(a):
+    """
+    Return b [N, J] with w_k ~= sum_j b_j r_j^(k-K) for k >= K, for the orders a [N] in [0, 1].
+
+    Trapezoid rule of the integral in the module docstring on the log grid X_NODES, the nodes
+    below the grid folded into the last one, the whole rescaled so that the tail weights
+    K .. HORIZON sum to the exact S_HORIZON - S_{K-1}.
+    """
+    a = np.asarray(a, dtype=float)[..., None]
+    c = -np.sin(math.pi * a) / math.pi
+    b = c * _B_NODE * np.exp(a * _LOG_G)
+    b[..., -1] = b[..., -1] / -np.expm1(-(1.0 + a[..., 0]) * ETA)
+    approx = np.zeros(b.shape[:-1])
+    for j in range(J_EXP):
+        approx = approx + b[..., j] * _R_SUM[j]
+    s_head, s_h = partial_sums(a[..., 0])
+    exact = s_h - s_head
+    scale = np.divide(exact, approx, out=np.ones_like(approx), where=approx != 0.0)
+    return b * scale[..., None]
+
+
 def tail_exponentials(a):
-    """Return (r, b) with w_k ~= sum_j b_j r_j^(k-K) for k >= K (see the module docstring)."""
-    x = np.exp(_LOG_X)
-    c = -math.sin(math.pi * a) / math.pi
-    g = np.exp(a * x) * (-np.expm1(-x)) ** a
-    r = np.exp(-x)
-    b = c * 1.0 * x * g * r ** K_EXACT
-    return r, b
+    """Return (r, b) with w_k ~= sum_j b_j r_j^(k-K) for k >= K (one order a in [0, 1])."""
+    return R_NODES.copy(), tail_coefficients(np.array([float(a)]))[0]
+
+
+def pack_operators(out, a, n_int, ts):
+    """Write N operators into the rows of out [N, >= OP_SIZE]: orders a, n_int, ts [N] arrays."""
+    a = np.asarray(a, dtype=float)
+    out[:, OP_N] = n_int
+    out[:, OP_SCALE] = np.exp(-a * np.log(np.asarray(ts, dtype=float)))
+    out[:, OP_W:OP_W + K_EXACT] = head_weights(a)
+    out[:, OP_B:OP_B + J_EXP] = tail_coefficients(a)
 
 
 def pack_operator(out, a, n_int, ts):
     """Write one operator's coefficients into `out[:OP_SIZE]` (order a in [0, 1], ts [s])."""
-    out[OP_N] = n_int
-    out[OP_SCALE] = ts ** (-a)
-    out[OP_W:OP_W + K_EXACT] = gl_weights(a, K_EXACT)
-    r, b = tail_exponentials(a)
-    out[OP_R:OP_R + J_EXP] = r
-    out[OP_B:OP_B + J_EXP] = b
+    pack_operators(out[np.newaxis, :OP_SIZE], np.array([float(a)]), float(n_int),
+                   np.array([float(ts)]))
 
 
 def pack_derivative(out, mu, ts):
@@ -98,7 +203,7 @@ def gl_step(p, o, m, s, x):
         y += p[o + OP_W + k] * m[s + MS_RING + k - 1]
     xk = m[s + MS_RING + K_EXACT - 1]
     for j in range(J_EXP):
-        z = p[o + OP_R + j] * m[s + MS_Z + j] + xk
+        z = R_NODES[j] * m[s + MS_Z + j] + xk
         m[s + MS_Z + j] = z
         y += p[o + OP_B + j] * z
     for k in range(K_EXACT - 1, 0, -1):
@@ -109,16 +214,25 @@ def gl_step(p, o, m, s, x):
 
 @njit(cache=True, inline='always')
 def derivative_step(p, o, m, s, x, first, ts):
-    """Return D^mu x (Caputo: x(0) subtracted, first difference 0); `first` marks step 0."""
+    """
+    Return D^mu x (Caputo, Eq. 18); `first` marks step 0 (a start or a switch).
+
+    The GL part sees v - v_base, v = x (mu <= 1) or (x - x_prev)/ts (mu > 1, first difference
+    0), v_base = v at sample n_int after the restart: x(0), or the first difference, the
+    discrete x'(0+).
+    """
     if first:
-        m[s + MS_X0] = x
         m[s + MS_PREV] = x
+        m[s + MS_NBASE] = 0.0
     if p[o + OP_N] > 0.5:
         v = (x - m[s + MS_PREV]) / ts
     else:
-        v = x - m[s + MS_X0]
+        v = x
     m[s + MS_PREV] = x
-    return gl_step(p, o, m, s, v)
+    if m[s + MS_NBASE] <= p[o + OP_N]:
+        m[s + MS_X0] = v
+        m[s + MS_NBASE] += 1.0
+    return gl_step(p, o, m, s, v - m[s + MS_X0])
 
 
 @njit(cache=True, inline='always')
@@ -137,7 +251,31 @@ def integral_step(p, o, m, s, x, ts, limit, hold):
 
 
 def full_gl(x, order, ts):
-    """Return the exact full-memory GL of `order` (negative = integral) of samples x."""
+    """
+    Return the exact full-memory GL of `order` (negative = integral) of the samples x.
+
+    y_n = ts^-order sum_{k<=n} w_k x_{n-k}, computed as ts^-order sum_i dx_i W_{n-i} with the
+    jumps dx_i = x_i - x_{i-1} (x_{-1} = 0) and W the weights of order - 1 (the partial sums
+    of w): the same sum regrouped, exact to rounding, and fast for piecewise-constant inputs
+    (a 1 h pulse has 720 jumps). Dense inputs go through numpy's direct convolution.
+    """
     x = np.asarray(x, dtype=float)
-    w = gl_weights(order, len(x))
-    return np.array([np.dot(w[:n + 1], x[n::-1]) for n in range(len(x))]) * ts ** (-order)
+    n = len(x)
+    dx = np.diff(x, prepend=0.0)
+    big = gl_weights(order - 1.0, n)
+    jumps = np.flatnonzero(dx)
+    if len(jumps) > n // 64:
+        return np.convolve(dx, big)[:n] * ts ** (-order)
+    y = np.zeros(n)
+    for i in jumps:
+        y[i:] += dx[i] * big[:n - i]
+    return y * ts ** (-order)
+
+
+def caputo_input(x, mu):
+    """Return x minus its discrete Taylor part at 0 that D^mu subtracts (Eq. 18, see above)."""
+    x = np.asarray(x, dtype=float)
+    base = np.full(len(x), x[0])
+    if mu > 1.0 and len(x) > 1:
+        base += (x[1] - x[0]) * np.arange(len(x))
+    return x - base

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import params as prm
 from . import variants as v
-from .fractional import J_EXP, K_EXACT, OP_B, OP_N, OP_R, OP_SCALE, OP_SIZE, OP_W, _LOG_X
+from .fractional import OP_SIZE, pack_operators
 from .fuzzy import MF_SIZE
 
 
@@ -76,26 +76,9 @@ def set_columns(P, names, values):
     derive(P)
 
 
-def _gl_weights(a):
-    w = np.empty(a.shape + (K_EXACT,))
-    w[..., 0] = 1.0
-    for k in range(1, K_EXACT):
-        w[..., k] = w[..., k - 1] * (1.0 - (a + 1.0) / k)
-    return w
-
-
 def _pack_ops(P, col, order, n_int, ts):
-    """Vectorised fractional.pack_operator over N rows."""
-    x = np.exp(_LOG_X)[None, :]
-    a = order[:, None]
-    c = -np.sin(math.pi * a) / math.pi
-    b = c * x * np.exp(a * x) * (-np.expm1(-x)) ** a * np.exp(-x) ** K_EXACT
-    P[:, col + OP_N] = n_int
-    P[:, col + OP_SCALE] = ts ** (-order)
-    P[:, col + OP_W:col + OP_W + K_EXACT] = _gl_weights(order)
-    P[:, col + OP_R:col + OP_R + J_EXP] = np.exp(-x)
-    P[:, col + OP_B:col + OP_B + J_EXP] = b
-    assert OP_B + J_EXP == OP_SIZE
+    """Pack N operators into P[:, col:col + OP_SIZE]: the code of fractional.pack_operator."""
+    pack_operators(P[:, col:col + OP_SIZE], order, n_int, ts)
 
 
 def _lowpass(hz, ts):

@@ -34,8 +34,8 @@ from numba import njit, prange
 from .adaptive import adapt_gains
 from .fopid import combine_linear
 from .fpenv import flush_subnormals, restore as restore_fpenv
-from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_PREV, MS_RING, MS_SIZE, MS_X0,
-                         MS_Z, OP_B, OP_N, OP_R, OP_SCALE, OP_W)
+from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_NBASE, MS_PREV, MS_RING,
+                         MS_SIZE, MS_X0, MS_Z, OP_B, OP_N, OP_SCALE, OP_SIZE, OP_W, R_NODES)
 from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
 from .mixer import esc_pulse, rotor_speeds_sq
 from .nonlinear import nonlinear_term
@@ -61,8 +61,10 @@ A_PKP, A_PKI, A_PKD, A_PDHZ, A_PILIM = 32, 33, 34, 35, 36
 A_MF_RAW = 37
 A_MF = 79
 A_DCOEF, A_PDCOEF = 121, 122
-A_OPD, A_OPI = 123, 165
-NA = 207
+A_OPD = 123
+assert J_EXP % 4 == 0, '_gl_cols steps the tail poles four at a time'
+A_OPI = A_OPD + OP_SIZE
+NA = A_OPI + OP_SIZE
 NP = NG + 3 * NA
 # Memory columns: global flags, then per axis (offset MG + axis * MA).
 M_FIRST, M_SWITCH = 0, 1
@@ -158,17 +160,31 @@ def _nl_cols(PT, on, w, iw, dw, out, a, nb):
 @njit(cache=True, nogil=True, error_model='numpy')
 def _gl_cols(PT, oo, MT, ss, x, out, a, nb):
     """fractional.gl_step for columns a .. a + nb - 1: inputs x[:nb] -> out[:nb] (same order)."""
+    # Per candidate the operations and their order are gl_step's; the tail runs four poles per
+    # pass over the candidates so that out[j] and x_{n-K} are loaded once per four, not per pole.
     for j in range(nb):
         out[j] = PT[oo + OP_W, a + j] * x[j]
     for k in range(1, K_EXACT):
         for j in range(nb):
             out[j] += PT[oo + OP_W + k, a + j] * MT[ss + MS_RING + k - 1, a + j]
-    for q in range(J_EXP):
+    for q in range(0, J_EXP, 4):
+        r0 = R_NODES[q]
+        r1 = R_NODES[q + 1]
+        r2 = R_NODES[q + 2]
+        r3 = R_NODES[q + 3]
         for j in range(nb):
-            z = PT[oo + OP_R + q, a + j] * MT[ss + MS_Z + q, a + j] + MT[
-                ss + MS_RING + K_EXACT - 1, a + j]
-            MT[ss + MS_Z + q, a + j] = z
-            out[j] += PT[oo + OP_B + q, a + j] * z
+            c = a + j
+            xk = MT[ss + MS_RING + K_EXACT - 1, c]
+            z0 = r0 * MT[ss + MS_Z + q, c] + xk
+            z1 = r1 * MT[ss + MS_Z + q + 1, c] + xk
+            z2 = r2 * MT[ss + MS_Z + q + 2, c] + xk
+            z3 = r3 * MT[ss + MS_Z + q + 3, c] + xk
+            MT[ss + MS_Z + q, c] = z0
+            MT[ss + MS_Z + q + 1, c] = z1
+            MT[ss + MS_Z + q + 2, c] = z2
+            MT[ss + MS_Z + q + 3, c] = z3
+            out[j] = (((out[j] + PT[oo + OP_B + q, c] * z0) + PT[oo + OP_B + q + 1, c] * z1)
+                      + PT[oo + OP_B + q + 2, c] * z2) + PT[oo + OP_B + q + 3, c] * z3
     for k in range(K_EXACT - 1, 0, -1):
         for j in range(nb):
             MT[ss + MS_RING + k, a + j] = MT[ss + MS_RING + k - 1, a + j]
@@ -339,18 +355,22 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                         sigT[go + 7, a + j] = PT[o + A_PKP, a + j]
                         sigT[go + 8, a + j] = PT[o + A_PKD, a + j]
             else:
-                # D^mu: Caputo (x(0) subtracted) or one difference first (derivative_step).
+                # D^mu, Caputo: x(0) or x'(0+) subtracted (derivative_step).
                 oo = o + A_OPD
                 ss = s + S_OPD
                 for j in range(nb):
                     c = a + j
                     w = fz[3 * ax, j]
                     if fi[j] or sw[j]:
-                        MT[ss + MS_X0, c] = w
                         MT[ss + MS_PREV, c] = w
-                    x[j] = ((w - MT[ss + MS_PREV, c]) / PT[G_TS, c] if PT[oo + OP_N, c] > 0.5
-                            else w - MT[ss + MS_X0, c])
+                        MT[ss + MS_NBASE, c] = 0.0
+                    n_int = PT[oo + OP_N, c]
+                    dv = (w - MT[ss + MS_PREV, c]) / PT[G_TS, c] if n_int > 0.5 else w
                     MT[ss + MS_PREV, c] = w
+                    if MT[ss + MS_NBASE, c] <= n_int:
+                        MT[ss + MS_X0, c] = dv
+                        MT[ss + MS_NBASE, c] += 1.0
+                    x[j] = dv - MT[ss + MS_X0, c]
                 _gl_cols(PT, oo, MT, ss, x, dwv, a, nb)
                 for j in range(nb):
                     c = a + j
