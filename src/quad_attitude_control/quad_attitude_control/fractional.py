@@ -171,6 +171,9 @@ def tail_exponentials(a):
 def pack_operators(out, a, n_int, ts):
     """Write N operators into the rows of out [N, >= OP_SIZE]: orders a, n_int, ts [N] arrays."""
     a = np.asarray(a, dtype=float)
+    if not np.all((a >= 0.0) & (a <= 1.0)):
+        bad = a[~((a >= 0.0) & (a <= 1.0))]
+        raise ValueError(f'GL order must be in [0, 1] (mu, lambda in (0, 2)); got {bad[:5]}')
     out[:, OP_N] = n_int
     out[:, OP_SCALE] = np.exp(-a * np.log(np.asarray(ts, dtype=float)))
     out[:, OP_W:OP_W + K_EXACT] = head_weights(a)
