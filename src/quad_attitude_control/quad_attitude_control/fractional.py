@@ -109,9 +109,10 @@ def head_weights(a):
 
 
 def _log_gamma_ratio(z, a):
-    """Return ln Gamma(z - a) - ln Gamma(z) for z >= 64 (Stirling, error < 1e-16)."""
+    """Return ln Gamma(z - a) - ln Gamma(z), z >= 8, a in [0, 1] (Stirling, error < 3e-11)."""
     def s(v):
-        return 1.0 / (12.0 * v) - 1.0 / (360.0 * v ** 3) + 1.0 / (1260.0 * v ** 5)
+        return (1.0 / (12.0 * v) - 1.0 / (360.0 * v ** 3) + 1.0 / (1260.0 * v ** 5)
+                - 1.0 / (1680.0 * v ** 7))
     return (z - a - 0.5) * np.log1p(-a / z) - a * math.log(z) + a + s(z - a) - s(z)
 
 
@@ -119,18 +120,15 @@ def partial_sums(a):
     """
     Return (S_{K-1}, S_HORIZON) of the orders a [N]: S_n = sum_{k<=n} w_k = prod (1 - a/k).
 
-    The product is exact up to k = 64; from there the ratio of Gamma functions
-    S_n = Gamma(n + 1 - a) / (Gamma(1 - a) Gamma(n + 1)) continues it.
+    S_{K-1} is the product; S_HORIZON = S_{K-1} Gamma(H + 1 - a) Gamma(K) / (Gamma(H + 1)
+    Gamma(K - a)) from Stirling's series (S_n = Gamma(n + 1 - a) / (Gamma(1 - a) Gamma(n + 1))).
     """
     a = np.asarray(a, dtype=float)
-    s = np.ones_like(a)
-    s_head = s
-    for k in range(1, 65):
-        s = s * (1.0 - a / k)
-        if k == K_EXACT - 1:
-            s_head = s
-    s_h = s * np.exp(_log_gamma_ratio(HORIZON + 1.0, a) - _log_gamma_ratio(65.0, a))
-    return s_head, s_h
+    s_head = np.ones_like(a)
+    for k in range(1, K_EXACT):
+        s_head = s_head * (1.0 - a / k)
+    ratio = np.exp(_log_gamma_ratio(HORIZON + 1.0, a) - _log_gamma_ratio(float(K_EXACT), a))
+    return s_head, s_head * ratio
 
 
 # Per node: ETA x_j r_j^K, ln g_j / a = x_j + ln(1 - r_j) (see tail_coefficients) and the
@@ -154,9 +152,7 @@ def tail_coefficients(a):
     c = -np.sin(math.pi * a) / math.pi
     b = c * _B_NODE * np.exp(a * _LOG_G)
     b[..., -1] = b[..., -1] / -np.expm1(-(1.0 + a[..., 0]) * ETA)
-    approx = np.zeros(b.shape[:-1])
-    for j in range(J_EXP):
-        approx = approx + b[..., j] * _R_SUM[j]
+    approx = np.sum(b * _R_SUM, axis=-1)     # one row at a time: the same sum for any N
     s_head, s_h = partial_sums(a[..., 0])
     exact = s_h - s_head
     scale = np.divide(exact, approx, out=np.ones_like(approx), where=approx != 0.0)
