@@ -9,6 +9,7 @@ import argparse
 import signal
 import sys
 
+from ros2cli_lite import bag as bag_command
 from ros2cli_lite import node as node_command
 from ros2cli_lite import param as param_command
 from ros2cli_lite import run as run_command
@@ -17,6 +18,7 @@ from ros2cli_lite import topic as topic_command
 from ros2cli_lite.interfaces import CliError
 
 COMMANDS = {
+    'bag': bag_command,
     'node': node_command,
     'param': param_command,
     'run': run_command,

@@ -1,0 +1,57 @@
+"""A plain rclpy node, written without any project helper, that publishes a known number of messages.
+
+After --delay seconds it publishes --count messages at --rate Hz on each of
+/plain/imu (sensor_msgs/Imu, best effort, keep last 5), /plain/joints (sensor_msgs/JointState,
+reliable, keep last 1) and /plain/text (std_msgs/String, reliable, transient local, keep last 10).
+Message k (1-based) carries k: header.stamp.sec = k on the stamped ones, data = 'msg k' on the
+string. It prints `published N` and keeps spinning until it is stopped, so reliable readers can
+finish.
+"""
+import argparse
+import time
+
+import rclpy
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import String
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument('--count', type=int, default=100)
+    parser.add_argument('--rate', type=float, default=50.0)
+    parser.add_argument('--delay', type=float, default=3.0)
+    args = parser.parse_args()
+    rclpy.init()
+    node = rclpy.create_node('counting_publisher')
+    imu_pub = node.create_publisher(
+        Imu, '/plain/imu', QoSProfile(depth=5, reliability=QoSReliabilityPolicy.BEST_EFFORT))
+    joints_pub = node.create_publisher(JointState, '/plain/joints', QoSProfile(depth=1))
+    text_pub = node.create_publisher(String, '/plain/text', QoSProfile(
+        depth=10, durability=QoSDurabilityPolicy.TRANSIENT_LOCAL))
+    end = time.monotonic() + args.delay
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    start = time.monotonic()
+    for k in range(1, args.count + 1):
+        while time.monotonic() < start + (k - 1) / args.rate:
+            time.sleep(0.001)
+        imu = Imu()
+        imu.header.stamp.sec = k
+        imu.orientation.w = 1.0
+        imu_pub.publish(imu)
+        joints = JointState(name=['esc1', 'esc2'], effort=[1000.0 + k, 2000.0 - k])
+        joints.header.stamp.sec = k
+        joints_pub.publish(joints)
+        text_pub.publish(String(data=f'msg {k}'))
+    print(f'published {args.count}', flush=True)
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
