@@ -25,7 +25,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
-from quad_tuning.bag import BagBuffer, TYPESTORE, exact_cdr
+from quad_tuning.bag import BagBuffer, TYPESTORE, bag_qos, exact_cdr
 
 
 RECORD_QUEUE_DEPTH = 20000
@@ -363,7 +363,16 @@ class GraphSession:
         self._spin_until(complete, 0.2 if self.max_missing_fraction else 6.0)
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
-        return self._assemble(self._decode(rec), scenario, t0, end_ns)
+        rec = self._decode(rec)
+        self._finish_bag(rec['bag'], t0)
+        return self._assemble(rec, scenario, t0, end_ns)
+
+    def _finish_bag(self, bag, t0):
+        """Start the episode's bag at its first sample; note each topic's offered QoS."""
+        bag.start_at(t0)
+        for topic in (itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC, itf.ESC_TOPIC, itf.STATE_TOPIC):
+            bag.qos[topic] = [bag_qos(info.qos_profile)
+                              for info in self.node.get_publishers_info_by_topic(topic)]
 
     def _wait_first_sample(self, timeout_s, stall_s):
         """
