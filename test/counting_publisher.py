@@ -1,6 +1,7 @@
 """A plain rclpy node, written without any project helper, that publishes a known number of messages.
 
-After --delay seconds it publishes --count messages at --rate Hz on each of
+Once every one of its publishers has a subscriber (with --wait-subscribers; else at once) and
+--delay seconds more have passed, it publishes --count messages at --rate Hz on each of
 /plain/imu (sensor_msgs/Imu, best effort, keep last 5), /plain/joints (sensor_msgs/JointState,
 reliable, keep last 1) and /plain/text (std_msgs/String, reliable, transient local, keep last 10).
 Message k (1-based) carries k: header.stamp.sec = k on the stamped ones, data = 'msg k' on the
@@ -21,6 +22,7 @@ def main():
     parser.add_argument('--count', type=int, default=100)
     parser.add_argument('--rate', type=float, default=50.0)
     parser.add_argument('--delay', type=float, default=3.0)
+    parser.add_argument('--wait-subscribers', action='store_true')
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node('counting_publisher')
@@ -29,6 +31,10 @@ def main():
     joints_pub = node.create_publisher(JointState, '/plain/joints', QoSProfile(depth=1))
     text_pub = node.create_publisher(String, '/plain/text', QoSProfile(
         depth=10, durability=QoSDurabilityPolicy.TRANSIENT_LOCAL))
+    pubs = (imu_pub, joints_pub, text_pub)
+    while args.wait_subscribers and not all(p.get_subscription_count() for p in pubs):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print('subscribed', flush=True)
     end = time.monotonic() + args.delay
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)

@@ -10,6 +10,7 @@ the episode (not 0 ... 6 s); every log time is its message's sample time; every 
 the QoS its publishers offered.
 """
 import sys
+import time
 
 import yaml
 
@@ -129,3 +130,60 @@ def test_episode_bags_read_by_rosbags_and_mcap(start_node, rclpy_node, tmp_path)
         assert all(qos[topic] for topic in counts), qos
         assert [q['reliability'] for q in qos[itf.ATTITUDE_TOPIC]] == ['reliable']
         assert [q['reliability'] for q in qos[itf.SETPOINT_TOPIC]] == ['reliable']
+
+
+def test_played_demo_bag_reaches_topic_echo_and_the_controller(
+        start_node, rclpy_node, tmp_path):
+    """
+    GIVEN an episode's bag and the controller (reset), with the plant stopped WHEN `ros2 bag
+    play` republishes its /attitude and /attitude_setpoint THEN `ros2 topic echo` prints a
+    replayed sample and the controller answers every replayed sample with the command it gave
+    in flight (same inputs, same law: the bag is the flight).
+    """
+    import subprocess
+    from sensor_msgs.msg import JointState
+    from std_srvs.srv import Trigger
+    from conftest import spin_until
+    from quad_tuning.graph_session import GraphSession
+    plant = start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+                       '-p', 'mode:=lockstep', '-p', 'sensor.noise:=false')
+    start_node('quad_attitude_control', 'controller', '--ros-args', '-p', 'use_sim_time:=true',
+               '-p', 'watchdog_s:=10.0')
+    path = tmp_path / 'short.yaml'
+    path.write_text(SHORT)
+    scenario = load_scenario(str(path))
+    params = load_parameter_file(ROOT / 'config' / 'tuned' / 'adaptive_it2_nl_fopid.yaml')
+    params['variant'] = 'adaptive_it2_nl_fopid'
+    session = GraphSession(rclpy_node, rclpy_node.executor_for_test)
+    session.wait_for_graph(timeout_s=60.0)
+    run = session.run_episode(scenario, params=params, timeout_s=180.0)
+    bag = run['bag'].write(tmp_path / 'episode')
+    flown, _ = read_with_rosbags(bag)
+    flown_esc = {stamp(m): tuple(m.effort) for t, _, m in flown if t == itf.ESC_TOPIC}
+    plant.stop()
+    reset = rclpy_node.create_client(Trigger, '/attitude_controller/reset')
+    assert reset.wait_for_service(timeout_sec=10)
+    future = reset.call_async(Trigger.Request())
+    assert spin_until(rclpy_node, future.done, timeout=10) and future.result().success
+    replayed = {}
+    rclpy_node.create_subscription(
+        JointState, itf.ESC_TOPIC,
+        lambda m: replayed.setdefault(stamp(m), tuple(m.effort)), 100)
+    echo = subprocess.Popen(
+        [sys.executable, '-m', 'ros2cli_lite', 'topic', 'echo', '--once', itf.ATTITUDE_TOPIC,
+         itf.ATTITUDE_TYPE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)                      # echo's subscription is up before the first sample
+    play = subprocess.Popen(
+        [sys.executable, '-m', 'ros2cli_lite', 'bag', 'play', str(bag), '--clock',
+         '--topics', itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=90), 'play hung'
+    spin_until(rclpy_node, lambda: len(replayed) >= scenario.n_samples, timeout=3)
+    assert play.returncode == 0, play.communicate()
+    out, err = echo.communicate(timeout=30)
+    assert echo.returncode == 0, err
+    assert out.startswith('header:\n  stamp:\n    sec: ') and "frame_id: stand" in out
+    assert out.endswith('---\n')
+    answered = [s for s in flown_esc if s in replayed]
+    assert len(answered) >= 0.95 * scenario.n_samples, (len(answered), len(flown_esc))
+    assert all(replayed[s] == flown_esc[s] for s in answered)

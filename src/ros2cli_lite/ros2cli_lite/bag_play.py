@@ -30,9 +30,10 @@ LOGGER = 'rosbag2_player'
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
-# How long publishers get to be matched by subscribers already running before the first
-# message (rosbag2 publishes at once; a fresh DDS participant here needs ~0.1-3 s to match).
-DISCOVERY_WAIT_S = 1.0
+# At most this long, publishers get to be matched by the subscribers already running before
+# the first message: rosbag2 publishes at once, but a fresh Fast DDS participant here needs
+# ~0.02-3 s to see the others, and what it publishes before is lost to them.
+DISCOVERY_WAIT_S = 5.0
 
 
 def _positive_float(text):
@@ -82,8 +83,8 @@ def add_verb(verbs):
     play.add_argument(
         '--wait-for-subscribers', type=_not_negative_float, default=DISCOVERY_WAIT_S,
         metavar='S',
-        help='Seconds to let publishers match subscribers before the first message '
-             '(not in ros2bag; default: %(default)s).')
+        help='Wait at most this long [s] for the running subscribers of the played topics to '
+             'be matched before the first message (not in ros2bag; default: %(default)s).')
     play.set_defaults(_main=main)
 
 
@@ -131,7 +132,7 @@ class Player:
             while True:
                 now = time.monotonic()
                 if clock_period is not None and next_clock <= min(now, due):
-                    self.publish_clock(self.start_ns + (next_clock - wall0) * rate * 1e9)
+                    self.publish_clock(self.start_ns + round((next_clock - wall0) * rate * 1e9))
                     next_clock += clock_period
                     continue
                 if now >= due:
@@ -142,6 +143,35 @@ class Player:
                     return False
             self.publishers[topic].publish(bytes(data))
         return self.cli.ok()
+
+    def wait_for_subscribers(self, timeout_s, quiet_s=1.0):
+        """
+        Spin until the subscribers of the played topics are matched, at most `timeout_s` [s].
+
+        Discovery is done once the graph seen (nodes, topics, matched subscriptions) has not
+        changed for `quiet_s` after another node appeared, and every subscription discovered on
+        a played topic is matched.
+        """
+        node = self.cli.node
+
+        def signature():
+            return (self.cli.graph_signature(),
+                    tuple(p.get_subscription_count() for p in self.publishers.values()))
+
+        def matched():
+            return all(pub.get_subscription_count() >= len(
+                node.get_subscriptions_info_by_topic(topic))
+                for topic, pub in self.publishers.items())
+
+        deadline = time.monotonic() + timeout_s
+        last, since = signature(), time.monotonic()
+        while self.cli.ok() and time.monotonic() < deadline:
+            self.cli.spin_once(0.05)
+            now_sig, now = signature(), time.monotonic()
+            if now_sig != last:
+                last, since = now_sig, now
+            elif self.cli._sees_others() and now - since >= quiet_s and matched():
+                return
 
     def wait_acked(self, timeout_s=2.0):
         """Give reliable subscribers the time to receive the last messages [s]."""
@@ -184,7 +214,7 @@ def _play(cli, player, args):
             player.enable_clock()
         log('INFO', LOGGER, f'Set rate to {args.rate:g}')
         log('INFO', LOGGER, 'Playback until timestamp: -1')
-        time.sleep(args.wait_for_subscribers)
+        player.wait_for_subscribers(args.wait_for_subscribers)
         while True:
             if args.delay:
                 log('INFO', LOGGER, f'Sleep {int(args.delay * 1e9)} ns')
