@@ -1,4 +1,4 @@
-"""A plain rclpy node, written without any project helper, that publishes a known number of messages.
+"""A plain rclpy node, written without any project helper, publishing a known message count.
 
 Once every one of its publishers has a subscriber (with --wait-subscribers; else at once) and
 --delay seconds more have passed, it publishes --count messages at --rate Hz on each of

@@ -1,5 +1,5 @@
 """
-Bags every reader accepts (DESIGN §8c): the demo's per-episode bags read by two independent readers.
+Bags every reader accepts (DESIGN §8c): per-episode demo bags read by two independent readers.
 
 GIVEN plant_sim (lockstep) and the controller as real processes WHEN GraphSession flies two
 short episodes one after the other (the second starts at ~3 s of simulated time, as the demo's
