@@ -18,6 +18,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>quad_attitude_control</exec_depend>
   <exec_depend>quad_plant_sim</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <!-- pip (requirements.txt): rosbags, foxglove-sdk -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

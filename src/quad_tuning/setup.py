@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'gwo_tuner = quad_tuning.tuner_node:main',
             'setpoint_player = quad_tuning.setpoint_player:main',
+            'live_view = quad_tuning.live_view:main',
         ],
     },
 )

@@ -5,8 +5,8 @@ As rosbag2's recorder: topics are subscribed (raw CDR, no conversion) once they 
 publisher, with a QoS adapted to the publishers' offers, which are stored in the bag as
 `offered_qos_profiles`; discovery goes on every --polling-interval until every requested topic
 is subscribed (with -a: for the whole recording); each message is stored with its receive time
-(the system clock). Ctrl-C, SIGTERM or --max-duration stop it and close the bag
-(metadata.yaml written), so nothing received is lost.
+(the system clock), cut to the message's own length (TypeLibrary.trimmer). Ctrl-C, SIGTERM or
+--max-duration stop it and close the bag (metadata.yaml written), so nothing received is lost.
 """
 import datetime
 from pathlib import Path
@@ -115,9 +115,10 @@ class Recorder:
             offered_qos_profiles=[qos_to_bag(o) for o in offers])
         self.connections[name] = connection
         self.counts[name] = 0
+        trim = self.types.trimmer(msgtype)
 
         def store(data, connection=connection, name=name):
-            self.writer.write(connection, time.time_ns(), data)
+            self.writer.write(connection, time.time_ns(), trim(data))
             self.counts[name] += 1
 
         self.cli.node.create_subscription(

@@ -66,6 +66,28 @@ class TypeLibrary:
             for _, fields in types.values():
                 pending.extend(_referenced_types(fields))
 
+    def trimmer(self, msgtype):
+        """
+        Return a function giving a message's CDR bytes cut to the message's own length.
+
+        Some publishers send up to 8 bytes of padding past the end of the message (rclpy's
+        serialize_message buffer, published as bytes); rosbags and ros2 bag refuse such
+        records, so the recorder stores them cut (~20-100 us per message). Bytes that do not
+        parse as `msgtype` are returned unchanged.
+        """
+        self.ensure(msgtype)
+        msgdef = self.store.get_msgdef(msgtype)
+        store = self.store
+
+        def trim(data):
+            try:
+                parse = msgdef.deserialize_cdr_le if data[1] else msgdef.deserialize_cdr_be
+                _, end = parse(data[4:], 0, msgdef.cls, store)
+            except Exception:           # not this type's CDR: keep what arrived
+                return data
+            return data[:4 + end]
+        return trim
+
     def msgdef(self, msgtype):
         """Return (ros2msg text with dependencies, RIHS01 hash) of `msgtype`."""
         self.ensure(msgtype)

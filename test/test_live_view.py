@@ -1,0 +1,203 @@
+"""
+The live view (DESIGN §8c): a Foxglove WebSocket server in front of the running graph.
+
+GIVEN plant_sim (real time, 50 Hz), the controller and the setpoint player as real processes and
+`ros2 run quad_tuning live_view` WHEN a plain WebSocket client (test/foxglove_client.py) connects
+and subscribes THEN it sees every graph topic advertised as CDR with its ros2msg schema, decodes
+every message with that advertised schema (mcap-ros2-support, not the server's library), gets
+/attitude at 50 Hz, a world -> stand transform and the attitude in degrees that match each
+/attitude sample, and every path of the committed layout names a served field. The same server
+replays a bag with its recorded log times and the bag's clock.
+"""
+import math
+import socket
+import subprocess
+import sys
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / 'test'))
+for pkg in ('quad_tuning', 'quad_attitude_control'):
+    sys.path.insert(0, str(ROOT / 'src' / pkg))
+
+from foxglove_client import FoxgloveClient  # noqa: E402
+from quad_attitude_control import interface as itf  # noqa: E402
+
+PID_FILE = str(ROOT / 'config' / 'controller' / 'pid.yaml')
+PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
+LAYOUT = ROOT / 'config' / 'foxglove' / 'stand_layout.json'
+GRAPH_TOPICS = {itf.ATTITUDE_TOPIC: itf.ATTITUDE_TYPE, itf.ESC_TOPIC: itf.ESC_TYPE,
+                itf.STATE_TOPIC: itf.STATE_TYPE, itf.SETPOINT_TOPIC: itf.SETPOINT_TYPE,
+                itf.DIAGNOSTICS_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
+DERIVED = ('/live_view/tf', '/live_view/attitude_deg', '/live_view/controller',
+           '/live_view/link')
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def layout_paths():
+    """Yield every plot path ('/topic.field' or '/topic.field[i]') of the committed layout."""
+    import json
+
+    def walk(node):
+        if isinstance(node, dict):
+            if 'value' in node and isinstance(node['value'], str) and \
+                    node['value'].startswith('/'):
+                yield node['value']
+            for v in node.values():
+                yield from walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                yield from walk(v)
+    yield from walk(json.loads(LAYOUT.read_text()))
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
+    port = free_port()
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+               '-p', 'mode:=realtime', '-p', 'sensor.noise:=false')
+    start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file', PID_FILE)
+    start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
+               '-p', 'wait_for_subscribers:=1')
+    view = start_node('quad_tuning', 'live_view', '--ros-args', '-p', f'port:={port}',
+                      '-p', 'discovery_period_s:=0.5')
+    client = FoxgloveClient(f'ws://127.0.0.1:{port}')
+    try:
+        wanted = set(GRAPH_TOPICS) | set(DERIVED)
+        assert client.pump(40, until=lambda: wanted <= set(client.topics())), (
+            sorted(client.topics()), view.log())
+        topics = client.topics()
+        for topic, msgtype in GRAPH_TOPICS.items():
+            channel = topics[topic]
+            assert (channel['encoding'], channel['schemaName'], channel['schemaEncoding']) == \
+                ('cdr', msgtype, 'ros2msg'), channel
+        assert 'MSG: geometry_msgs/Quaternion' in topics[itf.ATTITUDE_TOPIC]['schema']
+        assert client.subscribe(None) == len(topics)
+        client.pump(2.0)                             # subscriptions settle
+        client.messages.clear()
+        client.pump(4.0)
+        attitude = [(t, client.decode(itf.ATTITUDE_TOPIC, p))
+                    for t, _, p in client.received(itf.ATTITUDE_TOPIC)]
+        span_s = (attitude[-1][0] - attitude[0][0]) * 1e-9
+        rate = (len(attitude) - 1) / span_s
+        assert 45.0 <= rate <= 55.0, rate
+        assert all(m.header.frame_id == itf.FRAME_ID for _, m in attitude)
+        for topic in set(GRAPH_TOPICS) | set(DERIVED) - {'/live_view/link'}:
+            received = client.received(topic)
+            if topic not in (itf.SETPOINT_TOPIC, itf.DIAGNOSTICS_TOPIC):
+                assert len(received) >= 0.8 * len(attitude), (topic, len(received))
+            for _, _, payload in received:
+                client.decode(topic, payload)            # every message decodes
+        assert client.received(itf.DIAGNOSTICS_TOPIC), 'no /diagnostics served'
+        # the derived channels match the /attitude sample they come from
+        by_stamp = {stamp_ns(m): m.orientation for _, m in attitude}
+        by_log_time = {t: m.orientation for t, m in attitude}
+        tf = [client.decode('/live_view/tf', p) for _, _, p in client.received('/live_view/tf')]
+        matched = 0
+        for msg in tf:
+            (transform,) = msg.transforms
+            assert (transform.header.frame_id, transform.child_frame_id) == ('world', 'stand')
+            q = by_stamp.get(stamp_ns(transform))
+            if q is not None:
+                r = transform.transform.rotation
+                assert (r.x, r.y, r.z, r.w) == (q.x, q.y, q.z, q.w)
+                matched += 1
+        assert matched >= 0.8 * len(attitude)
+        matched = 0
+        for t, _, payload in client.received('/live_view/attitude_deg'):
+            values = client.decode('/live_view/attitude_deg', payload)
+            q = by_log_time.get(t)
+            if q is not None:
+                euler = itf.quaternion_to_euler(q.x, q.y, q.z, q.w)
+                for i, axis in enumerate(itf.AXES):
+                    assert math.isclose(values[axis], math.degrees(euler[i]), abs_tol=1e-9)
+                    assert f'{axis}_setpoint' in values
+                matched += 1
+        assert matched >= 0.8 * len(attitude)
+        check_layout_paths(client)
+    finally:
+        client.close()
+
+
+def check_layout_paths(client):
+    """Every path of the layout names an advertised channel and a field it carries."""
+    import json
+    topics = client.topics()
+    last = {}
+    for topic in topics:
+        received = client.received(topic)
+        if received:
+            last[topic] = client.decode(topic, received[-1][2])
+    paths = list(layout_paths())
+    assert len(paths) >= 20
+    for path in paths:
+        topic, _, field = path.partition('.')
+        assert topic in topics, path
+        name, _, index = field.partition('[')
+        if topics[topic]['encoding'] == 'json':
+            schema = json.loads(topics[topic]['schema'])
+            if topic in last:
+                assert name in last[topic], path
+            else:
+                assert name in schema.get('properties', {}), path
+        else:
+            value = getattr(last[topic], name)
+            if index:
+                assert int(index.rstrip(']')) < len(value), path
+
+
+def test_committed_layout_is_the_generated_one():
+    proc = subprocess.run([sys.executable, '-m', 'quad_tuning.live_layout', '--check',
+                           '--out', str(LAYOUT)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
+    from quad_tuning.bag import BagBuffer
+    from quad_tuning.live_feed import TYPESTORE
+    t = TYPESTORE.types
+    buffer = BagBuffer()
+    start = 100 * 1_000_000_000
+    stamps = [start + k * 20_000_000 for k in range(100)]        # 2 s at 50 Hz
+    for k, s in enumerate(stamps):
+        quat = itf.euler_to_quaternion(0.01 * k, 0.0, 0.0)
+        msg = t['sensor_msgs/msg/Imu'](
+            header=t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](
+                sec=s // 1_000_000_000, nanosec=s % 1_000_000_000), frame_id='stand'),
+            orientation=t['geometry_msgs/msg/Quaternion'](*quat),
+            orientation_covariance=__import__('numpy').zeros(9),
+            angular_velocity=t['geometry_msgs/msg/Vector3'](0.0, 0.0, 0.0),
+            angular_velocity_covariance=__import__('numpy').zeros(9),
+            linear_acceleration=t['geometry_msgs/msg/Vector3'](0.0, 0.0, 0.0),
+            linear_acceleration_covariance=__import__('numpy').zeros(9))
+        buffer.add(itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, s,
+                   TYPESTORE.serialize_cdr(msg, itf.ATTITUDE_TYPE))
+    bag = buffer.write(tmp_path / 'replay')
+    port = free_port()
+    start_node('quad_tuning', 'live_view', '--ros-args', '-p', f'port:={port}',
+               '-p', f'bag:={bag}', '-p', 'rate:=2.0', '-p', 'loop:=true')
+    client = FoxgloveClient(f'ws://127.0.0.1:{port}')
+    try:
+        assert client.pump(20, until=lambda: itf.ATTITUDE_TOPIC in client.topics())
+        assert client.server_info and 'time' in client.server_info['capabilities']
+        client.subscribe(None)
+
+        def seen():
+            return {t for t, _, _ in client.received(itf.ATTITUDE_TOPIC)}
+
+        assert client.pump(30, until=lambda: set(stamps) <= seen()), len(seen())
+        assert seen() <= set(stamps)                     # log times are the bag's
+        for t, _, payload in client.received(itf.ATTITUDE_TOPIC):
+            assert stamp_ns(client.decode(itf.ATTITUDE_TOPIC, payload)) == t
+        assert client.times and all(start <= x <= stamps[-1] for x in client.times)
+        assert client.received('/live_view/tf')
+    finally:
+        client.close()
