@@ -5,7 +5,8 @@ Once every one of its publishers has a subscriber (with --wait-subscribers; else
 /plain/imu (sensor_msgs/Imu, best effort, keep last 5), /plain/joints (sensor_msgs/JointState,
 reliable, keep last 1) and /plain/text (std_msgs/String, reliable, transient local, keep last 10).
 Message k (1-based) carries k: header.stamp.sec = k on the stamped ones, data = 'msg k' on the
-string. It prints `published N` and keeps spinning until it is stopped, so reliable readers can
+string. The JointState goes out as the bytes of rclpy's serialize_message, as the project's nodes
+publish theirs: that buffer ends with 8 bytes of padding past the message (empty sequences). It prints `published N` and keeps spinning until it is stopped, so reliable readers can
 finish.
 """
 import argparse
@@ -13,6 +14,7 @@ import time
 
 import rclpy
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 
@@ -48,7 +50,7 @@ def main():
         imu_pub.publish(imu)
         joints = JointState(name=['esc1', 'esc2'], effort=[1000.0 + k, 2000.0 - k])
         joints.header.stamp.sec = k
-        joints_pub.publish(joints)
+        joints_pub.publish(serialize_message(joints))
         text_pub.publish(String(data=f'msg {k}'))
     print(f'published {args.count}', flush=True)
     try:
