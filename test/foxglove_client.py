@@ -82,14 +82,18 @@ class FoxgloveClient:
             self.times.append(struct.unpack_from('<Q', frame, 1)[0])
 
     def subscribe(self, topics):
-        """Subscribe to the advertised channels of `topics` (all advertised if None)."""
+        """Subscribe to the advertised channels of `topics` (None: all), once each."""
         subs = []
+        subscribed = set(self.subscriptions.values())
         for cid, channel in self.channels.items():
+            if cid in subscribed:
+                continue
             if topics is None or channel['topic'] in topics:
                 sub_id = len(self.subscriptions) + 1
                 self.subscriptions[sub_id] = cid
                 subs.append({'id': sub_id, 'channelId': cid})
-        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+        if subs:
+            self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
         return len(subs)
 
     def decode(self, topic, payload):

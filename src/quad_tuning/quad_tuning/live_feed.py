@@ -20,6 +20,7 @@ Derived channels are computed only while a client subscribes to them.
 import bisect
 import json
 import math
+import struct
 
 import foxglove
 from rosbags.typesys import Stores, get_typestore
@@ -105,6 +106,57 @@ def known_type(msgtype):
     return msgtype in TYPESTORE.fielddefs
 
 
+def _align(offset, size):
+    # XCDR1: alignment counts from the end of the 4-byte encapsulation header
+    return offset + (-(offset - 4)) % size
+
+
+def _positions_at(data):
+    """Return (offset, count) of the position values of little-endian JointState CDR bytes."""
+    (n,) = struct.unpack_from('<I', data, 12)             # header.frame_id length
+    at = _align(16 + n, 4)
+    (names,) = struct.unpack_from('<I', data, at)
+    at += 4
+    for _ in range(names):
+        at = _align(at, 4)
+        (n,) = struct.unpack_from('<I', data, at)
+        at += 4 + n
+    at = _align(at, 4)
+    (count,) = struct.unpack_from('<I', data, at)
+    at += 4
+    return (_align(at, 8) if count else at), count
+
+
+class JointStateReader:
+    """
+    Names and positions of sensor_msgs/JointState CDR bytes, fast for a steady publisher.
+
+    /controller/state keeps its names and layout from one message to the next, so once a
+    message was parsed (rosbags, ~100 us for 31 names) the next one with the same length and
+    the same bytes from the frame_id to its positions is read with one comparison and one
+    struct unpack (a few us).
+    """
+
+    def __init__(self):
+        self._layout = None          # (length, bytes [12:offset], names, offset, count)
+
+    def read(self, data):
+        """Return (names, positions) of a JointState."""
+        layout = self._layout
+        if layout is not None and len(data) == layout[0] and \
+                data[12:layout[3]] == layout[1]:
+            return layout[2], struct.unpack_from(f'<{layout[4]}d', data, layout[3])
+        msg = decode(data, itf.STATE_TYPE)
+        names, positions = tuple(msg.name), tuple(float(v) for v in msg.position)
+        if data[:2] == b'\x00\x01':                       # little-endian XCDR1
+            offset, count = _positions_at(data)
+            found = struct.unpack_from(f'<{count}d', data, offset) if count == len(
+                positions) else ()
+            if found and all(a == b or (a != a and b != b) for a, b in zip(found, positions)):
+                self._layout = (len(data), bytes(data[12:offset]), names, offset, count)
+        return names, positions
+
+
 class SetpointSchedule:
     """The /attitude_setpoint breakpoints seen so far: each takes effect at its stamp [ns]."""
 
@@ -135,6 +187,7 @@ class LiveFeed:
         self.context = context or foxglove.Context()
         self.channels = {}
         self.setpoints = SetpointSchedule()
+        self._joint_state = JointStateReader()
         ctx = self.context
         self._tf = tf_template()
         self.tf = foxglove.Channel(TF_TOPIC, message_encoding='cdr',
@@ -183,9 +236,9 @@ class LiveFeed:
             v = msg.vector
             self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
         elif topic == itf.STATE_TOPIC and self.controller.has_sinks():
-            msg = decode(data, itf.STATE_TYPE)
-            self.controller.log({n.replace('.', '_'): float(v) for n, v in
-                                 zip(msg.name, msg.position)}, log_time=log_time_ns)
+            names, positions = self._joint_state.read(data)
+            self.controller.log({n.replace('.', '_'): v for n, v in zip(names, positions)
+                                 if math.isfinite(v)}, log_time=log_time_ns)
         elif topic == itf.DIAGNOSTICS_TOPIC and self.link.has_sinks():
             self._link(data, log_time_ns)
 

@@ -19,12 +19,12 @@ import time
 import foxglove
 from foxglove.websocket import Capability
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 from rcl_interfaces.msg import ParameterDescriptor
 
+from quad_attitude_control.spinning import spin_until_shutdown
 from quad_tuning.live_feed import LiveFeed, known_type
 
 # name: (default, description); the one place the node's parameters are declared.
@@ -145,15 +145,9 @@ def main(args=None):
         print(f'live_view: {exc}', flush=True)
         rclpy.try_shutdown()
         return 1
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
     try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # EventsExecutor: ~1/3 of the SingleThreadedExecutor's cost per message (spinning.py)
+        spin_until_shutdown(node)
     finally:
         node.stop()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
     return 0

@@ -167,7 +167,26 @@ def main(args):
     return 0
 
 
+def _events_executor(cli):
+    """
+    Move the recorder's node to rclpy's EventsExecutor and return a spin_once for it.
+
+    The SingleThreadedExecutor rebuilds its wait set on every spin_once: per message that is
+    ~2/3 of the recorder's CPU time. Falls back to the CLI node's executor where rclpy has no
+    EventsExecutor.
+    """
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return cli.spin_once
+    cli.executor.remove_node(cli.node)
+    executor = EventsExecutor(context=cli.context)
+    executor.add_node(cli.node)
+    return lambda timeout_s: executor.spin_once(timeout_sec=timeout_s)
+
+
 def _record(cli, recorder, args):
+    spin_once = _events_executor(cli)
     log('INFO', LOGGER, 'Listening for topics...')
     recorder.discover()
     log('INFO', LOGGER, 'Recording...')
@@ -182,7 +201,7 @@ def _record(cli, recorder, args):
         now = time.monotonic()
         if now >= end:
             return
-        cli.spin_once(min(0.05, max(0.0, end - now)))
+        spin_once(min(0.05, max(0.0, end - now)))
         if discovering and time.monotonic() >= next_poll:
             next_poll += poll_s
             recorder.discover()
