@@ -109,7 +109,9 @@ def _find_msg_file(msgtype):
     if len(parts) != 3:
         raise CliError(f"Invalid message type '{msgtype}'")
     pkg, kind, name = parts
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+    # the ament prefixes, then this Python's own prefix (the ROS 2 wheels install share/ there)
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
+    for prefix in prefixes:
         candidate = Path(prefix) / 'share' / pkg / kind / f'{name}.msg'
         if prefix and candidate.is_file():
             return candidate
