@@ -13,6 +13,7 @@ transient local where every publisher is), and passed through unchanged with its
 recorded timing scaled by `rate` (and `loop`), the server's time following the bag.
 """
 import importlib
+from pathlib import Path
 import threading
 import time
 
@@ -57,13 +58,20 @@ class LiveView(Node):
                 name, default, ParameterDescriptor(description=description)).value
         if values['rate'] <= 0 or values['discovery_period_s'] <= 0:
             raise ValueError('rate and discovery_period_s must be positive.')
+        replay = bool(values['bag'])
+        if replay and not (Path(values['bag']) / 'metadata.yaml').is_file():
+            raise ValueError(f"bag:={values['bag']} is not a rosbag2 folder (no metadata.yaml);"
+                             ' give the folder `ros2 bag record -o` or `make demo` wrote.')
         self.feed = LiveFeed()
         self.subscribed = set()
         self._warned = set()
-        replay = bool(values['bag'])
-        self.server = foxglove.start_server(
-            name='quad stand live view', host=values['host'], port=values['port'],
-            capabilities=[Capability.Time] if replay else [], context=self.feed.context)
+        try:
+            self.server = foxglove.start_server(
+                name='quad stand live view', host=values['host'], port=values['port'],
+                capabilities=[Capability.Time] if replay else [], context=self.feed.context)
+        except RuntimeError as exc:
+            raise RuntimeError(f'cannot serve on {values["host"]}:{values["port"]} ({exc}); '
+                               'choose another port with -p port:=N.') from None
         self.get_logger().info(
             f'Foxglove WebSocket server on ws://{values["host"]}:{self.server.port}')
         self._stop = threading.Event()
