@@ -2,6 +2,9 @@
 The Foxglove layout of the stand (config/foxglove/stand_layout.json), built with foxglove.layouts.
 
 `python -m quad_tuning.live_layout` writes it (`--check`: exit 1 if the committed file differs).
+The panels are described with foxglove-sdk's layout model; the file is written in the format
+the Foxglove app exports and imports (Layouts -> Import from file...): panels by id
+("<type>!<name>") in configById, a binary split tree in "layout".
 Panels: attitude vs setpoint for roll, pitch and yaw [deg]; the four ESC pulses [us]; the
 adaptive gains Kp(t), Kd(t) per axis; link health (frames lost, CRC errors, telemetry age,
 command echo) with the /diagnostics summary; the stand in 3D (world -> stand transform).
@@ -74,9 +77,51 @@ def layout():
     ]))
 
 
+# foxglove.layouts panel types -> the app's panel type ids
+APP_PANEL_TYPES = {'Plot': 'Plot', 'ThreeDee': '3D', 'DiagnosticsSummary': 'DiagnosticSummary'}
+
+
+def app_layout(model):
+    """
+    Return the app's layout document of a foxglove.layouts model (a dict of its JSON).
+
+    An n-way split becomes nested two-way splits (splitPercentage: the first item's share);
+    a panel's title goes in its config as foxglovePanelTitle; plot series get the fields an
+    exported layout carries (enabled, timestampMethod: receiveTime).
+    """
+    config_by_id = {}
+
+    def panel(node):
+        kind = APP_PANEL_TYPES[node['panelType']]
+        title = node.get('title', kind)
+        panel_id = f"{kind}!{''.join(c if c.isalnum() else '_' for c in title)}"
+        config = dict(node.get('config', {}))
+        if kind == 'Plot':
+            config['paths'] = [dict(p, enabled=True, timestampMethod='receiveTime')
+                               for p in config.get('paths', [])]
+        config['foxglovePanelTitle'] = title
+        config_by_id[panel_id] = config
+        return panel_id
+
+    def tree(node):
+        if node['type'] == 'panel':
+            return panel(node)
+        items = node['items']
+        if len(items) == 1:
+            return tree(items[0]['content'])
+        total = sum(i['proportion'] for i in items)
+        return {'direction': node['direction'], 'first': tree(items[0]['content']),
+                'second': tree(dict(node, items=items[1:])),
+                'splitPercentage': round(100.0 * items[0]['proportion'] / total, 3)}
+
+    root = tree(model['content'])
+    return {'configById': config_by_id, 'globalVariables': {}, 'userNodes': {},
+            'playbackConfig': {'speed': 1.0}, 'layout': root}
+
+
 def layout_text():
     """Return the layout as the committed file holds it (indented JSON, newline at the end)."""
-    return json.dumps(json.loads(layout().to_json()), indent=2) + '\n'
+    return json.dumps(app_layout(json.loads(layout().to_json())), indent=2) + '\n'
 
 
 def main(argv=None):
