@@ -175,7 +175,7 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
     time.sleep(3.0)                      # echo's subscription is up before the first sample
     play = subprocess.Popen(
         [sys.executable, '-m', 'ros2cli_lite', 'bag', 'play', str(bag), '--clock',
-         '--topics', itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC],
+         '--delay', '1', '--topics', itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=90), 'play hung'
     spin_until(rclpy_node, lambda: len(replayed) >= scenario.n_samples, timeout=3)

@@ -189,7 +189,7 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
     duration_s = meta['duration']['nanoseconds'] * 1e-9
     listener = Listener(rclpy_node)
     # all topics at twice the speed, with /clock
-    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20')
+    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '1')
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=60), 'play hung'
     spin_until(rclpy_node, lambda: False, timeout=0.5)
     assert play.returncode == 0, play.communicate()
@@ -203,17 +203,21 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
     for topic in TOPICS:
         listener.seen[topic].clear()
     t0 = time.monotonic()
-    only = ros2_popen('bag', 'play', str(bag), '--topics', '/plain/text', '-r', '4')
+    # --delay: a fresh player on a loaded machine may see this process's endpoints well after
+    # the process itself (its own wait ends on a quiet graph); the bag here lasts 0.5 s
+    only = ros2_popen('bag', 'play', str(bag), '--topics', '/plain/text', '-r', '4',
+                      '--delay', '2')
     assert spin_until(rclpy_node, lambda: only.poll() is not None, timeout=60), 'play hung'
     elapsed = time.monotonic() - t0
     spin_until(rclpy_node, lambda: len(listener.seen['/plain/text']) >= 100, timeout=2)
     assert only.returncode == 0, only.communicate()
     assert listener.seen['/plain/text'] == list(range(1, 101))
     assert listener.seen['/plain/imu'] == [] and listener.seen['/plain/joints'] == []
-    assert elapsed < duration_s + 8.0
+    assert elapsed < duration_s + 10.0
     # --loop starts over at the end, until Ctrl-C
     listener.seen['/plain/text'].clear()
-    loop = ros2_popen('bag', 'play', str(bag), '--topics', '/plain/text', '-r', '4', '--loop')
+    loop = ros2_popen('bag', 'play', str(bag), '--topics', '/plain/text', '-r', '4', '--loop',
+                      '--delay', '2')
     assert spin_until(rclpy_node, lambda: len(listener.seen['/plain/text']) > 250, timeout=60)
     loop.send_signal(signal.SIGINT)
     loop.communicate(timeout=20)
