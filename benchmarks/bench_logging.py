@@ -8,6 +8,8 @@ probe process subscribes to /attitude directly. Per /attitude sample (plant_sim 
 the wall time when it publishes it):
 - live_view_added_latency_ms: (client receipt - stamp) - (probe receipt - stamp), p99 over the
   samples both got: what the view adds on top of one DDS hop (p50 printed beside it);
+- live_view_forward_latency_ms: client receipt - the view's own receipt (the log time it puts
+  on each message), p99: the view's processing and the WebSocket hop alone;
 - live_view_cpu_pct: the live_view process's CPU time / wall time while the client is subscribed
   to everything [% of one core];
 - live_view_rate_hz: /attitude messages per second the client received.
@@ -154,9 +156,11 @@ def live_view(seconds, domain):
     import json
     direct = {int(k): v for k, v in json.loads(out).items()}
     via_view = {}
-    for _, _, received, payload in (m for m in client.messages if m[0] == '/attitude'):
+    forward = []
+    for _, logged, received, payload in (m for m in client.messages if m[0] == '/attitude'):
         sec, nsec = read_stamp(payload)
         via_view.setdefault(sec * 1_000_000_000 + nsec, received)
+        forward.append((received - logged) * 1e-6)
     client.close()
     both = sorted(set(direct) & set(via_view))
     if len(both) < 0.5 * len(via_view) or not both:
@@ -168,12 +172,14 @@ def live_view(seconds, domain):
     cpu_pct = 100.0 * (cpu1 - cpu0) / (wall1 - wall0)
     figs = {
         'live_view_added_latency_ms': figure(p99(added), 'ms', '<= 5 (p99)', len(added)),
+        'live_view_forward_latency_ms': figure(p99(forward), 'ms', '(p99)', len(forward)),
         'live_view_cpu_pct': figure(cpu_pct, '% of a core', '<= 5', 1),
         'live_view_rate_hz': figure(rate, 'Hz', '50', len(via_view)),
     }
     note = (f'live view over {seconds:.0f} s: added latency p50 '
             f'{statistics.median(added):.3f} ms p99 {p99(added):.3f} ms ({len(added)} samples),'
-            f' publish -> client p99 {p99(absolute):.3f} ms, {len(client.messages)} messages on'
+            f' view -> client p99 {p99(forward):.3f} ms, publish -> client p99'
+            f' {p99(absolute):.3f} ms, {len(client.messages)} messages on'
             f' {len(client.subscriptions)} channels; load {load0:.2f}, {steal.label()}')
     return figs, note
 
