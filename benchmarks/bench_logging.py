@@ -18,7 +18,9 @@ bag recorder: test/counting_publisher.py (plain rclpy) publishes N messages at 5
 `ros2 bag record` (ros2cli_lite) records them:
 - bag_record_cpu_pct: the recorder's CPU time / wall time over the publishing [% of one core];
 - bag_record_lost: messages published - messages in the bag (all 3 topics).
-Every figure is printed with the load average and the steal over its measurement.
+Every figure is printed with the load average and the steal over its measurement, the live
+view's also with the time its threads waited, runnable, for a CPU (/proc/<pid>/task/*/schedstat):
+on a shared machine that wait, not the view's work, makes the latency tail.
 """
 import os
 from pathlib import Path
@@ -107,6 +109,17 @@ def cpu_s(pid):
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
+def runqueue_wait_s(pid):
+    """Return the time [s] the threads of `pid` waited, runnable, for a CPU (schedstat)."""
+    total = 0
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            total += int((task / 'schedstat').read_text().split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+    return total * 1e-9
+
+
 def free_port():
     """Return a free TCP port on the loopback."""
     with socket.socket() as s:
@@ -147,9 +160,9 @@ def live_view(seconds, domain):
         client.messages.clear()
         load0 = loadavg()
         with StealMeter() as steal:
-            cpu0, wall0 = cpu_s(view.pid), time.monotonic()
+            cpu0, wait0, wall0 = cpu_s(view.pid), runqueue_wait_s(view.pid), time.monotonic()
             client.pump(seconds)
-            cpu1, wall1 = cpu_s(view.pid), time.monotonic()
+            cpu1, wait1, wall1 = cpu_s(view.pid), runqueue_wait_s(view.pid), time.monotonic()
         out, _ = probe.communicate(timeout=30)
     finally:
         procs.stop()
@@ -180,7 +193,9 @@ def live_view(seconds, domain):
             f'{statistics.median(added):.3f} ms p99 {p99(added):.3f} ms ({len(added)} samples),'
             f' view -> client p99 {p99(forward):.3f} ms, publish -> client p99'
             f' {p99(absolute):.3f} ms, {len(client.messages)} messages on'
-            f' {len(client.subscriptions)} channels; load {load0:.2f}, {steal.label()}')
+            f' {len(client.subscriptions)} channels; live_view waited for a CPU'
+            f' {1e3 * (wait1 - wait0) / (wall1 - wall0):.1f} ms/s; load {load0:.2f},'
+            f' {steal.label()}')
     return figs, note
 
 

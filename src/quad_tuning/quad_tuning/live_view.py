@@ -8,8 +8,8 @@ adaptive gains, link health and the stand in 3D.
 
 Live (default): every topic that has a publisher is found (again every discovery_period_s) and
 subscribed as raw CDR with a best-effort reader (a viewer must never hold back the control loop;
-transient local where every publisher is), and passed through unchanged with its ros2msg schema
-(quad_tuning.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's messages go out with their
+reliable + transient local where every publisher is latched), and passed through unchanged
+with its ros2msg schema (quad_tuning.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's messages go out with their
 recorded timing scaled by `rate` (and `loop`), the server's time following the bag.
 """
 import importlib
@@ -109,10 +109,14 @@ class LiveView(Node):
             self._subscribe(topic, types[0], msg_class, publishers)
 
     def _subscribe(self, topic, msgtype, msg_class, publishers):
-        durable = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        # Latched topics (every publisher transient local, e.g. a description) are read
+        # reliably, or their history is not delivered; the rest best effort.
+        durable = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL and
+                      p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
                       for p in publishers)
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=VIEWER_DEPTH,
-                         reliability=ReliabilityPolicy.BEST_EFFORT,
+                         reliability=ReliabilityPolicy.RELIABLE if durable
+                         else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
                          else DurabilityPolicy.VOLATILE)
         self.feed.add_topic(topic, msgtype)
