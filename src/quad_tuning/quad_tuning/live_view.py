@@ -9,8 +9,9 @@ adaptive gains, link health and the stand in 3D.
 Live (default): every topic that has a publisher is found (again every discovery_period_s) and
 subscribed as raw CDR with a best-effort reader (a viewer must never hold back the control loop;
 reliable + transient local where every publisher is latched), and passed through unchanged
-with its ros2msg schema (quad_tuning.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's messages go out with their
-recorded timing scaled by `rate` (and `loop`), the server's time following the bag.
+with its ros2msg schema (quad_tuning.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's
+messages go out with their recorded timing scaled by `rate` (and `loop`), the server's time
+following the bag.
 """
 import importlib
 from pathlib import Path
