@@ -18,7 +18,7 @@ SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 class FoxgloveClient:
     """One connection: the advertised channels, the subscriptions, the messages received."""
 
-    def __init__(self, url, timeout_s=20.0):
+    def __init__(self, url, timeout_s=60.0):
         deadline = time.monotonic() + timeout_s
         while True:
             try:

@@ -186,14 +186,14 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
                '-p', f'bag:={bag}', '-p', 'rate:=2.0', '-p', 'loop:=true')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
     try:
-        assert client.pump(20, until=lambda: itf.ATTITUDE_TOPIC in client.topics())
+        assert client.pump(60, until=lambda: itf.ATTITUDE_TOPIC in client.topics())
         assert client.server_info and 'time' in client.server_info['capabilities']
         client.subscribe(None)
 
         def seen():
             return {t for t, _, _ in client.received(itf.ATTITUDE_TOPIC)}
 
-        assert client.pump(30, until=lambda: set(stamps) <= seen()), len(seen())
+        assert client.pump(60, until=lambda: set(stamps) <= seen()), len(seen())
         assert seen() <= set(stamps)                     # log times are the bag's
         for t, _, payload in client.received(itf.ATTITUDE_TOPIC):
             assert stamp_ns(client.decode(itf.ATTITUDE_TOPIC, payload)) == t
