@@ -151,6 +151,8 @@ def live_view(seconds, domain):
         wanted = {'/attitude', '/esc_command', '/controller/state', '/live_view/tf'}
         if not client.pump(60, until=lambda: wanted <= set(client.topics())):
             raise RuntimeError(f'live_view did not advertise {sorted(wanted)} within 60 s')
+        # foxglove-sdk 0.30.3 may refuse a subscribe sent right after the channel's advertise
+        client.pump(1.0)
         client.subscribe(None)
         client.pump(3.0)                                  # warm-up: every channel flowing
         client.subscribe(None)                            # channels advertised meanwhile

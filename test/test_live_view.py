@@ -65,8 +65,10 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
                '-p', 'mode:=realtime', '-p', 'sensor.noise:=false')
     start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file', PID_FILE)
+    # /attitude_setpoint is volatile: the player waits for the controller and the live view,
+    # else a view that joins later never sees the schedule (docs/logging.md)
     start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
-               '-p', 'wait_for_subscribers:=1')
+               '-p', 'wait_for_subscribers:=2')
     view = start_node('quad_tuning', 'live_view', '--ros-args', '-p', f'port:={port}',
                       '-p', 'discovery_period_s:=0.5')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
@@ -80,6 +82,10 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
             assert (channel['encoding'], channel['schemaName'], channel['schemaEncoding']) == \
                 ('cdr', msgtype, 'ros2msg'), channel
         assert 'MSG: geometry_msgs/Quaternion' in topics[itf.ATTITUDE_TOPIC]['schema']
+        # foxglove-sdk 0.30.3 may refuse a subscribe sent right after a channel's advertise
+        # ("attempted to subscribe to unknown channel"): let the server settle first
+        client.pump(1.0)
+        topics = client.topics()
         assert client.subscribe(None) == len(topics)
         client.pump(2.0)                             # subscriptions settle
         client.messages.clear()
@@ -119,7 +125,8 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
                 euler = itf.quaternion_to_euler(q.x, q.y, q.z, q.w)
                 for i, axis in enumerate(itf.AXES):
                     assert math.isclose(values[axis], math.degrees(euler[i]), abs_tol=1e-9)
-                    assert f'{axis}_setpoint' in values
+                    # the pulse scenario's levels (config/scenarios/pulse.yaml) [deg]
+                    assert round(values[f'{axis}_setpoint'], 9) in (0.0, 15.0, -15.0), values
                 matched += 1
         assert matched >= 0.8 * len(attitude)
         check_layout_paths(client)
@@ -188,6 +195,7 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
     try:
         assert client.pump(60, until=lambda: itf.ATTITUDE_TOPIC in client.topics())
         assert client.server_info and 'time' in client.server_info['capabilities']
+        client.pump(1.0)                     # see the subscribe race above
         client.subscribe(None)
 
         def seen():

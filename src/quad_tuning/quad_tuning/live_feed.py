@@ -44,6 +44,17 @@ ATTITUDE_FIELDS = tuple(a for axis in itf.AXES for a in (axis, f'{axis}_setpoint
 TF_TYPE = 'tf2_msgs/msg/TFMessage'
 
 
+def json_object(keys, values):
+    """
+    Return the JSON text of {key: value} for the finite values (floats), as bytes.
+
+    A plain format of repr() is valid JSON for finite floats and ~5x cheaper than json.dumps
+    of a dict at 50 Hz x 31 signals; NaN and infinities (no JSON for them) are left out.
+    """
+    parts = [f'"{k}":{v!r}' for k, v in zip(keys, values) if math.isfinite(v)]
+    return ('{' + ','.join(parts) + '}').encode()
+
+
 def _json_schema(name, properties=None):
     doc = {'type': 'object', 'title': name}
     if properties is None:
@@ -188,6 +199,7 @@ class LiveFeed:
         self.channels = {}
         self.setpoints = SetpointSchedule()
         self._joint_state = JointStateReader()
+        self._keys = {}
         ctx = self.context
         self._tf = tf_template()
         self.tf = foxglove.Channel(TF_TOPIC, message_encoding='cdr',
@@ -237,8 +249,10 @@ class LiveFeed:
             self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
         elif topic == itf.STATE_TOPIC and self.controller.has_sinks():
             names, positions = self._joint_state.read(data)
-            self.controller.log({n.replace('.', '_'): v for n, v in zip(names, positions)
-                                 if math.isfinite(v)}, log_time=log_time_ns)
+            keys = self._keys.get(names)
+            if keys is None:
+                keys = self._keys[names] = tuple(n.replace('.', '_') for n in names)
+            self.controller.log(json_object(keys, positions), log_time=log_time_ns)
         elif topic == itf.DIAGNOSTICS_TOPIC and self.link.has_sinks():
             self._link(data, log_time_ns)
 
@@ -256,12 +270,8 @@ class LiveFeed:
             self.tf.log(self._tf.fill(stamp=(sec, nsec), rotation=q), log_time=log_time_ns)
         if self.attitude_deg.has_sinks():
             y = itf.quaternion_to_euler(*q)
-            values = {}
-            for i, axis in enumerate(itf.AXES):
-                values[axis] = math.degrees(y[i])
-                values[f'{axis}_setpoint'] = math.degrees(r[i])
-            self.attitude_deg.log({k: v for k, v in values.items() if math.isfinite(v)},
-                                  log_time=log_time_ns)
+            values = [math.degrees(v) for i in range(3) for v in (y[i], r[i])]
+            self.attitude_deg.log(json_object(ATTITUDE_FIELDS, values), log_time=log_time_ns)
 
     def _link(self, data, log_time_ns):
         msg = decode(data, 'diagnostic_msgs/msg/DiagnosticArray')

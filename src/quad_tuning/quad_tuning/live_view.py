@@ -8,7 +8,7 @@ adaptive gains, link health and the stand in 3D.
 
 Live (default): every topic that has a publisher is found (again every discovery_period_s) and
 subscribed as raw CDR with a best-effort reader (a viewer must never hold back the control loop;
-reliable + transient local where every publisher is latched), and passed through unchanged
+reliable for latched topics and the setpoint schedule), and passed through unchanged
 with its ros2msg schema (quad_tuning.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's
 messages go out with their recorded timing scaled by `rate` (and `loop`), the server's time
 following the bag.
@@ -26,6 +26,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 from rcl_interfaces.msg import ParameterDescriptor
 
+from quad_attitude_control import interface as itf
 from quad_attitude_control.spinning import spin_until_shutdown
 from quad_tuning.live_feed import LiveFeed, known_type
 
@@ -110,13 +111,17 @@ class LiveView(Node):
             self._subscribe(topic, types[0], msg_class, publishers)
 
     def _subscribe(self, topic, msgtype, msg_class, publishers):
-        # Latched topics (every publisher transient local, e.g. a description) are read
-        # reliably, or their history is not delivered; the rest best effort.
-        durable = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL and
-                      p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
-                      for p in publishers)
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=VIEWER_DEPTH,
-                         reliability=ReliabilityPolicy.RELIABLE if durable
+        # Best effort, except: latched topics (every publisher transient local, e.g. a
+        # description), whose history only a reliable reader gets, and the setpoint schedule,
+        # sent ahead of time in one burst that must arrive whole (interface.py: keep last 100).
+        reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                       for p in publishers)
+        durable = reliable and all(
+            p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+        schedule = reliable and topic == itf.SETPOINT_TOPIC
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                         depth=itf.SETPOINT_QOS_DEPTH if schedule else VIEWER_DEPTH,
+                         reliability=ReliabilityPolicy.RELIABLE if durable or schedule
                          else ReliabilityPolicy.BEST_EFFORT,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
                          else DurabilityPolicy.VOLATILE)
