@@ -4,7 +4,10 @@ sim_graph: start the simulated graph (plant_sim + attitude_controller + setpoint
 One command on a machine without `ros2 launch`: each node is its own process with its parameter
 file; Ctrl-C (or SIGTERM) stops them all, and if one exits the others are stopped too.
 
-    sim_graph --mode lockstep --variant adaptive_it2_nl_fopid --scenario pulse
+    ros2 run quad_plant_sim sim_graph --mode lockstep --variant adaptive_it2_nl_fopid
+
+A `--params-file`'s variant wins unless `--variant` is given. `--no-player` starts plant_sim and
+the controller only, the graph `gwo_tuner -p evaluator:=graph` flies its candidates through.
 
 `--rt-priority N` runs plant_sim and the controller on SCHED_FIFO priority N (QUAD_RT_PRIORITY,
 see quad_attitude_control.spinning): on a loaded machine it keeps the real-time loop's jitter and
@@ -35,13 +38,22 @@ def _executable(package, name):
                             f'and {prefix}); run `colcon build --symlink-install` first.')
 
 
-def build_commands(mode, variant, scenario, params_file, plant_file):
-    """Return [(label, argv)] of the three processes of the simulated graph."""
+def build_commands(mode, variant, scenario, params_file, plant_file, player=True):
+    """
+    Return [(label, argv)] of the processes of the simulated graph.
+
+    `variant` None leaves the variant to the parameter file (or the controller's default); a
+    name is placed after the file on the controller's command line, so it wins over the file.
+    `player` False leaves out setpoint_player (a client such as gwo_tuner plays the scenario).
+    """
     sim = ['-p', 'use_sim_time:=true'] if mode == 'lockstep' else []
-    ctrl = ['--ros-args', '-p', f'variant:={variant}', *sim]
+    ctrl = ['--ros-args']
     if params_file:
-        ctrl[1:1] = ['--params-file', str(params_file)]
-    return [
+        ctrl += ['--params-file', str(params_file)]
+    if variant:
+        ctrl += ['-p', f'variant:={variant}']
+    ctrl += sim
+    commands = [
         ('plant_sim', [_executable('quad_plant_sim', 'plant_sim'), '--ros-args',
                        '--params-file', str(plant_file), '-p', f'mode:={mode}']),
         ('attitude_controller', [_executable('quad_attitude_control', 'controller'), *ctrl]),
@@ -51,19 +63,24 @@ def build_commands(mode, variant, scenario, params_file, plant_file):
                              '-p', f'scenario:={scenario}', *sim,
                              *(['-p', 'start_delay_s:=10.0'] if mode == 'lockstep' else [])]),
     ]
+    return commands if player else commands[:2]
 
 
 def _parse(argv):
     parser = argparse.ArgumentParser(prog='sim_graph', description=__doc__.split('\n')[1])
     parser.add_argument('--mode', choices=('realtime', 'lockstep'), default='realtime')
-    parser.add_argument('--variant', default='adaptive_it2_nl_fopid',
+    parser.add_argument('--variant', default=None,
                         help='controller variant (it2_fopid, it2_nl_fopid, adaptive_it2_fopid, '
-                             'adaptive_it2_nl_fopid, pid)')
+                             'adaptive_it2_nl_fopid, pid); wins over the --params-file variant '
+                             '(default: the file\'s variant, else the controller\'s default)')
     parser.add_argument('--scenario', default='pulse', help='scenario name or YAML path')
     parser.add_argument('--params-file', default=None,
                         help='controller parameter file (default: the controller defaults)')
     parser.add_argument('--plant-file', default=None,
                         help='plant parameter file (default: config/plant_sim.yaml)')
+    parser.add_argument('--no-player', action='store_true',
+                        help='start plant_sim and the controller only (for a client that plays '
+                             'the scenario itself: gwo_tuner -p evaluator:=graph)')
     parser.add_argument('--rt-priority', type=int, default=0,
                         help='SCHED_FIFO priority 1-99 of plant_sim and the controller '
                              '(default 0: normal scheduling)')
@@ -96,7 +113,7 @@ def main(argv=None):
             return 2
     try:
         commands = build_commands(args.mode, args.variant, args.scenario, args.params_file,
-                                  plant_file)
+                                  plant_file, player=not args.no_player)
     except FileNotFoundError as exc:
         print(f'sim_graph: {exc}')
         return 2
