@@ -6,8 +6,13 @@ applied at its stamp, zero stamp = now); publishes /esc_command (sensor_msgs/Joi
 = pulse widths [us], stamped with the /attitude stamp it answers), /controller/state
 (JointState name/position = law signals) and /diagnostics. One law step per attitude sample, so
 it runs in lockstep simulated time as in real time. Parameters come from params.py; `variant`
-switches bumplessly in flight. A steady-clock watchdog publishes the stop command when no
-attitude arrived for watchdog_s (0.1 s); so does any non-finite input.
+switches bumplessly in flight and loads the new variant's gains from the first
+`<variant>.yaml` on `gains_search_path` (gain_sources.py; default config/tuned, then the
+config/controller presets), within the same parameter request, so a per-gain value given in that
+request or set afterwards wins; a variant with no gains file is refused. At start the gains of
+the starting variant are loaded the same way, under the values given on the command line.
+A steady-clock watchdog publishes the stop command when no attitude arrived for watchdog_s
+(0.1 s); so does any non-finite input.
 
 Per sample the node reads /attitude as CDR bytes and publishes both answers from pre-serialized
 templates (wire.py): rclpy's message conversions were most of a lockstep step.
@@ -28,6 +33,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import Trigger
 
+from . import gain_sources as gs
 from . import interface as itf
 from . import params as prm
 from . import wire
@@ -50,6 +56,18 @@ def descriptor(spec):
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi))]
     return d
+
+
+def typed(name, value):
+    """Return a parameter file value as the type `name` is declared with (1 -> 1.0 ...)."""
+    kind = (prm.SPECS.get(name) or gs.SPECS[name]).kind
+    if kind == 'double':
+        return float(value)
+    if kind == 'double_array':
+        return [float(v) for v in value]
+    if kind == 'int':
+        return int(value)
+    return str(value)
 
 
 def _set_stamp(m, v):
@@ -105,14 +123,17 @@ class AttitudeController(Node):
     def __init__(self):
         """Declare parameters, create the law, topics, the reset service and the watchdog."""
         super().__init__('attitude_controller')
-        for spec in prm.SPECS.values():
+        for spec in [*prm.SPECS.values(), *gs.SPECS.values()]:
             self.declare_parameter(spec.name, spec.default, descriptor(spec))
+        self._switch = None
+        self._load_start_gains()
         values = {name: self._value(name) for name in prm.SPECS}
         reason = prm.check_all(values)
         if reason:
             raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
         self.law = AttitudeLaw(values['variant'], values)
         self._watchdog_s = values['watchdog_s']
+        self.add_pre_set_parameters_callback(self._add_variant_gains)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self.setpoints = SetpointSchedule()
@@ -153,7 +174,50 @@ class AttitudeController(Node):
         self._last_stamp = None
         self._last_esc = None
         self._count = 0
-        self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz')
+        gains = self.get_parameter('gains_file').value or 'no gains file'
+        self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz, gains '
+                               f'from {gains}')
+
+    def _load_start_gains(self):
+        """Load the starting variant's gains file under the values given at start."""
+        variant = self.get_parameter('variant').value
+        search = self.get_parameter('gains_search_path').value
+        if not search or variant not in prm.VARIANTS:
+            return
+        try:
+            path, gains = gs.load(variant, search)
+        except gs.GainsError as exc:
+            self.get_logger().warn(f'{exc} Flying the values given at start.')
+            return
+        given = set(self._parameter_overrides)
+        self.set_parameters([Parameter(n, value=typed(n, v)) for n, v in gains.items()
+                             if n not in given]
+                            + [Parameter('gains_file', value=gs.display(path))])
+        kept = len(given & set(gains))
+        if kept:
+            self.get_logger().info(f'{kept} values given at start win over {gs.display(path)}')
+
+    def _add_variant_gains(self, parameters):
+        """Pre-set: a `variant` change brings the new variant's gains into the same request."""
+        self._switch = None
+        variant = next((p.value for p in parameters if p.name == 'variant'), None)
+        if variant is None or variant == self.law.variant or variant not in prm.VARIANTS:
+            return parameters
+        search = next((p.value for p in parameters if p.name == 'gains_search_path'),
+                      self.get_parameter('gains_search_path').value)
+        kept = [p for p in parameters if p.name != 'gains_file']
+        if not search:
+            self._switch = (variant, '', None)
+            return kept + [Parameter('gains_file', value='')]
+        try:
+            path, gains = gs.load(variant, search)
+        except gs.GainsError as exc:
+            self._switch = (variant, None, str(exc))
+            return parameters
+        names = {p.name for p in parameters}
+        self._switch = (variant, gs.display(path), None)
+        loaded = [Parameter(n, value=typed(n, v)) for n, v in gains.items() if n not in names]
+        return kept + loaded + [Parameter('gains_file', value=self._switch[1])]
 
     def _value(self, name):
         value = self.get_parameter(name).value
@@ -161,7 +225,16 @@ class AttitudeController(Node):
 
     def _validate(self, parameters):
         values = {name: self._value(name) for name in prm.SPECS}
+        switch = self._switch
+        if switch and switch[2]:
+            return SetParametersResult(successful=False, reason=switch[2])
         for p in parameters:
+            if p.name == 'gains_file' and switch is None:
+                return SetParametersResult(
+                    successful=False, reason='gains_file is set by the node when variant '
+                    'changes; set gains_search_path to choose where gains come from.')
+            if p.name in gs.SPECS:
+                continue
             value = list(p.value) if isinstance(p.value, (list, tuple)) or hasattr(
                 p.value, 'tolist') else p.value
             reason = prm.check(p.name, value)
@@ -174,13 +247,17 @@ class AttitudeController(Node):
     def _apply(self, parameters):
         names = {p.name for p in parameters}
         values = {name: self._value(name) for name in prm.SPECS}
-        if names - {'variant'}:
+        if names - {'variant'} - set(gs.SPECS):
             self.law.configure(values)
             self._watchdog_s = values['watchdog_s']
         if values['variant'] != self.law.variant:
             old = self.law.variant
             self.law.set_variant(values['variant'])
-            self.get_logger().info(f'variant switched {old} -> {values["variant"]} (bumpless)')
+            switch, self._switch = self._switch, None
+            source = (f'gains from {switch[1]}' if switch and switch[1] else
+                      'gains kept (gains_search_path is empty)')
+            self.get_logger().info(f'variant switched {old} -> {values["variant"]} (bumpless), '
+                                   f'{source}')
 
     def _on_setpoint(self, msg):
         v = msg.vector
@@ -269,6 +346,7 @@ class AttitudeController(Node):
                           if failsafe else 'running')
         status.values = [KeyValue(key=k, value=v) for k, v in (
             ('variant', self.law.variant),
+            ('gains_file', self.get_parameter('gains_file').value),
             ('failsafe', str(failsafe).lower()),
             ('samples', str(self._count)),
             ('loop_period_mean_s', f'{periods.mean():.6f}'),
