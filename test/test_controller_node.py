@@ -96,7 +96,10 @@ class Probe:
 
 @pytest.fixture
 def probe(start_node, rclpy_node):
-    start_node('quad_attitude_control', 'controller')
+    # The declared defaults (no gains file at start or on a switch): these tests are about the
+    # node's mechanics, which test_variant_switch.py checks with the gains files.
+    start_node('quad_attitude_control', 'controller', '--ros-args',
+               '-p', "gains_search_path:=''")
     p = Probe(rclpy_node)
     p.wait_ready()
     return p

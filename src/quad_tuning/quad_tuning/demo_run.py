@@ -2,7 +2,11 @@
 The main job: fly every variant through the simulated graph and write results/demo/.
 
 plant_sim (lockstep) and attitude_controller run as separate processes over DDS; this process
-sets each variant's tuned gains through the parameter services, plays the scenario on
+sets each variant through the parameter services, exactly as `ros2 param set
+/attitude_controller variant X` does: the controller loads X's gains from its gains_search_path
+(config/tuned/X.yaml, else the config/controller preset; quad_attitude_control.gain_sources),
+and the demo reports the file it loaded and that file's git commit, saying so when the file on
+disk differs from the commit. It plays the scenario on
 /attitude_setpoint, records /attitude, /attitude_setpoint, /esc_command, /controller/state into
 one MCAP rosbag2 per variant, and writes the Table 5 analog, the figures and the report.
 """
@@ -18,22 +22,42 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from quad_attitude_control import gain_sources
 from quad_attitude_control.paths import config_dir, results_dir
-from quad_tuning import figures, report
+from quad_tuning import figures, provenance, report
 from quad_tuning.metrics import axis_metrics
-from quad_tuning.outputs import load_parameter_file
+from quad_tuning.outputs import load_parameter_file  # noqa: F401 (used by the tests)
 from quad_tuning.scenario import load_scenario
 
 
 def gains_file(variant):
-    """Return (path, tuned?) of a variant's gains: config/tuned/ if present, else the preset."""
-    tuned = config_dir() / 'tuned' / f'{variant}.yaml'
-    if tuned.exists():
-        return tuned, True
-    preset = config_dir() / 'controller' / f'{variant}.yaml'
-    if preset.exists():
-        return preset, False
-    raise FileNotFoundError(f'Neither {tuned} nor {preset} exists.')
+    """
+    Return (path, tuned?) of the file the controller loads for `variant` (gain_sources).
+
+    The default gains_search_path: config/tuned/<variant>.yaml, else the preset; raises
+    gain_sources.GainsError (a ValueError) with one sentence when there is none.
+    """
+    path, _ = gain_sources.load(variant, gain_sources.DEFAULT_SEARCH_PATH)
+    return path, path.parent.resolve() == (config_dir() / 'tuned').resolve()
+
+
+def gains_source(gains_file):
+    """Return the demo's record of the gains file the controller reported (`gains_file`)."""
+    if not gains_file:
+        return {'file': None, 'commit': None, 'state': 'none', 'tuned': False}
+    path = Path(gains_file)
+    path = path if path.is_absolute() else config_dir().parent / path
+    source = provenance.git_source(path)
+    source['tuned'] = path.resolve().parent == (config_dir() / 'tuned').resolve()
+    return source
+
+
+def describe_source(variant, source):
+    """Return the line the demo prints about where a variant's gains came from."""
+    if source['file'] is None:
+        return f'{variant}: no gains file (the controller kept its values)'
+    kind = 'tuned' if source['tuned'] else 'untuned preset: no config/tuned file'
+    return f'{variant}: gains from {provenance.describe(source)} [{kind}]'
 
 
 def run_metrics(run):
@@ -71,13 +95,12 @@ def start_graph(procs, plant_file, scenario, mode='lockstep'):
 
 
 def fly_all(session, scenario, variants, progress_out=sys.stderr):
-    """Fly each variant once; return ({variant: run}, {variant: (file, tuned?)})."""
+    """Fly each variant once; return ({variant: run}, {variant: gains source})."""
     runs, sources = {}, {}
     for i, variant in enumerate(variants, 1):
-        path, tuned = gains_file(variant)
-        params = load_parameter_file(path)
-        params['variant'] = variant
-        sources[variant] = (path, tuned)
+        # The controller loads the variant's gains itself (gains_search_path), as on a switch
+        # a user makes with `ros2 param set`; the demo asks it which file that was.
+        params = {'variant': variant}
         start = time.monotonic()
 
         def progress(t_sim, variant=variant, i=i):
@@ -93,10 +116,14 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
         runs[variant] = session.run_episode(
             scenario, params=params, progress=progress,
             on_retry=lambda exc: progress_out.write(f'  {exc} Flying it again.\n'))
-        note = '' if tuned else ' (untuned preset: no config/tuned file)'
+        reported = session.get_parameters(['variant', 'gains_file'])
+        if reported['variant'] != variant:
+            raise RuntimeError(f'the controller flies {reported["variant"]}, not {variant}.')
+        sources[variant] = gains_source(reported['gains_file'])
         head = '\r' if progress_out.isatty() else ''
         progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} done in '
-                           f'{time.monotonic() - start:5.1f} s wall{note}\n')
+                           f'{time.monotonic() - start:5.1f} s wall; '
+                           f'{describe_source(variant, sources[variant]).split(": ", 1)[1]}\n')
     return runs, sources
 
 
@@ -115,12 +142,13 @@ def write_outputs(out, runs, sources, scenario_name, settings):
     curves = load_convergence(list(runs))
     if curves:
         figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png')
-    settings['gains'] = {v: {'file': str(p), 'tuned': t} for v, (p, t) in sources.items()}
+    settings['gains'] = sources
     report.write_json(out / 'report.json', results, settings)
     text = report.table_text(results)
     findings = report.ordering_findings(results)
     md = [f'# Demo report: {scenario_name}', '', '```', text, '```', '', '## Findings', '']
-    md += [f'- {f}' for f in findings] + ['', '## Figures', '']
+    md += [f'- {f}' for f in findings] + ['', '## Gains', '']
+    md += [f'- {describe_source(v, s)}' for v, s in sources.items()] + ['', '## Figures', '']
     md += [f'### {title}\n\n![{title}]({Path(p).name})\n' for title, p in figs.items()]
     md += ['## Settings', '', '```json', json.dumps(settings, indent=2, default=str), '```']
     (out / 'report.md').write_text('\n'.join(md) + '\n')
@@ -202,6 +230,9 @@ def run_demo(argv):
     print()
     for finding in findings:
         print(finding)
+    print()
+    for variant, source in sources.items():
+        print(describe_source(variant, source))
     print(f'\nWrote {out}/report.md, report.json, figures and bags/ '
           f'in {time.monotonic() - started:.0f} s.')
     return 0

@@ -17,7 +17,7 @@ import time
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 from rclpy.serialization import serialize_message
@@ -102,6 +102,7 @@ class GraphSession:
         node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep, raw=True)
         node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep, raw=True)
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
+        self._get_params = node.create_client(GetParameters, f'{controller}/get_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
         self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
         self._set_plant_params = node.create_client(SetParameters, f'{plant}/set_parameters')
@@ -170,6 +171,18 @@ class GraphSession:
                   if not r.successful]
         if failed:
             raise GraphError('the controller rejected ' + '; '.join(failed))
+
+    def get_parameters(self, names):
+        """Return {name: value} of the controller's parameters `names` (bool, int, float, str)."""
+        result = self._call(self._get_params, GetParameters.Request(names=list(names)),
+                            'reading parameters')
+        fields = {ParameterType.PARAMETER_BOOL: 'bool_value',
+                  ParameterType.PARAMETER_INTEGER: 'integer_value',
+                  ParameterType.PARAMETER_DOUBLE: 'double_value',
+                  ParameterType.PARAMETER_STRING: 'string_value',
+                  ParameterType.PARAMETER_DOUBLE_ARRAY: 'double_array_value'}
+        return {n: getattr(v, fields[v.type]) if v.type in fields else None
+                for n, v in zip(names, result.values)}
 
     def end_episode_at(self, stamp_ns):
         """Make the lockstep plant pause by itself before its sample stamped `stamp_ns`."""
