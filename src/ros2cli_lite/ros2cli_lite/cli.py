@@ -3,9 +3,11 @@ Entry point of the `ros2` command: the command/verb parser and ros2cli's exit-co
 
 A verb returns None or 0 (success), an int (exit code), or a string (an error: printed on
 stderr, exit code 1). Argument errors are argparse's (exit code 2); Ctrl-C exits with 2 (SIGINT),
-as ros2cli does.
+as ros2cli does. A reader that closes the pipe (`ros2 node info /n | head`) ends the verb
+quietly with exit code 0: the reader had what it wanted, so there is no traceback.
 """
 import argparse
+import os
 import signal
 import sys
 
@@ -58,6 +60,9 @@ def main(argv=None):
         return 0
     try:
         rc = handler(args)
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
     except KeyboardInterrupt:
         rc = int(signal.SIGINT)
     except CliError as e:
@@ -65,4 +70,15 @@ def main(argv=None):
     if isinstance(rc, str):
         print(rc, file=sys.stderr)
         return 1
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
     return rc or 0
+
+
+def _silence_stdout():
+    """Point stdout at /dev/null: the interpreter's last flush must not hit the closed pipe."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)

@@ -1,8 +1,8 @@
 """
 Various param related sub-commands.
 
-`ros2 param list|get|set|dump`, through the standard rcl_interfaces parameter services every
-node offers (`<node>/list_parameters`, `get_parameters`, `set_parameters`,
+`ros2 param list|get|set|describe|dump`, through the standard rcl_interfaces parameter services
+every node offers (`<node>/list_parameters`, `get_parameters`, `set_parameters`,
 `describe_parameters`), so they work with any ROS 2 node.
 """
 import sys
@@ -69,7 +69,7 @@ def _verb(verbs, name, help_text, handler):
 
 
 def add_arguments(parser):
-    """Add the `list`, `get`, `set` and `dump` verbs."""
+    """Add the `list`, `get`, `set`, `describe` and `dump` verbs."""
     verbs = parser.add_subparsers(
         title='Commands', dest='_verb',
         metavar='Call `ros2 param <command> -h` for more detailed usage.')
@@ -88,6 +88,10 @@ def add_arguments(parser):
     put.add_argument('node_name', help='Name of the ROS node')
     put.add_argument('parameter_name', help='Name of the parameter')
     put.add_argument('value', help='Value of the parameter')
+    describe = _verb(verbs, 'describe',
+                     'Show descriptive information about declared parameters', describe_main)
+    describe.add_argument('node_name', help='Name of the ROS node')
+    describe.add_argument('parameter_names', nargs='+', help='Names of the parameters')
     dump = _verb(verbs, 'dump', 'Show all of the parameters of a node in a YAML file format',
                  dump_main)
     dump.add_argument('node_name', help='Name of the ROS node')
@@ -142,6 +146,36 @@ def set_main(args):
         return 0
     print('Setting parameter failed' + reason, file=sys.stderr)
     return 1
+
+
+def descriptor_lines(descriptor):
+    """Return ros2cli's `param describe` lines of one rcl_interfaces/ParameterDescriptor."""
+    lines = [f'Parameter name: {descriptor.name}',
+             f'  Type: {TYPE_NAMES.get(descriptor.type, str(descriptor.type))}']
+    if descriptor.description:
+        lines.append(f'  Description: {descriptor.description}')
+    lines.append('  Constraints:')
+    if descriptor.read_only:
+        lines.append('    Read only: true')
+    ranges = list(descriptor.floating_point_range) + list(descriptor.integer_range)
+    if ranges:
+        lines += [f'    Min value: {ranges[0].from_value}', f'    Max value: {ranges[0].to_value}']
+        if ranges[0].step:
+            lines.append(f'    Step: {ranges[0].step}')
+    if descriptor.additional_constraints:
+        lines.append(f'    Additional constraints: {descriptor.additional_constraints}')
+    return lines
+
+
+def describe_main(args):
+    """Print the descriptor (type, description, range) of each named parameter, as ros2cli."""
+    node_name = absolute_node_name(args.node_name)
+    with CliNode() as cli:
+        response = call(cli, node_name, 'describe_parameters', DescribeParameters,
+                        DescribeParameters.Request(names=args.parameter_names), args.timeout)
+    for descriptor in response.descriptors:
+        print('\n'.join(descriptor_lines(descriptor)))
+    return 0
 
 
 def _list_one(cli, node_name, args):

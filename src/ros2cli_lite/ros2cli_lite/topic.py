@@ -8,7 +8,8 @@ from ros2cli_lite import topic_hz
 from ros2cli_lite import topic_pub
 from ros2cli_lite.graph import add_spin_time_argument
 from ros2cli_lite.graph import CliNode
-from ros2cli_lite.interfaces import CliError
+# The helper lives below the verbs (topic_types); kept importable from here for callers.
+from ros2cli_lite.topic_types import wait_for_topic_type  # noqa: F401
 
 
 def add_arguments(parser):
@@ -42,26 +43,3 @@ def list_main(args):
     for name, types in topics:
         print(f'{name} [{", ".join(types)}]' if args.show_types else name)
     return 0
-
-
-def wait_for_topic_type(cli, topic_name, timeout_s):
-    """
-    Return the one type of `topic_name` once it has a publisher (None after `timeout_s` [s]).
-
-    Raises CliError if the topic carries more than one type.
-    """
-    full = cli.expand_topic(topic_name)
-
-    def types():
-        if not cli.node.get_publishers_info_by_topic(full):
-            return None
-        return dict(cli.node.get_topic_names_and_types()).get(full)
-
-    if not cli.wait_until(lambda: types() is not None, timeout_s):
-        return None
-    found = types()
-    if len(found) > 1:
-        raise CliError(
-            f"Cannot echo topic '{topic_name}', as it contains more than one type: "
-            f"[{', '.join(found)}]")
-    return found[0]

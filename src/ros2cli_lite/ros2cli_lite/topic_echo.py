@@ -7,6 +7,7 @@ from ros2cli_lite.interfaces import get_message
 from ros2cli_lite.interfaces import message_to_yaml
 from ros2cli_lite.qos import add_qos_arguments
 from ros2cli_lite.qos import choose_qos
+from ros2cli_lite.topic_types import wait_for_topic_type
 
 DEFAULT_TRUNCATE_LENGTH = 128
 
@@ -60,7 +61,6 @@ def _select(msg, field):
 
 
 def _resolve_type(cli, args):
-    from ros2cli_lite.topic import wait_for_topic_type
     wait_s = DEFAULT_WAIT_S if args.message_type is None else min(args.spin_time, DEFAULT_WAIT_S)
     found = wait_for_topic_type(cli, args.topic_name, wait_s)
     type_name = args.message_type or found

@@ -7,6 +7,7 @@ from rclpy.qos import qos_profile_sensor_data
 from ros2cli_lite.graph import add_spin_time_argument
 from ros2cli_lite.graph import CliNode
 from ros2cli_lite.interfaces import get_message
+from ros2cli_lite.topic_types import wait_for_topic_type
 
 DEFAULT_WINDOW_SIZE = 10000
 REPORT_PERIOD_NS = 1_000_000_000
@@ -76,7 +77,6 @@ class RateWindow:
 
 def main(args):
     """Subscribe without deserialising and print the rate report until Ctrl-C (or --count)."""
-    from ros2cli_lite.topic import wait_for_topic_type
     window = RateWindow(args.window_size)
     with CliNode() as cli:
         type_name = wait_for_topic_type(cli, args.topic_name, args.spin_time)
