@@ -3,6 +3,12 @@
 The graph is started as the README writes it (through `ros2 run`), and the controller's
 variant and gains file are read back through its parameter services.
 """
+import os
+import re
+import signal
+import subprocess
+import time
+
 from conftest import ROOT, spin_until
 import pytest
 from rcl_interfaces.srv import GetParameters
@@ -17,7 +23,7 @@ def _controller_values(node, names, timeout=30.0):
 
 
 @pytest.mark.parametrize('extra,variant,gains', [
-    ([], 'pid', 'config/tuned/pid.yaml'),
+    ([], 'pid', ''),
     (['--variant', 'it2_fopid'], 'it2_fopid', 'config/tuned/it2_fopid.yaml'),
 ])
 def test_params_file_variant_wins_unless_variant_is_given(start_process, rclpy_node, extra,
@@ -29,3 +35,39 @@ def test_params_file_variant_wins_unless_variant_is_given(start_process, rclpy_n
     assert got == [variant, gains], graph.log()
     assert 'started setpoint_player' not in graph.log()
     assert graph.alive()
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_sigint_stops_every_node_also_when_started_in_the_background(tmp_path):
+    """A shell's background job starts with SIGINT ignored; sim_graph must still stop on it."""
+    log = tmp_path / 'sim_graph.log'
+    script = (f'ros2 run quad_plant_sim sim_graph --mode lockstep --no-player > {log} 2>&1 & '
+              'echo $!; wait')
+    shell = subprocess.Popen(['bash', '-c', script], stdout=subprocess.PIPE, text=True,
+                             start_new_session=True)
+    graph = int(shell.stdout.readline())
+    children = []
+    try:
+        deadline = time.monotonic() + 30
+        while len(children) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+            children = [int(p) for p in re.findall(r'started \w+ \(pid (\d+)\)',
+                                                   log.read_text() if log.exists() else '')]
+        assert len(children) == 2, log.read_text()
+        os.kill(graph, signal.SIGINT)
+        shell.wait(timeout=20)
+        assert not any(_alive(p) for p in children), log.read_text()
+        assert 'sim_graph: stopping' in log.read_text()
+    finally:
+        for pid in [graph, *children]:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+        if shell.poll() is None:
+            shell.kill()

@@ -148,3 +148,4 @@ attitude_controller:
     yaw.mf_v2_centers: [-1.0, -0.64, -0.35, 0.0, 0.34, 0.63, 1.0]
     yaw.mf_v2_sigma_upper: [0.17, 0.16, 0.15, 0.16, 0.15, 0.17, 0.16]
     yaw.mf_v2_sigma_lower: [0.085, 0.08, 0.075, 0.08, 0.075, 0.085, 0.08]
+    gains_search_path: tuned:controller

@@ -190,9 +190,10 @@ class AttitudeController(Node):
             self.get_logger().warn(f'{exc} Flying the values given at start.')
             return
         given = set(self._parameter_overrides)
-        self.set_parameters([Parameter(n, value=typed(n, v)) for n, v in gains.items()
-                             if n not in given]
-                            + [Parameter('gains_file', value=gs.display(path))])
+        loaded = [Parameter(n, value=typed(n, v)) for n, v in gains.items() if n not in given]
+        if not loaded:      # every value of the file was given at start: none came from it
+            return
+        self.set_parameters(loaded + [Parameter('gains_file', value=gs.display(path))])
         kept = len(given & set(gains))
         if kept:
             self.get_logger().info(f'{kept} values given at start win over {gs.display(path)}')

@@ -27,8 +27,9 @@ SEARCH_PATH_SPEC = prm.ParamSpec(
     'loaded, a variant with no file is refused; empty: a switch keeps the current values')
 GAINS_FILE_SPEC = prm.ParamSpec(
     'gains_file', 'string', '', 0, 0, '',
-    "Set by the node: the file the current variant's gains were loaded from (empty: none); "
-    'a per-gain set afterwards still wins')
+    "Set by the node: the file the current variant's gains were loaded from (empty: none, "
+    'the values were given at start or gains_search_path is empty); a per-gain set afterwards '
+    'still wins')
 SPECS = {s.name: s for s in (SEARCH_PATH_SPEC, GAINS_FILE_SPEC)}
 
 

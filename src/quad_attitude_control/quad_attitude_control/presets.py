@@ -17,6 +17,7 @@ from pathlib import Path
 
 import yaml
 
+from . import gain_sources
 from . import params as prm
 
 AXES = prm.AXES
@@ -101,10 +102,13 @@ def write(folder):
     folder.mkdir(parents=True, exist_ok=True)
     files = {'defaults': {k: (list(v) if isinstance(v, list) else v)
                           for k, v in prm.defaults().items()}}
+    # Where a switch finds a variant's gains (gain_sources; gains_file is the node's to set).
+    files['defaults'][gain_sources.SEARCH_PATH_SPEC.name] = gain_sources.DEFAULT_SEARCH_PATH
     files.update({v: preset(v) for v in prm.VARIANTS})
     paths = []
     for name, values in files.items():
-        reason = prm.check_all(prm.complete(values))
+        reason = prm.check_all(prm.complete(
+            {k: v for k, v in values.items() if k not in gain_sources.SPECS}))
         assert reason is None, reason
         head = _HEADER.get(name) or _PAPER.format(v=name)
         body = yaml.safe_dump({'attitude_controller': {'ros__parameters': values}},

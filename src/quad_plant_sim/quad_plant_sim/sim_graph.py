@@ -123,6 +123,9 @@ def main(argv=None):
     rt_env = dict(os.environ, QUAD_RT_PRIORITY=str(args.rt_priority))
     procs = []
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    # A shell starts a background job with SIGINT ignored, and Python keeps it so: take it back,
+    # or `kill -INT` would leave the three nodes running once this process is killed.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         for label, argv_ in commands:
             env = rt_env if args.rt_priority and label != 'setpoint_player' else None
