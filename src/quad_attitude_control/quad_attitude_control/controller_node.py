@@ -174,9 +174,10 @@ class AttitudeController(Node):
         self._last_stamp = None
         self._last_esc = None
         self._count = 0
-        gains = self.get_parameter('gains_file').value or 'no gains file'
-        self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz, gains '
-                               f'from {gains}')
+        gains = self.get_parameter('gains_file').value
+        source = f'gains from {gains}' if gains else 'the values given at start (no gains file)'
+        self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz, '
+                               f'{source}')
 
     def _load_start_gains(self):
         """Load the starting variant's gains file under the values given at start."""
