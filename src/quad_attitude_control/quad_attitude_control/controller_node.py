@@ -132,6 +132,7 @@ class AttitudeController(Node):
         if reason:
             raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
         self.law = AttitudeLaw(values['variant'], values)
+        self._compile_law()
         self._watchdog_s = values['watchdog_s']
         self.add_pre_set_parameters_callback(self._add_variant_gains)
         self.add_on_set_parameters_callback(self._validate)
@@ -178,6 +179,21 @@ class AttitudeController(Node):
         source = f'gains from {gains}' if gains else 'the values given at start (no gains file)'
         self.get_logger().info(f'variant {self.law.variant} at {values["rate_hz"]:g} Hz, '
                                f'{source}')
+
+    def _compile_law(self):
+        """
+        Step the law once on zeros and clear it: numba compiles (or loads) its kernel now.
+
+        Before ~/reset and the subscriptions exist, so a client that waits for them (the demo,
+        GraphSession) never meets a node that stops answering for the minutes a first, uncached
+        compilation takes on two busy cores (it made a fresh clone's `make demo` time out).
+        """
+        start = time.monotonic()
+        self.law.step(np.zeros(3), np.zeros(3), np.zeros(3))
+        self.law.reset()
+        took = time.monotonic() - start
+        if took > 2.0:
+            self.get_logger().info(f'control law compiled in {took:.0f} s (numba caches it)')
 
     def _load_start_gains(self):
         """Load the starting variant's gains file under the values given at start."""

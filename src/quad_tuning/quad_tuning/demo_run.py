@@ -172,6 +172,33 @@ def load_convergence(variants):
     return curves
 
 
+def wait_for_graph(session, procs, timeout_s=900.0, progress_out=sys.stderr):
+    """
+    Wait for plant_sim and the controller, saying why when it takes long.
+
+    A first run compiles their numba kernels before they offer their services: minutes on two
+    busy cores, seconds once cached. A node that exits meanwhile ends the wait with its log.
+    """
+    from quad_tuning.graph_session import GraphError
+    start = time.monotonic()
+    told = False
+    while True:
+        try:
+            session.wait_for_graph(timeout_s=5.0)
+            return
+        except GraphError:
+            procs.check_alive()
+            waited = time.monotonic() - start
+            if waited > timeout_s:
+                raise
+            if not told:
+                progress_out.write('Waiting for plant_sim and attitude_controller: a first run '
+                                   'compiles their numba kernels (minutes on 2 cores; cached '
+                                   'afterwards).\n')
+                progress_out.flush()
+                told = True
+
+
 def parse_args(argv):
     """Parse the demo's options."""
     parser = argparse.ArgumentParser(prog='make demo', description=__doc__.splitlines()[0])
@@ -210,7 +237,7 @@ def run_demo(argv):
               f'{scenario.duration_s:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
         start_graph(procs, plant_file, scenario)
         session = GraphSession(node, executor)
-        session.wait_for_graph()
+        wait_for_graph(session, procs)
         runs, sources = fly_all(session, scenario, variants)
         procs.check_alive()
     except (GraphError, RuntimeError, FileNotFoundError, ValueError) as exc:
