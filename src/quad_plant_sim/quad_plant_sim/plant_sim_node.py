@@ -124,6 +124,7 @@ class PlantSim(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._applied)
         self._build_stand()
+        self._compile_stand()
 
         # Lockstep offers reliable delivery with a deep history (compatible with sensor-data
         # readers such as the controller), so a recorder that lags the graph loses no sample;
@@ -186,6 +187,26 @@ class PlantSim(Node):
             self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f'plant_sim running in {self.mode} mode at '
                                f'{self.stand.rate_hz:g} Hz (RK4 h = {self.stand.h * 1e3:g} ms)')
+
+    def _compile_stand(self):
+        """
+        Run the mode's kernels once and reset the stand: numba compiles (or loads) them now.
+
+        Before the services and the command subscription exist: a first, uncached compilation
+        takes minutes on two busy cores, and inside the first command's callback it kept
+        ~/pause and ~/reset from answering (a fresh clone's `make demo` timed out on it).
+        """
+        start = time.monotonic()
+        esc = np.full(4, self.esc_min)
+        if self.mode == 'lockstep':
+            self.stand.step(esc)
+        else:
+            self.stand.advance(esc, n_substeps=1)
+            self.stand.measure()
+        self.stand.reset()
+        took = time.monotonic() - start
+        if took > 2.0:
+            self.get_logger().info(f'stand model compiled in {took:.0f} s (numba caches it)')
 
     # --- parameters -------------------------------------------------------------------------
     def _build_stand(self):

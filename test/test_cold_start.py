@@ -1,4 +1,4 @@
-"""The controller compiles its law before it offers ~/reset and reads /attitude.
+"""The controller and plant_sim compile their numba kernels before they offer their services.
 
 GIVEN an empty numba cache (a fresh clone: compiling the kernel takes minutes on two busy
 cores) WHEN the controller's ~/reset service and /attitude subscription appear and a first
@@ -11,6 +11,9 @@ import time
 
 from conftest import spin_until
 from rcl_interfaces.srv import GetParameters
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import SetBool
 
 from quad_attitude_control import interface as itf
 from test_controller_node import NODE, Probe
@@ -34,3 +37,29 @@ def test_cold_start_compiles_before_the_node_offers_its_services(start_node, rcl
     assert spin_until(rclpy_node, future.done, 10.0), 'parameter service blocked'
     assert time.monotonic() - start < 10.0
     assert future.result().values[0].string_value == 'pid'
+
+
+def test_cold_plant_answers_pause_right_after_its_first_command(start_node, rclpy_node,
+                                                                tmp_path):
+    """
+    GIVEN plant_sim in lockstep with an empty numba cache WHEN its ~/pause service is there and
+    the first sample is answered THEN the plant steps and answers ~/pause at once (it compiled
+    its step kernel inside that first command's callback before).
+    """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba_cache'))
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '-p', 'mode:=lockstep', env=env)
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    samples = []
+    rclpy_node.create_subscription(Imu, itf.ATTITUDE_TOPIC, samples.append, reliable)
+    esc = rclpy_node.create_publisher(JointState, itf.ESC_TOPIC, reliable)
+    pause = rclpy_node.create_client(SetBool, '/plant_sim/pause')
+    assert spin_until(rclpy_node, lambda: pause.service_is_ready() and samples and
+                      esc.get_subscription_count() > 0, 900.0), 'plant_sim did not come up'
+    command = JointState(name=list(itf.ESC_NAMES), effort=[1500.0] * 4)
+    command.header.stamp = samples[-1].header.stamp
+    esc.publish(command)
+    start = time.monotonic()
+    assert spin_until(rclpy_node, lambda: len(samples) >= 2, 10.0), 'no second sample'
+    future = pause.call_async(SetBool.Request(data=True))
+    assert spin_until(rclpy_node, future.done, 10.0), '~/pause blocked'
+    assert future.result().success and time.monotonic() - start < 10.0
