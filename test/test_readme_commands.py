@@ -152,7 +152,7 @@ def test_readme_is_short():
 
 
 def test_docs_links_exist():
-    for doc in (ROOT / 'docs').glob('*.md'):
+    for doc in [*(ROOT / 'docs').glob('*.md'), *(ROOT / 'src').glob('*/README.md')]:
         for target in re.findall(r'\]\(([^)#\s]+)', doc.read_text()):
             if '://' not in target:
                 assert (doc.parent / target).exists(), f'{doc.name} links to missing {target}'

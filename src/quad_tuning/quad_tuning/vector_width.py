@@ -5,9 +5,10 @@ numba compiles for the host CPU, but on Intel cores with AVX-512 LLVM keeps loop
 vectors (its "prefer-256-bit" tuning: 512-bit code can lower the clock of mixed workloads). The
 batch evaluator's episode loop is long, all floating point and vectorised across candidates; with
 512-bit vectors the tuning protocol ran about 10 % faster on this project's 2-core AVX-512 machine
-(README, "Tuning"). No compiled loop allows reassociation, so every candidate gets the same IEEE
-operations in the same order at either width: the costs are bit-identical (checked on the
-committed config/tuned best vectors and on the whole fuzzy protocol).
+(docs/performance.md, "The paper protocol"). No compiled loop allows reassociation, so every
+candidate gets the same IEEE operations in the same order at either width: the costs are
+bit-identical (checked on the committed config/tuned best vectors and on the whole fuzzy
+protocol).
 
 `use_wide_vectors()` allows 512-bit vectors for this process if numba has not fixed its target
 yet: it does so when it first compiles, loads from its cache, or when a module with a numba
