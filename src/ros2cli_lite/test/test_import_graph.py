@@ -1,4 +1,5 @@
-"""The modules of ros2cli_lite import one way: no module imports one that imports it back.
+"""
+The modules of ros2cli_lite import one way: no module imports one that imports it back.
 
 Reads every module's imports (also those inside functions) from its source, builds the graph of
 ros2cli_lite imports and looks for a cycle.
