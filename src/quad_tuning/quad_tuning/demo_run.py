@@ -2,7 +2,11 @@
 The main job: fly every variant through the simulated graph and write results/demo/.
 
 plant_sim (lockstep) and attitude_controller run as separate processes over DDS; this process
-sets each variant's tuned gains through the parameter services, plays the scenario on
+sets each variant through the parameter services, exactly as `ros2 param set
+/attitude_controller variant X` does: the controller loads X's gains from its gains_search_path
+(config/tuned/X.yaml, else the config/controller preset; quad_attitude_control.gain_sources),
+and the demo reports the file it loaded and that file's git commit, saying so when the file on
+disk differs from the commit. It plays the scenario on
 /attitude_setpoint, records /attitude, /attitude_setpoint, /esc_command, /controller/state into
 one MCAP rosbag2 per variant, and writes the Table 5 analog, the figures and the report.
 """
@@ -18,22 +22,42 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from quad_attitude_control import gain_sources
 from quad_attitude_control.paths import config_dir, results_dir
-from quad_tuning import figures, report
+from quad_tuning import figures, provenance, report
 from quad_tuning.metrics import axis_metrics
-from quad_tuning.outputs import load_parameter_file
+from quad_tuning.outputs import load_parameter_file  # noqa: F401 (used by the tests)
 from quad_tuning.scenario import load_scenario
 
 
 def gains_file(variant):
-    """Return (path, tuned?) of a variant's gains: config/tuned/ if present, else the preset."""
-    tuned = config_dir() / 'tuned' / f'{variant}.yaml'
-    if tuned.exists():
-        return tuned, True
-    preset = config_dir() / 'controller' / f'{variant}.yaml'
-    if preset.exists():
-        return preset, False
-    raise FileNotFoundError(f'Neither {tuned} nor {preset} exists.')
+    """
+    Return (path, tuned?) of the file the controller loads for `variant` (gain_sources).
+
+    The default gains_search_path: config/tuned/<variant>.yaml, else the preset; raises
+    gain_sources.GainsError (a ValueError) with one sentence when there is none.
+    """
+    path, _ = gain_sources.load(variant, gain_sources.DEFAULT_SEARCH_PATH)
+    return path, path.parent.resolve() == (config_dir() / 'tuned').resolve()
+
+
+def gains_source(gains_file):
+    """Return the demo's record of the gains file the controller reported (`gains_file`)."""
+    if not gains_file:
+        return {'file': None, 'commit': None, 'state': 'none', 'tuned': False}
+    path = Path(gains_file)
+    path = path if path.is_absolute() else config_dir().parent / path
+    source = provenance.git_source(path)
+    source['tuned'] = path.resolve().parent == (config_dir() / 'tuned').resolve()
+    return source
+
+
+def describe_source(variant, source):
+    """Return the line the demo prints about where a variant's gains came from."""
+    if source['file'] is None:
+        return f'{variant}: no gains file (the controller kept its values)'
+    kind = 'tuned' if source['tuned'] else 'untuned preset: no config/tuned file'
+    return f'{variant}: gains from {provenance.describe(source)} [{kind}]'
 
 
 def run_metrics(run):
@@ -77,13 +101,12 @@ def start_graph(procs, plant_file, scenario, mode='lockstep', seed=DEMO_SEED):
 
 
 def fly_all(session, scenario, variants, progress_out=sys.stderr):
-    """Fly each variant once; return ({variant: run}, {variant: (file, tuned?)})."""
+    """Fly each variant once; return ({variant: run}, {variant: gains source})."""
     runs, sources = {}, {}
     for i, variant in enumerate(variants, 1):
-        path, tuned = gains_file(variant)
-        params = load_parameter_file(path)
-        params['variant'] = variant
-        sources[variant] = (path, tuned)
+        # The controller loads the variant's gains itself (gains_search_path), as on a switch
+        # a user makes with `ros2 param set`; the demo asks it which file that was.
+        params = {'variant': variant}
         start = time.monotonic()
 
         def progress(t_sim, variant=variant, i=i):
@@ -99,10 +122,14 @@ def fly_all(session, scenario, variants, progress_out=sys.stderr):
         runs[variant] = session.run_episode(
             scenario, params=params, progress=progress,
             on_retry=lambda exc: progress_out.write(f'  {exc} Flying it again.\n'))
-        note = '' if tuned else ' (untuned preset: no config/tuned file)'
+        reported = session.get_parameters(['variant', 'gains_file'])
+        if reported['variant'] != variant:
+            raise RuntimeError(f'the controller flies {reported["variant"]}, not {variant}.')
+        sources[variant] = gains_source(reported['gains_file'])
         head = '\r' if progress_out.isatty() else ''
         progress_out.write(f'{head}[{i}/{len(variants)}] {variant:<24} done in '
-                           f'{time.monotonic() - start:5.1f} s wall{note}\n')
+                           f'{time.monotonic() - start:5.1f} s wall; '
+                           f'{describe_source(variant, sources[variant]).split(": ", 1)[1]}\n')
     return runs, sources
 
 
@@ -127,7 +154,7 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
     curves = load_convergence(list(runs))
     if curves:
         figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png')
-    settings['gains'] = {v: {'file': str(p), 'tuned': t} for v, (p, t) in sources.items()}
+    settings['gains'] = sources
     seed = settings.get('sensor_seed', DEMO_SEED)
     doc = report.write_json(out / 'report.json', results, settings)
     text = report.table_text(results, f'the graph-flown episode, noise seed {seed}, one sample')
@@ -151,7 +178,8 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
     else:
         findings = report.ordering_findings(results)
         md += ['## Findings (one episode: no statistics)', ''] + [f'- {f}' for f in findings]
-    md += ['', '## Figures', '']
+    md += ['', '## Gains', '']
+    md += [f'- {describe_source(v, s)}' for v, s in sources.items()] + ['', '## Figures', '']
     md += [f'### {title}\n\n![{title}]({Path(p).name})\n' for title, p in figs.items()]
     md += ['## The graph-flown episode (one seed; not the comparison)', '', '```', text, '```',
            '']
@@ -175,6 +203,33 @@ def load_convergence(variants):
             print(f'{path}: unexpected columns {cols}; convergence curve skipped.',
                   file=sys.stderr)
     return curves
+
+
+def wait_for_graph(session, procs, timeout_s=900.0, progress_out=sys.stderr):
+    """
+    Wait for plant_sim and the controller, saying why when it takes long.
+
+    A first run compiles their numba kernels before they offer their services: minutes on two
+    busy cores, seconds once cached. A node that exits meanwhile ends the wait with its log.
+    """
+    from quad_tuning.graph_session import GraphError
+    start = time.monotonic()
+    told = False
+    while True:
+        try:
+            session.wait_for_graph(timeout_s=5.0)
+            return
+        except GraphError:
+            procs.check_alive()
+            waited = time.monotonic() - start
+            if waited > timeout_s:
+                raise
+            if not told:
+                progress_out.write('Waiting for plant_sim and attitude_controller: a first run '
+                                   'compiles their numba kernels (minutes on 2 cores; cached '
+                                   'afterwards).\n')
+                progress_out.flush()
+                told = True
 
 
 def parse_args(argv):
@@ -232,7 +287,7 @@ def run_demo(argv):
               f'{scenario.duration_s:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
         start_graph(procs, plant_file, scenario)
         session = GraphSession(node, executor)
-        session.wait_for_graph()
+        wait_for_graph(session, procs)
         runs, sources = fly_all(session, scenario, variants)
         procs.check_alive()
     except (GraphError, RuntimeError, FileNotFoundError, ValueError) as exc:
@@ -258,6 +313,9 @@ def run_demo(argv):
     else:
         for finding in findings:
             print(finding)
+    print()
+    for variant, source in sources.items():
+        print(describe_source(variant, source))
     print(f'\nWrote {out}/report.md, report.json, figures and bags/ '
           f'in {time.monotonic() - started:.0f} s.')
     return 0
