@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import gwo, outputs
+from .rates import format_rate
 from .design import FUZZY_VARIANTS, VARIANTS, load_space
 from .vector_width import use_wide_vectors
 
@@ -66,7 +67,7 @@ class Progress:
         elapsed = max(now - self.start, 1e-9)
         left = elapsed / (t + 1) * (self.iterations - t - 1)
         text = (f'{self.label}: iteration {t + 1}/{self.iterations}  best J {np.min(best):.4g}'
-                f'  median J {np.median(best):.4g}  {evaluations / elapsed:,.0f} eval/s'
+                f'  median J {np.median(best):.4g}  {format_rate(evaluations / elapsed)} eval/s'
                 f'  {left:.0f} s left')
         if self.sink is not None:
             self.sink(text)
@@ -234,7 +235,7 @@ def variant_summary(space, result, seconds, settings, cpu_seconds=float('nan')):
         'evaluations': int(result.evaluations), 'wall_time_s': round(seconds, 3),
         'cpu_time_s': round(cpu_seconds, 3),
         'load_average': [round(x, 2) for x in os.getloadavg()],
-        'evaluations_per_s': round(result.evaluations / max(seconds, 1e-9), 1),
+        'evaluations_per_s': float(f'{result.evaluations / max(seconds, 1e-9):.3g}'),
         'runs': run_rows}
 
 
@@ -613,7 +614,7 @@ def main(argv=None):
                  f'{held["gap_pct"]:+.2f} %)' if held else '')
         state = '' if s.get('written', True) else '  NOT WRITTEN (long-run check)'
         print(f'{v:<24} best {s["best"]:.4f}  median {s["median"]:.4f}  worst {s["worst"]:.4f}'
-              f'  ({s["wall_time_s"]:.1f} s, {s["evaluations_per_s"]:,.0f} eval/s){extra}'
+              f'  ({s["wall_time_s"]:.1f} s, {format_rate(s["evaluations_per_s"])} eval/s){extra}'
               f'{state}')
     print(f'total {total["total_wall_time_s"] / 60:.2f} min')
     print(f'outputs in {total["out_dir"]}')

@@ -15,8 +15,6 @@ def test_three_significant_figures(rate, text):
     assert format_rate(rate) == text
 
 
-@pytest.mark.xfail(strict=True, reason='tune.py (owned by the lead this round) still formats '
-                   'eval/s with ,.0f: its Progress line and summary must call rates.format_rate')
 def test_tuner_progress_line_shows_a_slow_evaluator_rate():
     from quad_tuning.tune import Progress
     lines = []
