@@ -591,6 +591,9 @@ def main(argv=None):
                 raise ValueError(f'--{name.replace("_", "-")} must be 0 or more.')
         if args.plant_params and not Path(args.plant_params).is_file():
             raise ValueError(f'--plant-params: {args.plant_params} does not exist.')
+        if args.plant_params and args.evaluator != 'batch':
+            raise ValueError('--plant-params is for the batch evaluator; the graph evaluator '
+                             'flies the running plant_sim (start it with --params-file).')
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
         if args.merge:
             if not args.out:
