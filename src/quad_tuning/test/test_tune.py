@@ -60,7 +60,8 @@ def test_nested_point_flies_exactly_as_it2_fopid():
 def test_robust_study_never_ends_worse_than_the_nested_point(tmp_path):
     total = tune.run(['it2_fopid', 'adaptive_it2_nl_fopid'], agents=5, iterations=3, runs=2,
                      seed=4, out_dir=tmp_path, command='test', sink=lambda text: None,
-                     protocol='robust', train_seeds=2, refine_iterations=1, accept=False)
+                     protocol='robust', train_seeds=2, refine_iterations=1, accept=False,
+                     validation_seeds=0)
     s = json.loads((tmp_path / 'adaptive_it2_nl_fopid.summary.json').read_text())
     it2 = json.loads((tmp_path / 'it2_fopid.summary.json').read_text())
     assert s['train_seeds'] == [1, 2] and s['warm_start']
@@ -90,3 +91,16 @@ def test_the_tuner_never_overwrites_config_tuned_unless_told(tmp_path, monkeypat
     assert {p.name: p.read_bytes() for p in (config_dir() / 'tuned').iterdir()} == committed
     assert tune.main(['--variant', 'pid', '--merge']) == 2
     assert '--merge needs --out' in capsys.readouterr().err
+
+
+def test_validation_seeds_rank_the_final_candidates(tmp_path):
+    """With V validation seeds the chosen set's cost is the (K, V)-weighted mean of both."""
+    tune.run(['pid'], agents=4, iterations=2, runs=2, seed=5, out_dir=tmp_path, command='test',
+             sink=lambda text: None, protocol='robust', train_seeds=1, refine_iterations=0,
+             accept=False, validation_seeds=2)
+    s = json.loads((tmp_path / 'pid.summary.json').read_text())
+    assert s['validation_seeds'] == [tune.VALIDATION_SEED0, tune.VALIDATION_SEED0 + 1]
+    chosen = s['chosen']
+    run = int(chosen['source'].split()[-1])
+    train = s['runs'][run]['best_cost']
+    assert np.isclose(chosen['train_cost'], (1 * train + 2 * chosen['validation_cost']) / 3)
