@@ -33,7 +33,7 @@ summary = json.loads((config_dir() / 'tuned' / f'{space.variant}.summary.json').
 X = np.array([run['best_vector'] for run in summary['runs']])     # 30 tuned controllers
 J = batch_eval.BatchEvaluator(space, 'pulse', noise=True)(X)
 print(json.dumps({'wide': wide, 'zmm': 'zmm' in asm, 'again': use_wide_vectors(),
-                  'J': [float(j).hex() for j in J]}))
+                  'J': [float(j).hex() for j in J], 'distinct': len({tuple(x) for x in X})}))
 '''
 
 
@@ -52,7 +52,8 @@ def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
     assert not default['wide'] and not default['zmm']
     assert wide['J'] == default['J']          # bit for bit (hex of every cost)
     J = np.array([float.fromhex(j) for j in wide['J']])
-    assert np.all(J < 1e3) and len(set(wide['J'])) == 30       # all fly, all different
+    # all fly; runs that ended at the same point (the nested warm start) give the same cost
+    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 5
 
 
 def test_no_switch_once_numba_has_fixed_its_target():
