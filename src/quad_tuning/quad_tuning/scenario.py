@@ -8,8 +8,15 @@ A scenario is a YAML file in config/scenarios (degrees in the file, radians in t
     setpoints_deg: {roll: [[t_s, deg], ...], pitch: [...], yaw: [...]}
     plant: {noise: bool, initial_attitude_deg: [r, p, y], uncertainty: frac,
             disturbance: {step_time_s: .., step_torque_roll: .. (keys of disturbance.*)}}
+    excitation: [{axis: roll, kind: prbs, start_s: 2, duration_s: 16, amplitude_deg: 12,
+                  bit_s: 0.4, levels: 2, seed: 1}, ...]          (optional)
 
-Each axis value holds from its breakpoint time to the next one. Pure: no rclpy.
+Each axis value holds from its breakpoint time to the next one. An `excitation` entry is a
+seeded pseudo-random binary (levels: 2) or multi-level sequence on one axis: every `bit_s` a
+new value is drawn from `levels` equally spaced values in [-amplitude, +amplitude]; it replaces
+the axis's breakpoints inside [start_s, start_s + duration_s) and the axis returns to its own
+profile after. It expands into ordinary breakpoints (so the graph, the batch evaluator and the
+stand fly it alike); files without it are unchanged. Pure: no rclpy.
 """
 from dataclasses import dataclass, field
 import math
@@ -109,10 +116,11 @@ def _number(doc, key, path, default=None, positive=True):
 
 
 def _parse(name, path, doc):
-    unknown = set(doc) - {'duration_s', 'rate_hz', 'setpoints_deg', 'plant', 'description'}
+    unknown = set(doc) - {'duration_s', 'rate_hz', 'setpoints_deg', 'plant', 'description',
+                          'excitation'}
     if unknown:
-        raise ScenarioError(f'{path}: unknown key(s) {sorted(unknown)}; '
-                            'allowed: duration_s, rate_hz, setpoints_deg, plant, description.')
+        raise ScenarioError(f'{path}: unknown key(s) {sorted(unknown)}; allowed: duration_s, '
+                            'rate_hz, setpoints_deg, plant, description, excitation.')
     duration = _number(doc, 'duration_s', path)
     rate = _number(doc, 'rate_hz', path, default=50.0)
     sp = doc.get('setpoints_deg') or {}
@@ -122,6 +130,12 @@ def _parse(name, path, doc):
     extra = set(sp) - set(AXES)
     if extra:
         raise ScenarioError(f'{path}: setpoints_deg has unknown axes {sorted(extra)}.')
+    excitation = doc.get('excitation') or []
+    if not isinstance(excitation, list):
+        raise ScenarioError(f'{path}: excitation must be a list of {{axis, kind: prbs, ...}}.')
+    for entry in excitation:
+        axis, times, values, end = _excitation(entry, path)
+        breakpoints[axis] = _overlay(breakpoints[axis], times, values, end)
     return Scenario(name, duration, rate, breakpoints, _plant(doc.get('plant') or {}, path))
 
 
@@ -166,3 +180,50 @@ def _plant(plant, path):
     except ValueError as exc:
         raise ScenarioError(f'{path}: {exc}')
     return out
+
+
+EXCITATION_KEYS = ('axis', 'kind', 'start_s', 'duration_s', 'amplitude_deg', 'bit_s', 'levels',
+                   'seed')
+
+
+def _excitation(entry, path):
+    """Return (axis, times [s], values [rad], end [s]) of one `excitation` entry (PRBS)."""
+    if not isinstance(entry, dict) or entry.get('kind') != 'prbs':
+        raise ScenarioError(f'{path}: each excitation entry needs kind: prbs (got {entry!r}).')
+    unknown = set(entry) - set(EXCITATION_KEYS)
+    if unknown:
+        raise ScenarioError(f'{path}: excitation has unknown key(s) {sorted(unknown)}; '
+                            f'allowed: {", ".join(EXCITATION_KEYS)}.')
+    axis = entry.get('axis')
+    if axis not in AXES:
+        raise ScenarioError(f'{path}: excitation axis must be one of {AXES}, got {axis!r}.')
+    start = _number(entry, 'start_s', path, positive=False)
+    duration = _number(entry, 'duration_s', path)
+    amplitude = _number(entry, 'amplitude_deg', path)
+    bit = _number(entry, 'bit_s', path)
+    levels = entry.get('levels', 2)
+    seed = entry.get('seed', 0)
+    if start < 0:
+        raise ScenarioError(f'{path}: excitation start_s must be >= 0, got {start}.')
+    if not isinstance(levels, int) or isinstance(levels, bool) or levels < 2:
+        raise ScenarioError(f'{path}: excitation levels must be an integer >= 2, got {levels!r}.')
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ScenarioError(f'{path}: excitation seed must be an integer >= 0, got {seed!r}.')
+    if axis != 'yaw' and amplitude > 35.0:
+        raise ScenarioError(f'{path}: excitation on {axis} exceeds the stand limit of 35 deg.')
+    n_bits = max(1, int(math.ceil(duration / bit - 1e-9)))
+    grid = np.linspace(-amplitude, amplitude, levels)
+    draws = grid[np.random.default_rng(seed).integers(0, levels, n_bits)]
+    times = start + bit * np.arange(n_bits)
+    keep = np.r_[True, draws[1:] != draws[:-1]]      # a repeated value is no breakpoint
+    return axis, times[keep], np.radians(draws[keep]), start + duration
+
+
+def _overlay(base, times, values, end):
+    """Return `base` breakpoints with (times, values) in force on [times[0], end)."""
+    bt, bv = base
+    before, later = bt < times[0], bt >= end - 1e-9
+    in_force = bv[max(np.searchsorted(bt, end + 1e-9, side='right') - 1, 0)]
+    t_end, v_end = ([], []) if np.any(np.abs(bt - end) <= 1e-9) else ([end], [in_force])
+    return (np.r_[bt[before], times, t_end, bt[later]],
+            np.r_[bv[before], values, v_end, bv[later]])
