@@ -49,17 +49,19 @@ def random_stand(seed, base=None):
     return out
 
 
-def fly(scenario, plant_params, controller_params, variant='pid'):
+def fly(scenario, plant_params, controller_params, variant='pid', noise=None):
     """
     Fly `scenario` once; return {t [K] s, r [K,3], y [K,3], rates [K,3], esc [K,4], true [K,3]}.
 
     y and rates are what /attitude publishes (the angles pass the message's quaternion), true
-    the stand's true attitude at each sample time.
+    the stand's true attitude at each sample time. `noise` (bool) overrides the scenario's.
     """
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
     params = scenario.plant_params(plant_params)
     params['rate_hz'] = scenario.rate_hz
+    if noise is not None:
+        params['sensor.noise'] = bool(noise)
     stand = Stand(params, n=1)
     row = dict(controller_params, rate_hz=scenario.rate_hz)
     row.pop('variant', None)

@@ -1,0 +1,158 @@
+"""
+From a Recording to identified parameters: noise, excitation check, fit per delay, refinement.
+
+`identify(rec, base)` returns an Identification: the fitted parameters with 95 % CIs, the
+sensor delay chosen (the one of lower residual), the noise levels measured on the hold, and
+the fit itself (for the report). IdentifyError says which parameter or axis the recording
+cannot determine and how to fix that.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import fit, kernels
+from .recording import find_hold
+
+AXES = ('roll', 'pitch', 'yaw')
+MIN_RANGE_DEG = 2.0          # an axis that moved less than this was not excited
+NOISE_NAMES = ('sensor.attitude_noise_std', 'sensor.vibration_attitude',
+               'sensor.rate_noise_std', 'sensor.vibration_rate')
+
+
+class IdentifyError(ValueError):
+    """The recording cannot determine what was asked (one sentence naming the fix)."""
+
+
+@dataclass
+class Identification:
+    """What `identify` found: values and CIs [their units] by flat parameter name."""
+
+    values: dict
+    ci95: dict
+    delay: int
+    sigma: tuple                   # measured (attitude [rad], rate [rad/s]) noise on the hold
+    hold: tuple                    # (first, end) samples of the hold, or None
+    fit: fit.FitResult
+    costs_by_delay: dict
+    noise_params: dict
+    mean_rotor_speed: float        # [rad/s] on the hold
+    problem: fit.Problem = None
+
+
+def diff_noise(rec, first, end):
+    """Return (sigma_att, sigma_rate) from second differences of samples [first, end)."""
+    def sigma(x):
+        d2 = np.diff(x[first:end], 2, axis=0)
+        d2 = d2[np.all(np.isfinite(d2), axis=1)]
+        return float(np.sqrt(np.mean(d2 ** 2) / 6.0)) if len(d2) else np.nan
+    att = rec.att.copy()
+    att[:, 2] = np.unwrap(att[:, 2])
+    return sigma(att), sigma(rec.rates)
+
+
+def check_excitation(rec, free, hold):
+    """Raise IdentifyError when an axis the free parameters need never moved."""
+    end = hold[0] if hold else rec.n
+    att = rec.att[:end].copy()
+    att[:, 2] = np.unwrap(att[:, 2])
+    ranges = np.degrees(np.nanmax(att, axis=0) - np.nanmin(att, axis=0))
+    for j, axis in enumerate(AXES):
+        needs = [n for n in free if fit.AXIS_OF.get(n) == j]
+        if needs and ranges[j] < MIN_RANGE_DEG:
+            raise IdentifyError(
+                f'{axis} was never excited in {rec.source} (it moved {ranges[j]:.2f} deg; the '
+                f'fit needs >= {MIN_RANGE_DEG:g} deg): fly config/scenarios/identify.yaml, or '
+                f'keep the base values with --fix {",".join(needs)}.')
+    if 'stand.cg_height' in free and max(ranges[0], ranges[1]) < MIN_RANGE_DEG:
+        raise IdentifyError(f'neither roll nor pitch moved in {rec.source}, so the CG height '
+                            'cannot be found: fly config/scenarios/identify.yaml, or --fix '
+                            'stand.cg_height.')
+
+
+def _hold_residual_sigma(result, hold, rate_hz):
+    """Return (sigma_att, sigma_rate) of the fit residuals in the windows inside the hold."""
+    w = result.windows
+    W = w.meas.shape[1]
+    inside = (w.starts >= hold[0]) & (w.starts + W <= hold[1])
+    if not inside.any():
+        return None
+    d = result.pred[inside] - w.meas[inside]
+    d[..., 2] = np.angle(np.exp(1j * d[..., 2]))
+    dof = W / max(W - 1.0, 1.0)          # each window's 6 states absorb one sample per channel
+    return (float(np.sqrt(np.mean(d[..., :3] ** 2) * dof)),
+            float(np.sqrt(np.mean(d[..., 3:] ** 2) * dof)))
+
+
+def _noise_params(base, sigma, wbar):
+    """Split the measured total noise into constant + vibration terms in the base's ratio."""
+    out = {}
+    for total, const, vib in ((sigma[0], NOISE_NAMES[0], NOISE_NAMES[1]),
+                              (sigma[1], NOISE_NAMES[2], NOISE_NAMES[3])):
+        b_const, b_vib = base[const], base[vib] * wbar
+        share = b_const / (b_const + b_vib) if b_const + b_vib > 0 else 1.0
+        out[const] = share * total
+        out[vib] = (1.0 - share) * total / wbar if wbar > 0 else 0.0
+    return out
+
+
+def _check_identified(res):
+    """
+    Raise IdentifyError for parameters the recording leaves undetermined (95 % CI too wide).
+
+    Inertias and the motor constant: CI wider than half the value. Friction: wider than the
+    value and than its base value (a friction that is small but certain is a result: the twin
+    then has little friction). CG height: wider than 1 cm.
+    """
+    bad = []
+    for name, value, ci, scale in zip(res.names, res.values, res.ci95, res.scales):
+        limit = 0.01 if name == 'stand.cg_height' else (
+            max(abs(value), scale) if 'friction' in name else 0.5 * abs(value))
+        if not np.isfinite(ci) or ci > limit:
+            bad.append(f'{name} = {value:.3g} +- {ci:.2g}')
+    if bad:
+        raise IdentifyError('the recording cannot determine ' + '; '.join(bad)
+                            + ' (95 % CI): fly config/scenarios/identify.yaml (longer or with '
+                            'larger steps), or keep base values with --fix NAME,...')
+
+
+def identify(rec, base, free=fit.FREE, window_s=1.0, delays=(0, 1), progress=None):
+    """Return the Identification of Recording `rec` starting from resolved `base` values."""
+    hold = find_hold(rec)
+    free = list(free)
+    check_excitation(rec, free, hold)
+    first, end = hold if hold else (0, rec.n)
+    floor = (1e-5, 1e-4)
+    sigma = tuple(max(s, f) if np.isfinite(s) else f * 100
+                  for s, f in zip(diff_noise(rec, first, end), floor))
+    results = {}
+    for d in delays:
+        problem = fit.Problem(rec, base, free, window_s, d, sigma)
+        say = (lambda i, c, lam, d=d: progress(f'delay {d}: iteration {i}, cost {c:.6g}')) \
+            if progress else None
+        results[d] = (problem, fit.solve(problem, progress=say))
+    delay = min(results, key=lambda d: results[d][1].ssr / results[d][1].windows.meas.size)
+    problem, res = results[delay]
+    if hold:
+        measured = _hold_residual_sigma(res, hold, rec.rate_hz)
+        if measured:
+            sigma = tuple(max(s, f) for s, f in zip(measured, floor))
+            problem = fit.Problem(rec, base, free, window_s, delay, sigma)
+            res = fit.solve(problem, fit_x(res, problem), res.states, progress=None)
+    _check_identified(res)
+    values = dict(zip(res.names, res.values))
+    full = dict(base, **values)
+    wbar = _mean_rotor_speed(problem, full, first, end)
+    noise = _noise_params(base, sigma, wbar)
+    return Identification(values, dict(zip(res.names, res.ci95)), delay, sigma, hold, res,
+                          {d: r.ssr for d, (_, r) in results.items()}, noise, wbar, problem)
+
+
+def fit_x(res, problem):
+    """Return the scaled vector of a FitResult's values for another Problem (same names)."""
+    return np.clip(res.values / problem.scales, problem.lower, problem.upper)
+
+
+def _mean_rotor_speed(problem, values, first, end):
+    Pp = problem._rows((np.array([values[n] for n in problem.free]) / problem.scales)[None])
+    w = kernels.rotor_pass(Pp, problem.rec.esc, problem.n_sub, problem.h)[0]
+    return float(np.mean(w[first:end]))
