@@ -237,6 +237,9 @@ def build_parser():
     p.add_argument('--schedule', choices=gwo.SCHEDULES, default='quadratic',
                    help='k schedule: quadratic = Eq. (37), linear = original GWO')
     p.add_argument('--out', default=None, help='output folder (default config/tuned)')
+    p.add_argument('--plant-params', default=None,
+                   help='plant_sim parameter file of the stand to tune on (default '
+                        'config/plant_sim.yaml), e.g. one written by quad_tuning.identify')
     p.add_argument('--merge', action='store_true',
                    help='only write summary.json (Wilcoxon) from the variants already in --out')
     p.add_argument('--note', default='', help='a note stored in summary.json (with --merge)')
@@ -260,9 +263,17 @@ def main(argv=None):
             total = merge(args.out or config_dir() / 'tuned', variants, command, args.note)
             print(json.dumps(total['wilcoxon_ranksum_p'], indent=1))
             return 0
+        options = None
+        if args.plant_params:
+            if args.evaluator != 'batch':
+                raise ValueError('--plant-params is for the batch evaluator; the graph '
+                                 'evaluator flies the running plant_sim (start it with '
+                                 '--params-file).')
+            from .identify.params_file import load_plant_params
+            options = {'plant_params': load_plant_params(args.plant_params)}
         total = run(variants, args.agents, args.iterations, args.runs, args.seed,
                     args.evaluator, args.scenario, args.bounds, args.out, args.schedule,
-                    command)
+                    command, evaluator_options=options)
     except ValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2

@@ -50,23 +50,38 @@ def diff_noise(rec, first, end):
     return sigma(att), sigma(rec.rates)
 
 
-def check_excitation(rec, free, hold):
-    """Raise IdentifyError when an axis the free parameters need never moved."""
-    end = hold[0] if hold else rec.n
+def axis_ranges_deg(rec, end):
+    """Return (attitude range, setpoint range or NaN) per axis [deg] over samples [0, end)."""
     att = rec.att[:end].copy()
     att[:, 2] = np.unwrap(att[:, 2])
-    ranges = np.degrees(np.nanmax(att, axis=0) - np.nanmin(att, axis=0))
+    moved = np.degrees(np.nanmax(att, axis=0) - np.nanmin(att, axis=0))
+    sp = rec.setpoint[:end]
+    if np.all(np.isnan(sp)):
+        return moved, np.full(3, np.nan)
+    return moved, np.degrees(np.nanmax(sp, axis=0) - np.nanmin(sp, axis=0))
+
+
+def check_excitation(rec, free, hold):
+    """
+    Raise IdentifyError when an axis the free parameters need was never excited.
+
+    Excited: its setpoint varied (when the bag has setpoints) and it moved >= MIN_RANGE_DEG.
+    """
+    moved, commanded = axis_ranges_deg(rec, hold[0] if hold else rec.n)
+    excited = (moved >= MIN_RANGE_DEG) & ~(commanded < 1.0)
     for j, axis in enumerate(AXES):
         needs = [n for n in free if fit.AXIS_OF.get(n) == j]
-        if needs and ranges[j] < MIN_RANGE_DEG:
+        if needs and not excited[j]:
+            what = (f'its setpoint spanned {commanded[j]:.1f} deg' if commanded[j] < 1.0
+                    else f'it moved {moved[j]:.2f} deg; the fit needs >= {MIN_RANGE_DEG:g}')
             raise IdentifyError(
-                f'{axis} was never excited in {rec.source} (it moved {ranges[j]:.2f} deg; the '
-                f'fit needs >= {MIN_RANGE_DEG:g} deg): fly config/scenarios/identify.yaml, or '
-                f'keep the base values with --fix {",".join(needs)}.')
-    if 'stand.cg_height' in free and max(ranges[0], ranges[1]) < MIN_RANGE_DEG:
-        raise IdentifyError(f'neither roll nor pitch moved in {rec.source}, so the CG height '
-                            'cannot be found: fly config/scenarios/identify.yaml, or --fix '
-                            'stand.cg_height.')
+                f'{axis} was never excited in {rec.source} ({what}): fly '
+                'config/scenarios/identify.yaml, or keep the base values with --fix '
+                f'{",".join(needs)}.')
+    if 'stand.cg_height' in free and not (excited[0] or excited[1]):
+        raise IdentifyError(f'neither roll nor pitch was excited in {rec.source}, so the CG '
+                            'height cannot be found: fly config/scenarios/identify.yaml, or '
+                            '--fix stand.cg_height.')
 
 
 def _hold_residual_sigma(result, hold, rate_hz):
