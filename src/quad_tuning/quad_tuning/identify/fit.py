@@ -102,7 +102,7 @@ class Problem:
 
     def __init__(self, rec, base, free=FREE, window_s=1.0, delay=1, sigma=(3e-3, 2e-2),
                  skip_s=1.0):
-        """base: resolved plant parameters (all names); sigma: (attitude rad, rate rad/s)."""
+        """Cut the windows; base: resolved plant parameters, sigma: (att [rad], rate [rad/s])."""
         self.rec, self.base, self.free = rec, dict(base), list(free)
         self.h = float(base['integration.substep_s'])
         self.n_sub = max(1, int(round(1.0 / (rec.rate_hz * self.h))))

@@ -33,8 +33,8 @@ def random_stand(seed, base=None):
     out = dict(params)
     for name in ('model.ixx', 'model.iyy', 'model.izz'):
         out[name] = full[name] * rng.uniform(0.7, 1.3)
-    out['model.motor_torque_constant'] = full['model.motor_torque_constant'] * rng.uniform(0.8,
-                                                                                          1.2)
+    motor = 'model.motor_torque_constant'
+    out[motor] = full[motor] * rng.uniform(0.8, 1.2)
     for kind in ('viscous', 'coulomb'):
         for axis in itf.AXES:
             name = f'stand.{kind}_friction_{axis}'
