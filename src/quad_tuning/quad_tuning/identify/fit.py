@@ -201,7 +201,7 @@ def _schur(r, A, B, lam):
     return S, g, AtB, Cinv, Btr
 
 
-def solve(problem, x=None, S=None, max_iter=60, tol=1e-9, progress=None):
+def solve(problem, x=None, S=None, max_iter=60, tol=1e-6, progress=None):
     """Fit `problem` from (x, S) (default: base values, first samples); return FitResult."""
     x = problem.x0() if x is None else np.array(x, dtype=float)
     S = problem.states0() if S is None else np.array(S, dtype=float)

@@ -130,8 +130,35 @@ def _check_identified(res):
                             'larger steps), or keep base values with --fix NAME,...')
 
 
-def identify(rec, base, free=fit.FREE, window_s=1.0, delays=(0, 1), progress=None):
-    """Return the Identification of Recording `rec` starting from resolved `base` values."""
+def window_schedule(window_s):
+    """Return the window lengths [s] of the continuation: 1 s, then doubling to window_s."""
+    out = [min(1.0, window_s)]
+    while out[-1] < window_s:
+        out.append(min(2.0 * out[-1], window_s))
+    return out
+
+
+def carry_states(old, problem):
+    """Return start states of `problem`'s windows from an older fit's simulated samples."""
+    w = old.windows
+    W = old.pred.shape[1]
+    states = problem.states0()
+    for i, a in enumerate(problem.win.starts):
+        m = np.searchsorted(w.starts, a, side='right') - 1
+        if m >= 0 and a - w.starts[m] < W:
+            states[i] = old.pred[m, a - w.starts[m]]
+    return states
+
+
+def identify(rec, base, free=fit.FREE, window_s=3.0, delays=(0, 1), progress=None):
+    """
+    Return the Identification of Recording `rec` starting from resolved `base` values.
+
+    Short windows first (robust from a poor start; they also choose the delay), then longer
+    windows from that solution (more information on friction, which short windows leave to
+    the window states; started from the short fit they do not fall into local minima), then
+    one refit weighted with the noise measured on the hold.
+    """
     hold = find_hold(rec)
     free = list(free)
     check_excitation(rec, free, hold)
@@ -139,20 +166,28 @@ def identify(rec, base, free=fit.FREE, window_s=1.0, delays=(0, 1), progress=Non
     floor = (1e-5, 1e-4)
     sigma = tuple(max(s, f) if np.isfinite(s) else f * 100
                   for s, f in zip(diff_noise(rec, first, end), floor))
+    schedule = window_schedule(window_s)
+
+    def say(label):
+        if progress:
+            return lambda i, c, lam: progress(f'{label}: iteration {i}, cost {c:.6g}')
+        return None
+
     results = {}
     for d in delays:
-        problem = fit.Problem(rec, base, free, window_s, d, sigma)
-        say = (lambda i, c, lam, d=d: progress(f'delay {d}: iteration {i}, cost {c:.6g}')) \
-            if progress else None
-        results[d] = (problem, fit.solve(problem, progress=say))
+        problem = fit.Problem(rec, base, free, schedule[0], d, sigma)
+        results[d] = (problem, fit.solve(problem, max_iter=20,
+                                         progress=say(f'delay {d}, {schedule[0]:g} s')))
     delay = min(results, key=lambda d: results[d][1].ssr / results[d][1].windows.meas.size)
     problem, res = results[delay]
+    for w in schedule[1:]:
+        problem, res = _refit(rec, base, free, w, delay, sigma, res, say(f'{w:g} s windows'))
     if hold:
         measured = _hold_residual_sigma(res, hold, rec.rate_hz)
         if measured:
             sigma = tuple(max(s, f) for s, f in zip(measured, floor))
-            problem = fit.Problem(rec, base, free, window_s, delay, sigma)
-            res = fit.solve(problem, fit_x(res, problem), res.states, progress=None)
+            problem, res = _refit(rec, base, free, schedule[-1], delay, sigma, res,
+                                  say('weighted by the hold noise'))
     _check_identified(res)
     values = dict(zip(res.names, res.values))
     full = dict(base, **values)
@@ -160,6 +195,12 @@ def identify(rec, base, free=fit.FREE, window_s=1.0, delays=(0, 1), progress=Non
     noise = _noise_params(base, sigma, wbar)
     return Identification(values, dict(zip(res.names, res.ci95)), delay, sigma, hold, res,
                           {d: r.ssr for d, (_, r) in results.items()}, noise, wbar, problem)
+
+
+def _refit(rec, base, free, window_s, delay, sigma, old, progress):
+    problem = fit.Problem(rec, base, free, window_s, delay, sigma)
+    return problem, fit.solve(problem, fit_x(old, problem), carry_states(old, problem),
+                              progress=progress)
 
 
 def fit_x(res, problem):

@@ -1,0 +1,84 @@
+"""
+End to end on stands of known truth: record -> identify -> tune on the twin -> fly on the truth.
+
+`python benchmarks/bench_identify_tune.py --out F.json [--quick]`: for held-out stand seeds
+(101.., not those of the tests), draws the true stand, writes it as a plant file, flies and
+records config/scenarios/identify.yaml, identifies the twin, then tunes the PID with
+`python -m quad_tuning.tune --plant-params FILE` (reduced budget) three times: on the true stand,
+on the twin and on the default stand (config/plant_sim.yaml, what a user without
+identification would tune on). Each tuned gain set is flown on the true stand on `pulse` with
+20 sensor-noise seeds the tuner never saw; the figure is the mean cost ratio to the gains
+tuned on the true stand.
+"""
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import benchlib  # noqa: E402
+
+BUDGET = ['--variant', 'pid', '--runs', '3', '--agents', '15', '--iterations', '30']
+HELD_OUT = range(1000, 1020)
+
+
+def tune(plant_file, out):
+    """Tune the PID on a plant file; return the tuned parameters."""
+    from quad_tuning.outputs import load_parameter_file
+    cmd = [sys.executable, '-m', 'quad_tuning.tune', *BUDGET, '--out', str(out)]
+    if plant_file:
+        cmd += ['--plant-params', str(plant_file)]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return load_parameter_file(Path(out) / 'pid.yaml')
+
+
+def held_out_costs(truth, params):
+    """Return the pulse costs [deg s] of `params` on the true stand, one per held-out seed."""
+    from quad_tuning.batch_eval import Episodes
+    return np.array([Episodes('pulse', dict(truth, **{'sensor.seed': s}))
+                     .params_costs('pid', [params])[0][0] for s in HELD_OUT])
+
+
+def one_stand(seed, tmp):
+    """Return {'twin': ratio, 'default': ratio, ...} for one true stand."""
+    from quad_tuning.identify.cli import build_parser, run
+    from quad_tuning.identify.flight import fly_to_bag, random_stand
+    from quad_tuning.identify.params_file import base_plant_file, write_plant_file
+    tmp = Path(tmp)
+    truth = random_stand(seed)
+    truth_file = write_plant_file(tmp / f'truth{seed}.yaml', base_plant_file(), truth,
+                                  f'true stand {seed}')
+    fly_to_bag(tmp / f'bag{seed}', 'identify', truth, 'pid')
+    twin_file = tmp / f'twin{seed}.yaml'
+    run(build_parser().parse_args([str(tmp / f'bag{seed}'), '--out', str(twin_file),
+                                   '--quiet']), 'bench')
+    costs = {name: held_out_costs(truth, tune(f, tmp / f'{name}{seed}'))
+             for name, f in (('truth', truth_file), ('twin', twin_file), ('default', None))}
+    out = {k: float(np.mean(v) / np.mean(costs['truth'])) for k, v in costs.items()}
+    out['truth_cost'] = float(np.mean(costs['truth']))
+    print(f'stand {seed}: mean held-out cost on the truth ' + ', '.join(
+        f'{k} {np.mean(v):.3f}' for k, v in costs.items()), file=sys.stderr)
+    return out
+
+
+def main():
+    """Run the stands, print and save the figures."""
+    args = benchlib.parse_args(__doc__.splitlines()[1])
+    seeds = range(101, 102 if args.quick else 104)
+    with tempfile.TemporaryDirectory() as tmp, benchlib.StealMeter() as steal:
+        rows = [one_stand(s, tmp) for s in seeds]
+    n = len(rows)
+    figures = {
+        'identify_tuned_twin_cost_ratio_max': benchlib.figure(
+            max(r['twin'] for r in rows), 'x truth-tuned', '<= 1.05', n),
+        'identify_tuned_default_cost_ratio_max': benchlib.figure(
+            max(r['default'] for r in rows), 'x truth-tuned', '', n),
+        'identify_tune_steal_pct': benchlib.figure(steal.rounded(), '%', '', 1),
+    }
+    benchlib.emit(figures, args.out)
+
+
+if __name__ == '__main__':
+    main()
