@@ -40,6 +40,8 @@ def main():
     def worst(names):
         return 100 * max(abs(r['errors'][k]) for r in rows for k in names)
 
+    covered = sum(abs(r['twin'][k] - r['truth'][k]) <= r['report']['parameters'][k]['ci95']
+                  for r in rows for k in fit.FREE)
     within = sum(abs(r['errors'][k]) <= 0.25 for r in rows for k in fit.VISCOUS + fit.COULOMB)
     figures = {
         'identify_seconds': benchlib.figure(
@@ -53,6 +55,8 @@ def main():
                                                                    '<= 25', n),
         'identify_friction_within_25pct_share': benchlib.figure(
             100.0 * within / (6 * n), '%', '100', n),
+        'identify_ci95_coverage_pct': benchlib.figure(
+            100.0 * covered / (len(fit.FREE) * n), '%', '~95', n),
         'identify_cg_height_error_max_mm': benchlib.figure(
             1000 * max(abs(r['errors']['stand.cg_height']) for r in rows), 'mm', '', n),
         'identify_noise_error_max_pct': benchlib.figure(

@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchlib  # noqa: E402
 
-BUDGET = ['--variant', 'pid', '--runs', '3', '--agents', '15', '--iterations', '30']
+BUDGET = ['--variant', 'pid', '--runs', '5', '--agents', '20', '--iterations', '40']
 HELD_OUT = range(1000, 1020)
 
 
@@ -58,8 +58,12 @@ def one_stand(seed, tmp):
              for name, f in (('truth', truth_file), ('twin', twin_file), ('default', None))}
     out = {k: float(np.mean(v) / np.mean(costs['truth'])) for k, v in costs.items()}
     out['truth_cost'] = float(np.mean(costs['truth']))
-    print(f'stand {seed}: mean held-out cost on the truth ' + ', '.join(
-        f'{k} {np.mean(v):.3f}' for k, v in costs.items()), file=sys.stderr)
+    paired = {k: costs[k] - costs['truth'] for k in ('twin', 'default')}
+    half = {k: 2.093 * np.std(d, ddof=1) / np.sqrt(len(d)) for k, d in paired.items()}
+    print(f'stand {seed}: mean held-out cost on the truth [deg s] ' + ', '.join(
+        f'{k} {np.mean(v):.3f}' for k, v in costs.items()) + '; paired minus truth-tuned: '
+        + ', '.join(f'{k} {np.mean(d):+.3f} +- {half[k]:.3f}' for k, d in paired.items()),
+        file=sys.stderr)
     return out
 
 
