@@ -1,7 +1,8 @@
 """
 Identification where the truth is known (issue 18 §3): time of one 60 s flight, parameter errors.
 
-`python benchmarks/bench_identify.py --out F.json [--quick]` draws stands from seeds 1..N
+`python benchmarks/bench_identify.py --out F.json [--quick]` draws stands from seeds 21..30
+(held out: the method was developed on seeds 1-10, the tests use 2 and 3; --quick: 21..23)
 (quad_tuning.identify.flight.random_stand: inertia +-30 %, motor constant +-20 %, friction
 x0.5-2, CG 0-1 cm, noise x0.3-3), flies config/scenarios/identify.yaml on each with the PID
 preset, records the bag, identifies it (the command-line path) and compares with the truth.
@@ -22,7 +23,7 @@ def main():
     args = benchlib.parse_args(__doc__.splitlines()[1])
     from quad_tuning.identify import fit
     from quad_tuning.identify.validation import validate
-    seeds = range(1, 4 if args.quick else 11)
+    seeds = range(21, 24 if args.quick else 31)
     rows = []
     with tempfile.TemporaryDirectory() as tmp, benchlib.StealMeter() as steal:
         validate(0, tmp)                                     # compile and warm the caches

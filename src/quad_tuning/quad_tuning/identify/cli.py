@@ -27,7 +27,7 @@ def build_parser():
                    help='plant file whose other values are kept (default config/plant_sim.yaml)')
     p.add_argument('--fix', default='',
                    help='comma-separated parameters to keep at the base value')
-    p.add_argument('--window-s', type=float, default=3.0,
+    p.add_argument('--window-s', type=float, default=4.0,
                    help='longest shooting window [s] (the fit starts at 1 s and doubles)')
     p.add_argument('--delay', choices=('auto', '0', '1'), default='auto',
                    help='sensor delay in samples (auto: the one that fits better)')

@@ -150,7 +150,7 @@ def carry_states(old, problem):
     return states
 
 
-def identify(rec, base, free=fit.FREE, window_s=3.0, delays=(0, 1), progress=None):
+def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=None):
     """
     Return the Identification of Recording `rec` starting from resolved `base` values.
 

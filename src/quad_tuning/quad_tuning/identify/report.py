@@ -59,6 +59,11 @@ def markdown(report):
               '|---|---|---|']
     for axis, r in report['residual_rms'].items():
         lines.append(f"| {axis} | {r['angle_deg']:.3f} | {r['rate_deg_s']:.3f} |")
+    worst = max(r['angle_deg'] for r in report['residual_rms'].values())
+    ratio = worst / np.degrees(n['attitude_rad'])
+    lines += ['', f'Worst angle residual / hold noise: {ratio:.2f} '
+              '(about 1: the twin explains the flight down to the sensor noise; well above 1: '
+              'the stand does something the model lacks, see the figure).']
     if report['at_bound']:
         lines += ['', f"At a bound (check them): {', '.join(report['at_bound'])}"]
     lines += ['', '![recorded vs simulated](' + report.get('figure', '') + ')', '']
