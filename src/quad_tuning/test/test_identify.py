@@ -135,3 +135,36 @@ def test_cli_bad_input_one_sentence(tmp_path, capsys, argv, match):
     argv = [str(tmp_path / 'bag') if a == 'BAG' else a for a in argv]
     assert cli.main(argv) == 2
     assert match in capsys.readouterr().err
+
+
+def _copy_bag(src, dst, keep):
+    """Rewrite a bag keeping the records for which keep(topic, index) is true."""
+    from rosbags.rosbag2 import Reader
+    from quad_tuning.bag import BagBuffer
+    buf = BagBuffer()
+    seen = {}
+    with Reader(src) as reader:
+        for conn, t, data in reader.messages():
+            i = seen[conn.topic] = seen.get(conn.topic, -1) + 1
+            if keep(conn.topic, i):
+                buf.records.append((conn.topic, conn.msgtype, t, bytes(data)))
+    buf.write(dst)
+
+
+def test_missing_samples_split_the_recording_and_missing_commands_are_held(tmp_path):
+    run = fly_to_bag(tmp_path / 'full', 'identify', random_stand(5), 'pid')
+    _copy_bag(tmp_path / 'full', tmp_path / 'holes',
+              lambda topic, i: not (topic == '/attitude' and 1000 <= i < 1005)
+              and not (topic == '/esc_command' and i in (200, 201)))
+    rec = read_recording(tmp_path / 'holes')
+    assert rec.n == 3000 and rec.segments == [(0, 1000), (1005, 3000)]
+    assert rec.filled_esc >= 2
+    np.testing.assert_array_equal(rec.esc[200], run['esc'][199])    # held, as the ESCs do
+    np.testing.assert_array_equal(rec.esc[202], run['esc'][202])
+    assert np.all(np.isnan(rec.att[1000:1005]))
+    w = fit.cut_windows(rec, 50, 1, 50)
+    for a in w.starts:                                    # no window spans the gap
+        assert a + 51 <= 1000 or a >= 1005
+    _copy_bag(tmp_path / 'full', tmp_path / 'noesc', lambda topic, i: topic != '/esc_command')
+    with pytest.raises(ValueError, match='no /esc_command'):
+        read_recording(tmp_path / 'noesc')

@@ -240,8 +240,9 @@ def _result(problem, x, S, r, A, B, cost, iterations):
     values = x * problem.scales
     ci = 1.96 * np.sqrt(np.maximum(np.diag(cov), 0.0)) * problem.scales
     tight = 1e-6 * (problem.upper - problem.lower)
-    at_bound = [n for n, xi, lo, hi in zip(problem.free, x, problem.lower, problem.upper)
-                if (xi - lo < tight[0] and lo > 0) or hi - xi < tight[0]]
+    at_bound = [n for n, xi, lo, hi, tol in zip(problem.free, x, problem.lower, problem.upper,
+                                                tight)
+                if (xi - lo < tol and lo > 0) or hi - xi < tol]
     pred = problem.simulate(x[None], S[None])[0]
     return FitResult(list(problem.free), values, ci, problem.scales, cov, S, cost, dof,
                      iterations, at_bound, pred, problem.win)

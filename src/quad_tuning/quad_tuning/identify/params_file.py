@@ -57,8 +57,7 @@ def write_plant_file(path, base_path, values, header):
         *parents, leaf = name.split('.')
         for part in parents:
             node = node.setdefault(part, {})
-        node[leaf] = int(value) if isinstance(value, bool) or name.endswith('samples') \
-            else float(value)
+        node[leaf] = int(value) if name == 'sensor.delay_samples' else float(value)
     text = ''.join(f'# {line}\n'.rstrip(' \n') + '\n' for line in header.splitlines())
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(text + yaml.safe_dump(doc, sort_keys=False, width=99))

@@ -84,7 +84,7 @@ def check_excitation(rec, free, hold):
                             '--fix stand.cg_height.')
 
 
-def _hold_residual_sigma(result, hold, rate_hz):
+def _hold_residual_sigma(result, hold):
     """Return (sigma_att, sigma_rate) of the fit residuals in the windows inside the hold."""
     w = result.windows
     W = w.meas.shape[1]
@@ -183,7 +183,7 @@ def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=Non
     for w in schedule[1:]:
         problem, res = _refit(rec, base, free, w, delay, sigma, res, say(f'{w:g} s windows'))
     if hold:
-        measured = _hold_residual_sigma(res, hold, rec.rate_hz)
+        measured = _hold_residual_sigma(res, hold)
         if measured:
             sigma = tuple(max(s, f) for s, f in zip(measured, floor))
             problem, res = _refit(rec, base, free, schedule[-1], delay, sigma, res,
