@@ -168,3 +168,18 @@ def test_missing_samples_split_the_recording_and_missing_commands_are_held(tmp_p
     _copy_bag(tmp_path / 'full', tmp_path / 'noesc', lambda topic, i: topic != '/esc_command')
     with pytest.raises(ValueError, match='no /esc_command'):
         read_recording(tmp_path / 'noesc')
+
+
+def test_noise_free_recording_gives_the_stand_exactly(tmp_path):
+    # The fit flies the same plant kernel as the stand: without noise its optimum is the truth.
+    from quad_plant_sim.params import resolve
+    from quad_tuning.identify.pipeline import identify
+    truth = dict(random_stand(9), **{'sensor.noise': False})
+    sc = load_scenario('identify')
+    sc.plant['sensor.noise'] = False
+    fly_to_bag(tmp_path / 'bag', sc, truth, 'pid')
+    ident = identify(read_recording(tmp_path / 'bag'), resolve({}))
+    t = resolve(truth)
+    assert ident.delay == 1
+    for name, value in ident.values.items():
+        assert abs(value - t[name]) <= 1e-6 * max(abs(t[name]), 1e-3), (name, value, t[name])
