@@ -63,3 +63,8 @@ def test_plant_params_option_is_for_the_batch_evaluator(capsys, tmp_path):
     assert tune.main(['--variant', 'pid', '--evaluator', 'graph', '--plant-params',
                       str(tmp_path / 'x.yaml')]) == 2
     assert 'batch evaluator' in capsys.readouterr().err
+
+
+def test_plant_params_missing_file_is_one_sentence(capsys, tmp_path):
+    assert tune.main(['--variant', 'pid', '--plant-params', str(tmp_path / 'none.yaml')]) == 2
+    assert 'not found' in capsys.readouterr().err

@@ -40,6 +40,10 @@ def base_plant_file(path=None):
 def load_plant_params(path):
     """Return the flat plant parameters (model constants only) of a plant_sim file."""
     from quad_plant_sim.params import BY_NAME
+    if not Path(path).is_file():
+        raise ValueError(f'Plant parameter file {path} not found; write one with '
+                         '`python -m quad_tuning.identify BAG --out FILE` or pass '
+                         'config/plant_sim.yaml.')
     return {k: v for k, v in load_parameter_file(path, NODE).items() if k in BY_NAME}
 
 
