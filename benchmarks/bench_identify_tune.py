@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchlib  # noqa: E402
 
-BUDGET = ['--runs', '5', '--agents', '20', '--iterations', '40']
+BUDGET = ['--runs', '10', '--agents', '30', '--iterations', '60']
 VARIANTS = ('pid', 'it2_fopid')
 HELD_OUT = range(1000, 1020)
 
