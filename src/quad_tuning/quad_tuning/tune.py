@@ -106,7 +106,7 @@ PROTOCOLS = {
     'paper': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 0, 'warm_start': False,
               'refine_iterations': 0, 'accept': False, 'validation_seeds': 0},
     'robust': {'agents': 30, 'iterations': 60, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
-               'refine_iterations': 20, 'accept': True, 'validation_seeds': 8},
+               'refine_iterations': 100, 'accept': True, 'validation_seeds': 8},
 }
 
 
@@ -140,13 +140,17 @@ def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadrati
     return result, time.monotonic() - start, time.process_time() - cpu
 
 
-def refine(cost, space, starts, costs, iterations, step=0.05, progress=None):
+def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64,
+           progress=None):
     """
-    Batched pattern search from the rows of `starts` [m, d] with costs [m]; return (x, J).
+    Batched pattern search from the rows of `starts` [m, d] with costs [m]; return (x, J, n).
 
-    Every iteration probes each start at +-step x span along every coordinate (2 d probes per
-    start, one evaluator call for all), moves a start to its best probe if that is better and
-    halves its step otherwise. Deterministic; costs never increase.
+    Every iteration probes each active start at +-step x span along every coordinate (2 d
+    probes per start, one evaluator call for all), moves a start to its best probe if that is
+    better and halves its step otherwise; a start whose step falls below `min_step` has
+    converged (no coordinate move of that size improves it) and is no longer probed. Stops
+    after `iterations` or when every start has converged; n is the iterations run.
+    Deterministic; costs never increase.
     """
     x = np.array(starts, dtype=float, ndmin=2)
     j = np.array(costs, dtype=float, ndmin=1)
@@ -154,23 +158,31 @@ def refine(cost, space, starts, costs, iterations, step=0.05, progress=None):
     span = space.upper - space.lower
     steps = np.full(m, float(step))
     eye = np.eye(d)
+    done = 0
+    evaluations = 0
     for t in range(iterations):
-        probes = np.concatenate([x[:, None, :] + steps[:, None, None] * span * eye,
-                                 x[:, None, :] - steps[:, None, None] * span * eye], axis=1)
-        probes = np.clip(probes, space.lower, space.upper).reshape(m * 2 * d, d)
-        bound = np.repeat(j, 2 * d)
+        act = np.flatnonzero(steps >= min_step)
+        if act.size == 0:
+            break
+        a = act.size
+        probes = np.concatenate([x[act, None, :] + steps[act, None, None] * span * eye,
+                                 x[act, None, :] - steps[act, None, None] * span * eye], axis=1)
+        probes = np.clip(probes, space.lower, space.upper).reshape(a * 2 * d, d)
+        bound = np.repeat(j[act], 2 * d)
         pj = np.asarray(cost(probes, bound) if getattr(cost, 'accepts_bound', False)
-                        else cost(probes), dtype=float).reshape(m, 2 * d)
+                        else cost(probes), dtype=float).reshape(a, 2 * d)
+        evaluations += probes.shape[0]
         best = np.argmin(pj, axis=1)
-        for i in range(m):
-            if pj[i, best[i]] < j[i]:
-                x[i] = probes.reshape(m, 2 * d, d)[i, best[i]]
-                j[i] = pj[i, best[i]]
+        for k, i in enumerate(act):
+            if pj[k, best[k]] < j[i]:
+                x[i] = probes.reshape(a, 2 * d, d)[k, best[k]]
+                j[i] = pj[k, best[k]]
             else:
                 steps[i] *= 0.5
+        done = t + 1
         if progress is not None:
-            progress(t, j, (t + 1) * m * 2 * d)
-    return x, j
+            progress(t, j, evaluations)
+    return x, j, done
 
 
 def convergence(curves):
@@ -414,12 +426,15 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         if refine_iterations > 0:
             top = np.argsort(result.best_cost, kind='stable')[:3]
             t0 = time.monotonic()
-            rx, rj = refine(cost, space, result.best_x[top], result.best_cost[top],
-                            refine_iterations,
-                            progress=Progress(f'{v} refinement', refine_iterations, sink=sink))
+            rx, rj, done = refine(cost, space, result.best_x[top], result.best_cost[top],
+                                  refine_iterations, progress=Progress(
+                                      f'{v} refinement', refine_iterations, sink=sink))
             refined = (rx, rj)
+            if sink is None and done < refine_iterations:
+                print(file=sys.stderr)          # end the progress line of a converged search
             summary['refinement'] = {
-                'starts': [f'run {int(r)}' for r in top], 'iterations': refine_iterations,
+                'starts': [f'run {int(r)}' for r in top], 'iterations': done,
+                'max_iterations': refine_iterations, 'converged': done < refine_iterations,
                 'costs_before': [float(c) for c in result.best_cost[top]],
                 'costs_after': [float(c) for c in rj],
                 'gain': float(result.best_cost.min() - rj.min()),

@@ -133,3 +133,19 @@ def test_plant_params_option_is_for_the_batch_evaluator(capsys, tmp_path):
 def test_plant_params_missing_file_is_one_sentence(capsys, tmp_path):
     assert tune.main(['--variant', 'pid', '--plant-params', str(tmp_path / 'none.yaml')]) == 2
     assert 'not found' in capsys.readouterr().err
+
+
+def test_refinement_stops_when_converged_and_never_gets_worse():
+    from types import SimpleNamespace
+    space = SimpleNamespace(lower=np.zeros(3), upper=np.ones(3))
+    target = np.array([0.3, 0.71, 0.5])
+    calls = []
+
+    def cost(X):
+        calls.append(len(X))
+        return np.sum((X - target) ** 2, axis=1)
+    x0 = np.array([[0.9, 0.1, 0.5], [0.31, 0.7, 0.5]])
+    x, j, done = tune.refine(cost, space, x0, cost(x0), iterations=200)
+    assert done < 200 and np.all(j <= cost(x0))
+    assert np.allclose(x, target, atol=0.05 / 64)
+    assert calls[-1] <= 2 * 2 * 3          # converged starts are no longer probed
