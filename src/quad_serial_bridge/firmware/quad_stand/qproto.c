@@ -132,6 +132,64 @@ uint8_t qp_unpack_hello(const uint8_t *p, uint8_t len, qp_hello *h)
   return 1;
 }
 
+void qp_pack_status(const qp_status *s, uint8_t *p)
+{
+  uint8_t i;
+  p[0] = s->mode;
+  p[1] = s->status;
+  p[2] = s->req_seq;
+  p[3] = s->req_code;
+  p[4] = s->req_result;
+  p[5] = s->orientation;
+  put16(p + 6, s->ramp_ms);
+  put16(p + 8, s->vbat_mv);
+  for (i = 0; i < 3; i++) {
+    put16(p + 10 + 2 * i, (uint16_t)s->gyro_bias[i]);
+  }
+  put16(p + 16, (uint16_t)s->trim[0]);
+  put16(p + 18, (uint16_t)s->trim[1]);
+}
+
+uint8_t qp_unpack_status(const uint8_t *p, uint8_t len, qp_status *s)
+{
+  uint8_t i;
+  if (len != QP_STATUS_LEN) {
+    return 0;
+  }
+  s->mode = p[0];
+  s->status = p[1];
+  s->req_seq = p[2];
+  s->req_code = p[3];
+  s->req_result = p[4];
+  s->orientation = p[5];
+  s->ramp_ms = get16(p + 6);
+  s->vbat_mv = get16(p + 8);
+  for (i = 0; i < 3; i++) {
+    s->gyro_bias[i] = (int16_t)get16(p + 10 + 2 * i);
+  }
+  s->trim[0] = (int16_t)get16(p + 16);
+  s->trim[1] = (int16_t)get16(p + 18);
+  return 1;
+}
+
+void qp_pack_request(const qp_request *r, uint8_t *p)
+{
+  p[0] = r->code;
+  p[1] = r->arg;
+  put16(p + 2, r->value);
+}
+
+uint8_t qp_unpack_request(const uint8_t *p, uint8_t len, qp_request *r)
+{
+  if (len != QP_REQUEST_LEN) {
+    return 0;
+  }
+  r->code = p[0];
+  r->arg = p[1];
+  r->value = get16(p + 2);
+  return 1;
+}
+
 void qp_parser_init(qp_parser *p)
 {
   p->n = 0;

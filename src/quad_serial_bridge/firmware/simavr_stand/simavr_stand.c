@@ -2,7 +2,8 @@
  * 16 MHz, and record what it does on its pins, for quad_serial_bridge/simavr_stand.py.
  *
  *   simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] [--mpu-off-ms T]
- *                [--i2c-stuck-ms T0 T1] < schedule
+ *                [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV]
+ *                [--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule
  *
  * schedule (stdin), one line per burst of bytes the PC writes to the board:
  *   <t_us> <hex bytes>      written onto the board's RX line from t_us on, at 115200 baud 8N1
@@ -22,12 +23,19 @@
  * a disconnected sensor. --i2c-stuck-ms withholds the TWI interrupt between T0 and T1, so an
  * I2C transfer started then never completes, as with a slave holding SDA low: the firmware's
  * loop hangs and only the AVR hardware watchdog gets it out.
+ * --kill-ms pulls the kill input D2 to ground from T on (until the end; it is held high
+ * before, as the firmware's pull-up would). --vbat-mv sets the voltage on A0 (the battery
+ * divider's output). --mpu-wobble-lsb adds a square wave of +-A LSB (toggling every 2 ms) to
+ * every gyro axis: a stand that moves. --eeprom-in loads the 1 KB EEPROM from a file before
+ * power-up, --eeprom-out writes it at the end (as the board keeps it across power cycles).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include <avr_adc.h>
+#include <avr_eeprom.h>
 #include <avr_ioport.h>
 #include <avr_twi.h>
 #include <avr_uart.h>
@@ -42,6 +50,8 @@
 #define WDTCSR_ADDR 0x60
 #define MPU_ADDR7 0x68
 #define ESC_PINS 4
+#define KILL_PIN 2                 /* D2 */
+#define EEPROM_BYTES 1024
 
 typedef struct {
   avr_cycle_count_t at;
@@ -61,7 +71,9 @@ static void (*mcu_reset)(struct avr_t *);
 static int was_reset;
 /* Absolute cycles of the scheduled faults (0: none); simavr drops every cycle timer at a reset,
  * so they are registered again after each one. */
-static avr_cycle_count_t at_mpu_off, at_stuck0, at_stuck1;
+static avr_cycle_count_t at_mpu_off, at_stuck0, at_stuck1, at_kill;
+static int mpu_wobble_lsb;
+static double vbat_mv = -1;
 
 /* ---- simulated MPU6050 ------------------------------------------------------------------ */
 static struct {
@@ -123,7 +135,16 @@ static void mpu_bus(struct avr_irq_t *irq, uint32_t value, void *param)
     }
     avr_raise_irq(mpu.bus_in, avr_twi_irq_msg(TWI_COND_ACK, m.u.twi.addr, 1));
   } else if (m.u.twi.msg & TWI_COND_READ) {
-    avr_raise_irq(mpu.bus_in, avr_twi_irq_msg(TWI_COND_READ, m.u.twi.addr, mpu.regs[mpu.reg]));
+    uint8_t value = mpu.regs[mpu.reg];
+    if (mpu_wobble_lsb && mpu.reg >= 0x43 && mpu.reg <= 0x48) {
+      /* gyro registers: bias +- A, the sign flipping every 2 ms */
+      int k = (mpu.reg - 0x43) / 2;
+      int16_t v = (int16_t)((mpu.regs[0x43 + 2 * k] << 8) | mpu.regs[0x44 + 2 * k]);
+      v = (int16_t)(v + (((avr->cycle / (2000 * CYCLES_PER_US)) & 1) ? mpu_wobble_lsb
+                                                                      : -mpu_wobble_lsb));
+      value = (mpu.reg & 1) ? (uint8_t)((uint16_t)v >> 8) : (uint8_t)(v & 0xFF);
+    }
+    avr_raise_irq(mpu.bus_in, avr_twi_irq_msg(TWI_COND_READ, m.u.twi.addr, value));
     mpu.reg = (mpu.reg + 1) & 0x7F;
   }
 }
@@ -136,6 +157,23 @@ static avr_cycle_count_t mpu_off(struct avr_t *a, avr_cycle_count_t when, void *
   mpu.present = 0;
   mpu.selected = 0;
   return 0;
+}
+
+/* ---- kill input and battery voltage --------------------------------------------------- */
+static avr_cycle_count_t kill_pull(struct avr_t *a, avr_cycle_count_t when, void *param)
+{
+  (void)when;
+  avr_raise_irq(avr_io_getirq(a, AVR_IOCTL_IOPORT_GETIRQ('D'), KILL_PIN), param ? 0 : 1);
+  return 0;
+}
+
+static void set_inputs(void)
+{
+  avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), KILL_PIN),
+                at_kill && avr->cycle >= at_kill ? 0 : 1);
+  if (vbat_mv >= 0) {
+    avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0), (uint32_t)vbat_mv);
+  }
 }
 
 /* ---- stuck I2C bus: the TWI interrupt is never taken ------------------------------------ */
@@ -228,6 +266,10 @@ static void register_at(avr_cycle_count_t at, avr_cycle_timer_t timer, void *par
 
 static void register_timers(void)
 {
+  set_inputs();
+  if (at_kill) {
+    register_at(at_kill, kill_pull, (void *)1);
+  }
   if (at_mpu_off) {
     register_at(at_mpu_off, mpu_off, NULL);
   }
@@ -278,7 +320,8 @@ static void read_schedule(void)
 static void usage(void)
 {
   fprintf(stderr, "usage: simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] "
-                  "[--mpu-off-ms T] [--i2c-stuck-ms T0 T1] < schedule\n");
+                  "[--mpu-off-ms T] [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV] "
+                  "[--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule\n");
   exit(2);
 }
 
@@ -286,6 +329,9 @@ int main(int argc, char **argv)
 {
   elf_firmware_t fw;
   double duration_ms, mpu_off_ms = -1, stuck0 = -1, stuck1 = -1, roll = 0, pitch = 0;
+  double kill_ms = -1;
+  const char *eeprom_in = NULL, *eeprom_out = NULL;
+  uint8_t eeprom[EEPROM_BYTES];
   avr_cycle_count_t end;
   uint32_t uart_flags = 0;
   int i, state = cpu_Running;
@@ -304,6 +350,16 @@ int main(int argc, char **argv)
     } else if (!strcmp(argv[i], "--i2c-stuck-ms") && i + 2 < argc) {
       stuck0 = atof(argv[++i]);
       stuck1 = atof(argv[++i]);
+    } else if (!strcmp(argv[i], "--kill-ms") && i + 1 < argc) {
+      kill_ms = atof(argv[++i]);
+    } else if (!strcmp(argv[i], "--vbat-mv") && i + 1 < argc) {
+      vbat_mv = atof(argv[++i]);
+    } else if (!strcmp(argv[i], "--mpu-wobble-lsb") && i + 1 < argc) {
+      mpu_wobble_lsb = atoi(argv[++i]);
+    } else if (!strcmp(argv[i], "--eeprom-in") && i + 1 < argc) {
+      eeprom_in = argv[++i];
+    } else if (!strcmp(argv[i], "--eeprom-out") && i + 1 < argc) {
+      eeprom_out = argv[++i];
     } else {
       usage();
     }
@@ -323,6 +379,21 @@ int main(int argc, char **argv)
   }
   avr_init(avr);
   avr_load_firmware(avr, &fw);
+  avr->avcc = avr->aref = 5000;     /* the Uno's 5 V: analogRead's reference */
+  if (eeprom_in) {
+    avr_eeprom_desc_t d = {eeprom, 0, EEPROM_BYTES};
+    FILE *f = fopen(eeprom_in, "rb");
+    if (!f || fread(eeprom, 1, EEPROM_BYTES, f) != EEPROM_BYTES) {
+      fprintf(stderr, "simavr_stand: cannot read %d bytes of EEPROM from %s.\n", EEPROM_BYTES,
+              eeprom_in);
+      return 1;
+    }
+    fclose(f);
+    avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &d);
+  }
+  if (kill_ms >= 0) {
+    at_kill = (avr_cycle_count_t)(kill_ms * 1000.0 * CYCLES_PER_US) + 1;
+  }
   mcu_reset = avr->reset;
   avr->reset = on_reset;
   printf("R 0\n");
@@ -373,6 +444,17 @@ int main(int argc, char **argv)
     if (state == cpu_Done || state == cpu_Crashed) {
       break;
     }
+  }
+  if (eeprom_out) {
+    avr_eeprom_desc_t d = {eeprom, 0, EEPROM_BYTES};
+    FILE *f = fopen(eeprom_out, "wb");
+    /* simavr's EEPROM ioctls return -1 on success, -2 on a bad argument */
+    if (!f || avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d) == -2 ||
+        fwrite(eeprom, 1, EEPROM_BYTES, f) != EEPROM_BYTES) {
+      fprintf(stderr, "simavr_stand: cannot write the EEPROM to %s.\n", eeprom_out);
+      return 1;
+    }
+    fclose(f);
   }
   printf("Z %llu %d\n", (unsigned long long)avr->cycle, state);
   fflush(stdout);
