@@ -1,5 +1,5 @@
 """
-The stand's serial link protocol: framing, CRC-16 and the three message types (pure).
+The stand's serial link protocol: framing, CRC-16 and the message types (pure).
 
 Spec: docs/serial_protocol.md. Frame layout, all multi-byte fields little-endian::
 
@@ -20,11 +20,13 @@ HEADER_LEN = 5          # sync (2) + len + type + seq
 CRC_LEN = 2
 OVERHEAD = HEADER_LEN + CRC_LEN
 MAX_PAYLOAD = 32
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2    # 2: STATUS, REQUEST, telemetry flags 5-7
 
 TYPE_TELEMETRY = 0x01
 TYPE_COMMAND = 0x02
 TYPE_HELLO = 0x03
+TYPE_STATUS = 0x04      # board -> PC at 5 Hz, after HELLO and after each REQUEST
+TYPE_REQUEST = 0x05     # PC -> board: ESC / IMU calibration, spin-up ramp, battery floor
 # PC -> simulator only, LEN 0: put the simulated stand back at its initial state (the
 # graph's `~/reset` of the plant). The firmware ignores it like any unknown TYPE.
 TYPE_SIM_RESET = 0x10
@@ -35,8 +37,57 @@ FLAG_IMU_OK = 0x02
 FLAG_LINK_TIMEOUT = 0x04    # no valid command within the comms timeout (live)
 FLAG_WD_TRIPPED = 0x08      # latched: the comms watchdog disarmed the motors since the last arm
 FLAG_HW_RESET = 0x10        # the last reset was by the AVR hardware watchdog
+FLAG_KILLED = 0x20          # latched: the hardware kill input (D2 to ground) until reset
+FLAG_ESC_CAL = 0x40         # ESC throttle-range calibration running (not flight pulses)
+FLAG_IMU_CAL = 0x80         # a stored IMU calibration (EEPROM, version and CRC ok) in use
 # Flags of a command frame.
 CMD_ARM = 0x01
+
+# STATUS.mode
+MODE_FLIGHT, MODE_ESC_CAL_HIGH, MODE_ESC_CAL_LOW, MODE_IMU_CAL = 0, 1, 2, 3
+MODE_NAMES = {0: 'flight', 1: 'esc_cal_high', 2: 'esc_cal_low', 3: 'imu_cal'}
+# STATUS.status bits
+ST_KILLED = 0x01
+ST_CAL_STORED = 0x02        # an EEPROM record with a valid version and CRC was loaded/saved
+ST_CAL_CORRUPT = 0x04       # the EEPROM held a record with a bad CRC or version
+ST_GYRO_CAL = 0x08          # gyro bias from a calibration (else measured at this boot)
+ST_LEVEL_CAL = 0x10         # accelerometer level trim in use
+ST_RAMPING = 0x20           # armed and the spin-up ramp still limits the pulses
+ST_EVER_ARMED = 0x40        # armed since boot: ESC calibration is closed until a reset
+ST_BATTERY = 0x80           # battery sense enabled (vbat_mv valid)
+# REQUEST.code
+REQ_STATUS = 0
+REQ_ESC_CAL_START = 1       # arg must be PROPS_OFF
+REQ_ESC_CAL_LOW = 2
+REQ_ESC_CAL_ABORT = 3
+REQ_GYRO_CAL = 4
+REQ_LEVEL_CAL = 5
+REQ_ORIENTATION = 6         # arg = 0..7
+REQ_CLEAR_CAL = 7
+REQ_RAMP_MS = 8             # value = RAMP_MIN_MS..RAMP_MAX_MS
+REQ_BATTERY = 9             # value = arming floor [mV], 0 = off
+PROPS_OFF = 0xA5
+RAMP_MIN_MS, RAMP_MAX_MS = 250, 5000
+# STATUS.req_result, with the sentence a user reads
+RES_OK, RES_BUSY = 0, 1
+RESULTS = {
+    0: 'done',
+    1: 'running',
+    2: 'refused: the board is armed (or was armed since boot, for the ESC calibration: '
+       'reset the board)',
+    3: 'refused: the ESC calibration window (60 s after boot) is closed: reset the board '
+       '(restart serial_bridge or press reset) and ask again',
+    4: 'refused: the request does not say the propellers are off',
+    5: 'refused: the stand moved during the calibration: hold it still and try again',
+    6: 'refused: the IMU is not ok',
+    7: 'refused: an argument is out of range',
+    8: 'refused: not possible in the current mode',
+    9: 'refused: the hardware kill input latched: release it and reset the board',
+    10: 'refused: no valid command within 100 ms (the link keeps the comms watchdog fed)',
+    11: 'failed: the EEPROM did not read back what was written',
+    12: 'ended: timed out or the comms watchdog fired',
+    255: 'refused: unknown request',
+}
 
 ANGLE_LSB_RAD = 1e-4        # int16 -> +-3.2767 rad
 RATE_LSB_RAD_S = 1e-3       # int16 -> +-32.767 rad/s
@@ -44,8 +95,11 @@ RATE_LSB_RAD_S = 1e-3       # int16 -> +-32.767 rad/s
 _TELEMETRY = struct.Struct('<I3h3hBB4H')
 _COMMAND = struct.Struct('<4HB')
 _HELLO = struct.Struct('<BBBBH')
+_STATUS = struct.Struct('<6BHH3h2h')
+_REQUEST = struct.Struct('<BBH')
 PAYLOAD_LEN = {TYPE_TELEMETRY: _TELEMETRY.size, TYPE_COMMAND: _COMMAND.size,
-               TYPE_HELLO: _HELLO.size, TYPE_SIM_RESET: 0}
+               TYPE_HELLO: _HELLO.size, TYPE_STATUS: _STATUS.size,
+               TYPE_REQUEST: _REQUEST.size, TYPE_SIM_RESET: 0}
 
 
 def _crc_table():
@@ -120,6 +174,29 @@ class Hello(NamedTuple):
     telemetry_hz: int
 
 
+class Status(NamedTuple):
+    """Board -> PC: mode, calibration and safety state, the last request's result."""
+
+    mode: int               # MODE_*
+    status: int             # ST_* bits
+    req_seq: int            # SEQ of the last REQUEST handled
+    req_code: int
+    req_result: int         # RES_* (see RESULTS)
+    orientation: int        # IMU mounting 0..7 (docs/stand_setup.md)
+    ramp_ms: int            # spin-up ramp: stop -> max pulse ceiling [ms]
+    vbat_mv: int            # battery voltage [mV], 0 without battery sense
+    gyro_bias: tuple        # gyro bias in use, sensor axes [rad/s]
+    trim: tuple             # level trim roll, pitch [rad]
+
+
+class Request(NamedTuple):
+    """PC -> board: one REQ_* code with an 8-bit argument and a 16-bit value."""
+
+    code: int
+    arg: int = 0
+    value: int = 0
+
+
 class Frame(NamedTuple):
     """One frame with a valid CRC: message type, sequence number and raw payload."""
 
@@ -185,6 +262,19 @@ def hello_payload(msg):
                        msg.telemetry_hz)
 
 
+def status_payload(msg):
+    """Return the 20-byte payload of a Status (bias in 1e-4 rad/s, trim in 1e-4 rad)."""
+    return _STATUS.pack(msg.mode & 0xFF, msg.status & 0xFF, msg.req_seq & 0xFF,
+                        msg.req_code & 0xFF, msg.req_result & 0xFF, msg.orientation & 0xFF,
+                        _u16(msg.ramp_ms), _u16(msg.vbat_mv),
+                        *(_q(b, 1e4) for b in msg.gyro_bias), *(_q(t, 1e4) for t in msg.trim))
+
+
+def request_payload(msg):
+    """Return the 4-byte payload of a Request."""
+    return _REQUEST.pack(msg.code & 0xFF, msg.arg & 0xFF, _u16(msg.value))
+
+
 def _encode_telemetry(msg, seq):
     """
     Return a telemetry frame: one pack of SEQ + payload, one crc_hqx.
@@ -235,7 +325,12 @@ def encode(msg, seq):
         return encode_frame(TYPE_COMMAND, seq, command_payload(msg))
     if isinstance(msg, Hello):
         return encode_frame(TYPE_HELLO, seq, hello_payload(msg))
-    raise TypeError(f'cannot encode a {type(msg).__name__}: expected Telemetry, Command or Hello.')
+    if isinstance(msg, Status):
+        return encode_frame(TYPE_STATUS, seq, status_payload(msg))
+    if isinstance(msg, Request):
+        return encode_frame(TYPE_REQUEST, seq, request_payload(msg))
+    raise TypeError(f'cannot encode a {type(msg).__name__}: expected Telemetry, Command, Hello, '
+                    'Status or Request.')
 
 
 _TEL_UNPACK = _TELEMETRY.unpack
@@ -259,6 +354,11 @@ def decode(frame):
         return _tuple_new(Command, ((e1, e2, e3, e4), bool(flags & CMD_ARM)))
     if msg_type == TYPE_HELLO and n == _HELLO.size:
         return _tuple_new(Hello, _HELLO.unpack(payload))
+    if msg_type == TYPE_STATUS and n == _STATUS.size:
+        f = _STATUS.unpack(payload)
+        return Status(*f[:8], tuple(v * 1e-4 for v in f[8:11]), tuple(v * 1e-4 for v in f[11:]))
+    if msg_type == TYPE_REQUEST and n == _REQUEST.size:
+        return Request(*_REQUEST.unpack(payload))
     return None
 
 

@@ -82,13 +82,17 @@ def command_schedule(t0_s, t1_s, esc_us, arm, seq0=0, period_s=0.02):
 
 
 def run_firmware(harness, elf, duration_s, schedule=(), mpu_tilt_rad=None, mpu_off_s=None,
-                 i2c_stuck_s=None, timeout_s=600):
+                 i2c_stuck_s=None, timeout_s=600, kill_s=None, vbat_mv=None,
+                 mpu_wobble_lsb=None, eeprom_in=None, eeprom_out=None):
     """
     Run `elf` for `duration_s` of simulated time and return a `SimRun`.
 
     schedule: [(t_s, bytes)] written to the board's RX line (queued at 115200 baud);
     mpu_tilt_rad: (roll, pitch) of a simulated MPU6050 at rest, None for no sensor;
-    mpu_off_s: time the sensor stops answering; i2c_stuck_s: (t0, t1) of a stuck I2C bus.
+    mpu_off_s: time the sensor stops answering; i2c_stuck_s: (t0, t1) of a stuck I2C bus;
+    kill_s: time the kill input D2 is pulled to ground; vbat_mv: the voltage on A0 [mV];
+    mpu_wobble_lsb: a +-A LSB square wave on the gyro (a moving stand); eeprom_in/eeprom_out:
+    files of the 1 KB EEPROM loaded before power-up / written at the end.
     """
     args = [str(harness), str(elf), f'{duration_s * 1e3:.3f}']
     if mpu_tilt_rad is not None:
@@ -97,6 +101,12 @@ def run_firmware(harness, elf, duration_s, schedule=(), mpu_tilt_rad=None, mpu_o
         args += ['--mpu-off-ms', f'{mpu_off_s * 1e3:.3f}']
     if i2c_stuck_s is not None:
         args += ['--i2c-stuck-ms', f'{i2c_stuck_s[0] * 1e3:.3f}', f'{i2c_stuck_s[1] * 1e3:.3f}']
+    for flag, value in (('--kill-ms', None if kill_s is None else kill_s * 1e3),
+                        ('--vbat-mv', vbat_mv), ('--mpu-wobble-lsb', mpu_wobble_lsb),
+                        ('--eeprom-in', eeprom_in), ('--eeprom-out', eeprom_out)):
+        if value is not None:
+            args += [flag, str(int(value)) if flag == '--mpu-wobble-lsb' else (
+                f'{value:.3f}' if isinstance(value, float) else str(value))]
     lines = [f'{round(t * 1e6)} {bytes(data).hex()}' for t, data in schedule]
     run = subprocess.run(args, input='\n'.join(lines) + '\n', capture_output=True, text=True,
                          timeout=timeout_s)

@@ -13,12 +13,15 @@ PKG = HERE.parent
 FIRMWARE = PKG / 'firmware' / 'quad_stand'
 VECTORS = PKG / 'quad_serial_bridge' / 'test_vectors.json'
 TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TYPE_HELLO,
-         'sim_reset': P.TYPE_SIM_RESET}
+         'status': P.TYPE_STATUS, 'request': P.TYPE_REQUEST, 'sim_reset': P.TYPE_SIM_RESET}
 RAW_ORDER = {
     'sim_reset': [],
     'telemetry': ['t_us', 'roll', 'pitch', 'yaw', 'p', 'q', 'r', 'flags', 'cmd_seq', 'esc_us'],
     'command': ['esc_us', 'arm'],
     'hello': ['protocol', 'fw_major', 'fw_minor', 'reset_flags', 'telemetry_hz'],
+    'status': ['mode', 'status', 'req_seq', 'req_code', 'req_result', 'orientation', 'ramp_ms',
+               'vbat_mv', 'gyro_bias', 'trim'],
+    'request': ['code', 'arg', 'value'],
 }
 
 

@@ -18,6 +18,10 @@ def _message(vector):
                            v['flags'], v['cmd_seq'], tuple(v['esc_us']))
     if vector['type'] == 'command':
         return P.Command(tuple(v['esc_us']), v['arm'])
+    if vector['type'] == 'status':
+        return P.Status(**{k: tuple(x) if isinstance(x, list) else x for k, x in v.items()})
+    if vector['type'] == 'request':
+        return P.Request(**v)
     return P.Hello(**v)
 
 
@@ -27,7 +31,7 @@ def test_crc_matches_the_catalogue(case):
 
 
 TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TYPE_HELLO,
-         'sim_reset': P.TYPE_SIM_RESET}
+         'status': P.TYPE_STATUS, 'request': P.TYPE_REQUEST, 'sim_reset': P.TYPE_SIM_RESET}
 
 
 def test_every_message_type_has_a_frame_vector():

@@ -55,6 +55,29 @@ static uint8_t pack(int type, const long *raw, uint8_t *payload)
   if (type == QP_TYPE_SIM_RESET) {
     return QP_SIM_RESET_LEN;
   }
+  if (type == QP_TYPE_STATUS) {
+    qp_status s;
+    s.mode = (uint8_t)raw[0];
+    s.status = (uint8_t)raw[1];
+    s.req_seq = (uint8_t)raw[2];
+    s.req_code = (uint8_t)raw[3];
+    s.req_result = (uint8_t)raw[4];
+    s.orientation = (uint8_t)raw[5];
+    s.ramp_ms = (uint16_t)raw[6];
+    s.vbat_mv = (uint16_t)raw[7];
+    for (i = 0; i < 3; i++) {
+      s.gyro_bias[i] = (int16_t)raw[8 + i];
+    }
+    s.trim[0] = (int16_t)raw[11];
+    s.trim[1] = (int16_t)raw[12];
+    qp_pack_status(&s, payload);
+    return QP_STATUS_LEN;
+  }
+  if (type == QP_TYPE_REQUEST) {
+    qp_request r = {(uint8_t)raw[0], (uint8_t)raw[1], (uint16_t)raw[2]};
+    qp_pack_request(&r, payload);
+    return QP_REQUEST_LEN;
+  }
   {
     qp_hello h = {(uint8_t)raw[0], (uint8_t)raw[1], (uint8_t)raw[2], (uint8_t)raw[3],
                   (uint16_t)raw[4]};
@@ -88,6 +111,22 @@ static int unpack_matches(int type, const qp_parser *p, const long *raw)
   }
   if (type == QP_TYPE_SIM_RESET) {
     return p->len == QP_SIM_RESET_LEN;
+  }
+  if (type == QP_TYPE_STATUS) {
+    qp_status s;
+    if (!qp_unpack_status(p->payload, p->len, &s)) return 0;
+    if (s.mode != raw[0] || s.status != raw[1] || s.req_seq != raw[2] || s.req_code != raw[3] ||
+        s.req_result != raw[4] || s.orientation != raw[5] || s.ramp_ms != raw[6] ||
+        s.vbat_mv != raw[7] || s.trim[0] != raw[11] || s.trim[1] != raw[12]) return 0;
+    for (i = 0; i < 3; i++) {
+      if (s.gyro_bias[i] != raw[8 + i]) return 0;
+    }
+    return 1;
+  }
+  if (type == QP_TYPE_REQUEST) {
+    qp_request r;
+    if (!qp_unpack_request(p->payload, p->len, &r)) return 0;
+    return r.code == raw[0] && r.arg == raw[1] && r.value == raw[2];
   }
   {
     qp_hello h;
