@@ -21,6 +21,7 @@ ESC_PERIOD_S = 0.0025
 COMMS_TIMEOUT_S = 0.100
 FLY_US = (1200, 1300, 1400, 1500)
 LEVEL = (0.0, 0.0)
+RAMP_S = 0.25              # the shortest spin-up ramp, set by _arm_then_fly (the default is 1 s)
 
 
 @pytest.fixture(scope='module')
@@ -37,9 +38,18 @@ def board(tmp_path_factory):
     return run
 
 
+def _request(t_s, code, arg=0, value=0, seq=0):
+    return [(t_s, P.encode(P.Request(code, arg, value), seq))]
+
+
 def _arm_then_fly(t_disarmed, t_arm, t_fly, t_end, seq0=0):
-    """Return the schedule: stop with arm 0, then the arm edge at the stop pulse, then fly."""
-    return (S.command_schedule(t_disarmed, t_arm, (1000,) * 4, False, seq0)
+    """
+    Return the schedule: stop with arm 0, then the arm edge at the stop pulse, then fly.
+
+    The spin-up ramp is set to RAMP_S first: the pulses reach FLY_US RAMP_S after the edge.
+    """
+    return (_request(t_disarmed - 0.01, P.REQ_RAMP_MS, value=round(RAMP_S * 1e3), seq=250)
+            + S.command_schedule(t_disarmed, t_arm, (1000,) * 4, False, seq0)
             + S.command_schedule(t_arm, t_fly, (1000,) * 4, True, seq0 + 50)
             + S.command_schedule(t_fly, t_end, FLY_US, True, seq0 + 100))
 
@@ -95,8 +105,8 @@ def test_arms_on_the_edge_follows_commands_and_the_comms_watchdog_stops_and_latc
     after = (S.command_schedule(1.5, 1.7, (1000,) * 4, True, 200)
              + S.command_schedule(1.7, 1.8, (1000,) * 4, False, 220)
              + S.command_schedule(1.8, 1.86, (1000,) * 4, True, 230)
-             + S.command_schedule(1.86, 2.0, FLY_US, True, 240))
-    sim = board(2.0, fly + after, mpu_tilt_rad=LEVEL)
+             + S.command_schedule(1.86, 2.2, FLY_US, True, 240))
+    sim = board(2.2, fly + after, mpu_tilt_rad=LEVEL)
     delivered = dict(zip((t for t, _ in fly + after), sim.delivered))
     assert len(sim.delivered) == len(fly + after)
 
@@ -110,7 +120,7 @@ def test_arms_on_the_edge_follows_commands_and_the_comms_watchdog_stops_and_latc
         ok = {before[-1][1]} | ({before[-2][1]} if t - before[-1][0] < 0.001 else set())
         assert m.cmd_seq in ok
     # Each pin carries its own motor's pulse (D4..D7 = esc1..esc4), one period after arrival.
-    t_fly = delivered[0.7]
+    t_fly = delivered[0.6] + RAMP_S      # the ramp from the edge has reached FLY_US
     for pin, want in enumerate(FLY_US):
         assert _all_near(sim.pulse_widths(pin, t_fly + ESC_PERIOD_S + 1e-4, 1.2), want)
         assert _all_near(sim.pulse_widths(pin, 0.0, 0.6), STOP_US)
@@ -137,13 +147,13 @@ def test_arms_on_the_edge_follows_commands_and_the_comms_watchdog_stops_and_latc
     latched = sim.messages(P.Telemetry, 1.55, 1.7)
     assert latched and all(not m.flags & (P.FLAG_ARMED | P.FLAG_LINK_TIMEOUT)
                            and m.flags & P.FLAG_WD_TRIPPED for _, m in latched)
-    rearmed = sim.messages(P.Telemetry, 1.81, 2.0)
+    rearmed = sim.messages(P.Telemetry, 1.81, 2.2)
     assert rearmed and all(m.flags & P.FLAG_ARMED and not m.flags & P.FLAG_WD_TRIPPED
                            for _, m in rearmed)
+    t_full = delivered[1.8] + RAMP_S     # the ramp starts again at the new edge
     for pin, want in enumerate(FLY_US):
         assert _all_near(sim.pulse_widths(pin, 1.3, delivered[1.86] + 1e-4), STOP_US)
-        assert _all_near(sim.pulse_widths(pin, delivered[1.86] + ESC_PERIOD_S + 1e-4, 2.0),
-                         want)
+        assert _all_near(sim.pulse_widths(pin, t_full + ESC_PERIOD_S + 1e-4, 2.2), want)
 
 
 def test_refuses_to_arm_without_imu_or_above_the_arming_pulse(board):
@@ -223,10 +233,11 @@ def test_garbage_and_corrupted_frames_are_never_applied(board):
         n_bad += 1
     sim = board(1.8, sorted(fly + bad, key=lambda x: x[0]), mpu_tilt_rad=LEVEL)
     assert sim.resets == [] and n_bad == 40
-    tel = sim.messages(P.Telemetry, 0.65, 1.6)
-    assert len(tel) >= 45 and all(m.flags & P.FLAG_ARMED and m.esc_us == FLY_US
+    t_full = 0.5 + RAMP_S + 0.01                         # edge + ramp
+    tel = sim.messages(P.Telemetry, t_full, 1.6)
+    assert len(tel) >= 40 and all(m.flags & P.FLAG_ARMED and m.esc_us == FLY_US
                                   for _, m in tel)
     assert all(100 <= m.cmd_seq < 150 for _, m in tel)   # bad frames carry SEQ 60..99
     for pin, want in enumerate(FLY_US):
-        widths = sim.pulse_widths(pin, 0.61, 1.6)
-        assert _all_near(widths, want) and max(widths) < 1800
+        assert _all_near(sim.pulse_widths(pin, t_full, 1.6), want)
+        assert max(sim.pulse_widths(pin, 0.61, 1.6)) < 1800

@@ -51,6 +51,7 @@
 #define MPU_ADDR7 0x68
 #define ESC_PINS 4
 #define KILL_PIN 2                 /* D2 */
+#define PIND_ADDR 0x29
 #define EEPROM_BYTES 1024
 
 typedef struct {
@@ -77,7 +78,7 @@ static double vbat_mv = -1;
 
 /* ---- simulated MPU6050 ------------------------------------------------------------------ */
 static struct {
-  int present, selected, have_reg;
+  int present, selected, have_reg, wobble;
   uint8_t reg;
   uint8_t regs[128];
   avr_irq_t *bus_in;
@@ -112,6 +113,8 @@ static void mpu_bus(struct avr_irq_t *irq, uint32_t value, void *param)
     mpu.selected = 0;
   }
   if (m.u.twi.msg & TWI_COND_START) {
+    /* the sensor latches its output registers for a burst read, as the real one does */
+    mpu.wobble = ((avr->cycle / (2000 * CYCLES_PER_US)) & 1) ? mpu_wobble_lsb : -mpu_wobble_lsb;
     mpu.selected = mpu.present && (m.u.twi.addr >> 1) == MPU_ADDR7;
     if (mpu.selected) {
       if (!(m.u.twi.addr & 1)) {
@@ -140,8 +143,7 @@ static void mpu_bus(struct avr_irq_t *irq, uint32_t value, void *param)
       /* gyro registers: bias +- A, the sign flipping every 2 ms */
       int k = (mpu.reg - 0x43) / 2;
       int16_t v = (int16_t)((mpu.regs[0x43 + 2 * k] << 8) | mpu.regs[0x44 + 2 * k]);
-      v = (int16_t)(v + (((avr->cycle / (2000 * CYCLES_PER_US)) & 1) ? mpu_wobble_lsb
-                                                                      : -mpu_wobble_lsb));
+      v = (int16_t)(v + mpu.wobble);
       value = (mpu.reg & 1) ? (uint8_t)((uint16_t)v >> 8) : (uint8_t)(v & 0xFF);
     }
     avr_raise_irq(mpu.bus_in, avr_twi_irq_msg(TWI_COND_READ, m.u.twi.addr, value));
@@ -160,17 +162,32 @@ static avr_cycle_count_t mpu_off(struct avr_t *a, avr_cycle_count_t when, void *
 }
 
 /* ---- kill input and battery voltage --------------------------------------------------- */
+/* simavr copies the whole PORTD value into PIND at every PORTD write (the ESC edges), which
+ * would let the pull-up win over the switch: once pulled, the pin is cleared again after each. */
+static int kill_active;
+
+static void kill_hold(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+  (void)irq;
+  (void)value;
+  (void)param;
+  if (kill_active) {
+    avr->data[PIND_ADDR] &= (uint8_t)~(1u << KILL_PIN);
+  }
+}
+
 static avr_cycle_count_t kill_pull(struct avr_t *a, avr_cycle_count_t when, void *param)
 {
   (void)when;
+  kill_active = param != NULL;
   avr_raise_irq(avr_io_getirq(a, AVR_IOCTL_IOPORT_GETIRQ('D'), KILL_PIN), param ? 0 : 1);
+  kill_hold(NULL, 0, NULL);
   return 0;
 }
 
 static void set_inputs(void)
 {
-  avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), KILL_PIN),
-                at_kill && avr->cycle >= at_kill ? 0 : 1);
+  kill_pull(avr, 0, at_kill && avr->cycle >= at_kill ? (void *)1 : NULL);
   if (vbat_mv >= 0) {
     avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0), (uint32_t)vbat_mv);
   }
@@ -408,6 +425,8 @@ int main(int argc, char **argv)
     avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), IOPORT_IRQ_PIN4 + i),
                             esc_pin, (void *)(intptr_t)i);
   }
+  avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('D'), IOPORT_IRQ_PIN_ALL),
+                          kill_hold, NULL);
   mpu_fill(roll, pitch);
   mpu.bus_in = avr_io_getirq(avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_INPUT);
   avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_TWI_GETIRQ(0), TWI_IRQ_OUTPUT),
