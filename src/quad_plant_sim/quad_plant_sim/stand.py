@@ -55,12 +55,13 @@ class Stand:
         """Return the simulated time [s] since reset."""
         return float(self.X[0, model.X_TIME])
 
-    def advance(self, esc_us, duration_s=None, n_substeps=None):
+    def advance(self, esc_us, duration_s=None, n_substeps=None, extra_torque=None):
         """
         Integrate with esc_us [N, 4] or [4] [us] held for duration_s [s] or n_substeps steps.
 
         The disturbance torque is evaluated at the start and held over the call. Default: one
-        control period (1/rate_hz).
+        control period (1/rate_hz). extra_torque [N, 3] or [3] [N m] is added to it (the
+        virtual Arduino's reversed-motor fault).
         """
         if n_substeps is None:
             n_substeps = (self.substeps_per_step if duration_s is None
@@ -69,6 +70,8 @@ class Stand:
             return
         esc = self._esc_array(esc_us)
         disturbance_at(self.Dp, self.time, self._dist)
+        if extra_torque is not None:
+            self._dist += extra_torque
         model.plant_advance(self.Pp, self.X, esc, self._dist, int(n_substeps), self.h)
 
     def step(self, esc_us):

@@ -28,10 +28,26 @@ def load_plant_file(path):
 class StandAdapter:
     """One stand of quad_plant_sim, advanced with ESC pulse widths [us] held per piece."""
 
-    def __init__(self, params=None, attitude0=None):
-        """Build the stand from plant parameters (defaults when None); attitude0 [rad] wins."""
+    def __init__(self, params=None, attitude0=None, reversed_motors=()):
+        """
+        Build the stand from plant parameters (defaults when None); attitude0 [rad] wins.
+
+        reversed_motors: motors 1..4 that spin the wrong way (a wiring fault): their thrust and
+        drag reaction torques act with the opposite sign (a propeller pushing down).
+        """
+        from quad_plant_sim.params import resolve
         from quad_plant_sim.stand import Stand
         self._stand = Stand(params or {}, n=1)
+        values = resolve(params or {})
+        lb = values['model.arm_length'] * values['model.thrust_constant']
+        d = values['model.drag_constant']
+        # Torque per w^2 of each motor (Eqs. 4-6): roll L b (w4^2 - w2^2), pitch L b (w3^2 -
+        # w1^2), yaw d (w1^2 - w2^2 + w3^2 - w4^2).
+        self._torque_per_w2 = ((0.0, -lb, d), (-lb, 0.0, -d), (0.0, lb, d), (lb, 0.0, -d))
+        for m in reversed_motors:
+            if m not in (1, 2, 3, 4):
+                raise ValueError(f'reversed motor {m} does not exist: motors are 1..4.')
+        self.reversed_motors = tuple(sorted(set(reversed_motors)))
         self.substep_s = self._stand.h
         self.substeps_per_step = self._stand.substeps_per_step
         self._attitude0 = None if attitude0 is None else tuple(float(a) for a in attitude0)
@@ -48,8 +64,17 @@ class StandAdapter:
 
     def advance(self, esc_us, n_substeps=None):
         """Advance n_substeps RK4 steps (default one 50 Hz period) with esc_us [us] held."""
-        self._stand.advance(esc_us, n_substeps=self.substeps_per_step if n_substeps is None
-                            else n_substeps)
+        n = self.substeps_per_step if n_substeps is None else n_substeps
+        if not self.reversed_motors:
+            self._stand.advance(esc_us, n_substeps=n)
+            return
+        for _ in range(n):      # the reversal torque follows the rotor speed, sub-step by sub-step
+            w2 = self._stand.rotor_speeds()[0] ** 2
+            extra = [0.0, 0.0, 0.0]
+            for m in self.reversed_motors:
+                for k in range(3):
+                    extra[k] -= 2.0 * self._torque_per_w2[m - 1][k] * w2[m - 1]
+            self._stand.advance(esc_us, n_substeps=1, extra_torque=extra)
 
     def measure(self):
         """Return (roll, pitch, yaw) [rad] and (p, q, r) [rad/s] as two tuples of floats."""

@@ -28,6 +28,13 @@ Faults, by line on the control FIFO (--control PATH) or at random rates from the
   stall S        hang S seconds: send nothing, ignore what arrives (the watchdog still runs)
   disconnect S   the port disappears for S seconds, then comes back at the same link path
                  (the board restarts: HELLO, disarmed)
+  kill           pull the kill input to ground (latched until the board restarts)
+Wiring faults (the motor test must find them): --swap-motors A,B connects ESC output A to
+motor B and B to A; --reverse-motor N makes motor N spin the wrong way (thrust and reaction
+torque of the opposite sign). --eeprom FILE keeps the calibration record (16 bytes, as the
+board's EEPROM) across restarts; --vbat-mv sets the battery voltage the board measures.
+REQUEST frames (ESC and IMU calibration, spin-up ramp, battery floor) and STATUS frames follow
+the firmware (firmware_logic.py); the telemetry's pulses are what the pins carry (ramp, kill).
 Events (outputs changed, watchdog trips, faults, HELLO) go to --events as JSON lines with
 time.monotonic() stamps, so a test can see when the motors got the stop pulse: a frame or a
 fault at the moment this process read it, a watchdog trip at the firmware's deadline (100 ms
@@ -47,10 +54,11 @@ import tty
 import yaml
 
 from . import protocol as P
-from .firmware_logic import FirmwareLogic
+from .firmware_logic import applied_at, FirmwareLogic
 from .stand import load_plant_file, StandAdapter
 
-FW_VERSION = (1, 0)
+FW_VERSION = (1, 1)
+STATUS_EVERY = 10           # a STATUS frame every 10th telemetry frame (5 Hz), as the firmware
 
 
 class PtyPort:
@@ -141,10 +149,17 @@ class VirtualArduino:
     """The 50 Hz loop of the virtual board: plant, telemetry, commands, watchdog, faults."""
 
     def __init__(self, port, stand, faults, rate_hz=50.0, events=None, control=None,
-                 apply='arrival'):
+                 apply='arrival', swap=(), eeprom=None, vbat_mv=16800):
         """Wire the pty, the stand adapter, the faults, and optional event and control files."""
         if apply not in ('arrival', 'tick'):
             raise ValueError(f"apply must be 'arrival' or 'tick', got {apply!r}.")
+        self.motor_of_pin = [0, 1, 2, 3]      # wiring: ESC output i drives motor motor_of_pin[i]
+        for a, b in swap:
+            self.motor_of_pin[a - 1], self.motor_of_pin[b - 1] = \
+                self.motor_of_pin[b - 1], self.motor_of_pin[a - 1]
+        self.eeprom = eeprom
+        self.vbat_mv = int(vbat_mv)
+        self._n_tel = 0
         self.port, self.stand, self.faults = port, stand, faults
         self.apply = apply
         self._last_tick = None      # monotonic time [s] the stand was integrated up to
@@ -161,7 +176,7 @@ class VirtualArduino:
         self.delayed = collections.deque()
         self.reconnect_at = None
         self.t0 = time.monotonic()
-        self.logic = FirmwareLogic(self.t0)
+        self.logic = FirmwareLogic(self.t0, record=self._read_eeprom())
 
     def log(self, event, t=None, **fields):
         """Append one JSON event line (monotonic time t [s], now unless given)."""
@@ -173,14 +188,58 @@ class VirtualArduino:
     def boot(self):
         """Start (or restart) the firmware: disarmed, stop pulse, HELLO."""
         now = time.monotonic()
-        self.logic = FirmwareLogic(now)
-        self._segments.append((now, self.logic.esc_us))
+        self.logic = FirmwareLogic(now, record=self._read_eeprom())
+        self._mark(now)
         self.parser.reset()
         self.tx_seq = 0
         self.delayed.clear()
         hello = P.Hello(P.PROTOCOL_VERSION, *FW_VERSION, 0x01, int(self.rate_hz))
         self._send(P.encode(hello, self._next_seq()))
+        self._send_status(now)
         self.log('hello', esc_us=list(self.logic.esc_us))
+
+    # ---- before propellers spin: outputs, requests, STATUS, EEPROM -----------------------
+    def _mark(self, now):
+        """Record an output change (a snapshot the pulse interrupt would read) at `now`."""
+        self._segments.append((now, self.logic.snapshot()))
+
+    def _send_status(self, now):
+        self.logic.vbat_mv = self.vbat_mv
+        self._send(P.encode(self.logic.status(now), self._next_seq()))
+
+    def _read_eeprom(self):
+        if self.eeprom and os.path.exists(self.eeprom):
+            with open(self.eeprom, 'rb') as f:
+                return f.read(16)
+        return None
+
+    def _write_eeprom(self):
+        if self.logic.record_dirty:
+            self.logic.record_dirty = False
+            if self.eeprom:
+                data = self.logic.record() if self.logic.valid or self.logic.cal_stored \
+                    else b'\xff' * 16
+                with open(self.eeprom, 'wb') as f:
+                    f.write(data)
+
+    def _request(self, frame, now):
+        req = P.decode(frame)
+        if req is None:
+            return
+        self.logic.vbat_mv = self.vbat_mv
+        res = self.logic.request(req, frame.seq, now)
+        self._mark(now)
+        self._write_eeprom()
+        self.log('request', code=req.code, arg=req.arg, value=req.value, seq=frame.seq,
+                 result=res)
+        self._send_status(now)
+
+    def motors(self, pins):
+        """Return the pulses [us] at the motors 1..4 of the pulses at the ESC outputs."""
+        out = [0.0] * 4
+        for i, u in enumerate(pins):
+            out[self.motor_of_pin[i]] = u
+        return out
 
     def _next_seq(self):
         seq = self.tx_seq
@@ -229,13 +288,16 @@ class VirtualArduino:
             if frame.type == P.TYPE_SIM_RESET and not frame.payload:
                 self._sim_reset(now)
                 continue
+            if frame.type == P.TYPE_REQUEST:
+                self._request(frame, now)
+                continue
             cmd = P.decode(frame)
             if isinstance(cmd, P.Command):
                 before = (self.logic.esc_us, self.logic.armed)
                 self.logic.command(cmd, frame.seq, now)
                 self.log('command', esc_us=list(cmd.esc_us), arm=cmd.arm, seq=frame.seq)
                 if (self.logic.esc_us, self.logic.armed) != before:
-                    self._segments.append((now, self.logic.esc_us))
+                    self._mark(now)
                     self.log('outputs', esc_us=list(self.logic.esc_us), armed=self.logic.armed,
                              seq=frame.seq, cause='command')
 
@@ -244,7 +306,7 @@ class VirtualArduino:
         self.stand.reset()
         self.resets += 1
         self._last_tick = now
-        self._held = self.logic.esc_us
+        self._held = self.logic.snapshot()
         self._segments.clear()
         self.log('sim_reset', resets=self.resets, esc_us=list(self.logic.esc_us))
 
@@ -255,7 +317,7 @@ class VirtualArduino:
         deadline = self.logic.deadline_s()
         if self.logic.check(now):
             at = min(now, deadline)
-            self._segments.append((at, self.logic.esc_us))
+            self._segments.append((at, self.logic.snapshot()))
             self.log('watchdog_trip', t=at, esc_us=list(self.logic.esc_us), armed=False,
                      last_command_t=self.logic.last_cmd_s, noticed_t=now)
 
@@ -263,31 +325,57 @@ class VirtualArduino:
         """Advance the stand one period with the outputs as they were (see --apply)."""
         n = self.stand.substeps_per_step
         if self.apply == 'tick' or self._last_tick is None or self._held is None:
-            self.stand.advance(self.logic.esc_us, n)
+            self._advance(self.logic.snapshot(), now, now, n)
         else:
             done, held, h = 0, self._held, self.stand.substep_s
-            for t, esc in self._segments:
+            for t, snap in self._segments:
                 at = min(max(int(round((t - self._last_tick) / h)), done), n)
-                self.stand.advance(held, at - done)
-                done, held = at, esc
-            self.stand.advance(held, n - done)
+                self._advance(held, self._last_tick + done * h, now, at - done)
+                done, held = at, snap
+            self._advance(held, self._last_tick + done * h, now, n - done)
         self._segments.clear()
-        self._held = self.logic.esc_us
+        self._held = self.logic.snapshot()
         self._last_tick = now
+
+    def _advance(self, snap, t0, t_end, k):
+        """Advance k sub-steps from t0 with the pins of `snap` (the ramp: step by step)."""
+        if k <= 0:
+            return
+        h = self.stand.substep_s
+        armed_at, ramp_s = snap[2], snap[3]
+        ramping = snap[0] == 'armed' and armed_at is not None and t0 < armed_at + ramp_s
+        if not ramping:
+            # held for the piece; the comms watchdog's stop is applied by _watchdog
+            pins = applied_at(snap, t0 if self.apply == 'arrival' else t_end)
+            self.stand.advance(self.motors(pins), k)
+            return
+        for j in range(k):
+            self.stand.advance(self.motors(applied_at(snap, t0 + (j + 1) * h)), 1)
 
     def _tick(self, now):
         self._integrate(now)
+        if self.logic.update(now):
+            self._mark(now)
+            self._send_status(now)
         if self.port.master is None or now < self.faults.stall_until:
             return
-        (roll, pitch, yaw), (p, q, r) = self.stand.measure()
+        att, rates = self.stand.measure()
+        if self.logic.imu_sample(att, rates, now):
+            self._write_eeprom()
+            self._send_status(now)
+        (roll, pitch, yaw), (p, q, r) = self.logic.correct(att, rates)
         t_us = int((now - self.t0) * 1e6) & 0xFFFFFFFF
         msg = P.Telemetry(t_us, roll, pitch, yaw, p, q, r, self.logic.flags(),
-                          self.logic.cmd_seq, self.logic.esc_us)
+                          self.logic.cmd_seq, self.logic.applied(now))
         data = self.faults.apply(P.encode(msg, self._next_seq()))
         if self.faults.delay_s > 0.0:
             self.delayed.append((now + self.faults.delay_s, data))
         else:
             self._send(data)
+        self._n_tel += 1
+        if self._n_tel >= STATUS_EVERY:
+            self._n_tel = 0
+            self._send_status(now)
 
     def _read_control(self, now):
         try:
@@ -311,10 +399,13 @@ class VirtualArduino:
             f.delay_s = arg
         elif kind == 'stall':
             f.stall_until = now + arg
+        elif kind == 'kill':
+            self.logic.kill(now)
+            self._mark(now)
         elif kind == 'disconnect':
             self.port.close()
             self.logic = FirmwareLogic(now)   # USB-powered board: unpowered, outputs stop
-            self._segments.append((now, self.logic.esc_us))
+            self._mark(now)
             self.reconnect_at = now + arg
         else:
             self.log('unknown_fault', words=words)
@@ -356,6 +447,13 @@ def parse_args(argv):
                     help='plant parameter override, e.g. sensor.noise=false (repeatable)')
     ap.add_argument('--apply', choices=('arrival', 'tick'), default='arrival',
                     help='when a command takes effect: at its arrival (sub-step) or per tick')
+    ap.add_argument('--swap-motors', action='append', default=[], metavar='A,B',
+                    help='wiring fault: ESC outputs A and B drive each other\'s motor')
+    ap.add_argument('--reverse-motor', action='append', type=int, default=[], metavar='N',
+                    help='wiring fault: motor N (1..4) spins the wrong way')
+    ap.add_argument('--eeprom', metavar='FILE', help='file kept as the board\'s EEPROM')
+    ap.add_argument('--vbat-mv', type=int, default=None,
+                    help='battery voltage the board measures [mV] (default: battery.voltage)')
     args, _ros = ap.parse_known_args(argv)
     try:
         args.plant_values = plant_values(args.plant_params, args.plant)
@@ -364,6 +462,17 @@ def parse_args(argv):
     for name in ('bitflip_rate', 'drop_rate', 'garbage_rate'):
         if not 0.0 <= getattr(args, name) <= 1.0:
             ap.error(f'--{name.replace("_", "-")} must be a probability in [0, 1].')
+    args.swap = []
+    for item in args.swap_motors:
+        try:
+            a, b = (int(x) for x in item.split(','))
+        except ValueError:
+            ap.error(f'--swap-motors {item!r} must be two motor numbers, e.g. 2,3.')
+        if not (1 <= a <= 4 and 1 <= b <= 4 and a != b):
+            ap.error(f'--swap-motors {item!r}: two different motors in 1..4.')
+        args.swap.append((a, b))
+    if any(not 1 <= m <= 4 for m in args.reverse_motor):
+        ap.error('--reverse-motor takes a motor number in 1..4.')
     return args
 
 
@@ -390,9 +499,12 @@ def main(argv=None):
     control = _open_control(args.control) if args.control else None
     faults = Faults(random.Random(args.seed), args.bitflip_rate, args.drop_rate,
                     args.garbage_rate)
-    stand = StandAdapter(args.plant_values, attitude0=args.initial)
+    stand = StandAdapter(args.plant_values, attitude0=args.initial,
+                         reversed_motors=args.reverse_motor)
+    vbat = args.vbat_mv if args.vbat_mv is not None else round(
+        1e3 * float(args.plant_values.get('battery.voltage', 16.8)))
     board = VirtualArduino(PtyPort(args.link), stand, faults, args.rate, events, control,
-                           args.apply)
+                           args.apply, swap=args.swap, eeprom=args.eeprom, vbat_mv=vbat)
     try:
         board.run()
     except KeyboardInterrupt:
