@@ -136,7 +136,7 @@ class FirmwareLogic:
         return None if not self.armed else self.armed_at_s + self.ramp_ms * 1e-3
 
     def kill(self, now_s):
-        """The kill input was pulled to ground: stop pulse, disarmed, latched until boot."""
+        """Pull the kill input to ground: stop pulse, disarmed, latched until boot."""
         self.killed = True
         self._stop()
         self._end_mode(9)
@@ -284,7 +284,8 @@ class FirmwareLogic:
         ramping = self.armed and now_s < self.ramp_end_s()
         st = ((P.ST_KILLED if self.killed else 0) | (P.ST_CAL_STORED if self.cal_stored else 0)
               | (P.ST_CAL_CORRUPT if self.cal_corrupt else 0)
-              | (P.ST_GYRO_CAL if self.valid & 1 else 0) | (P.ST_LEVEL_CAL if self.valid & 2 else 0)
+              | (P.ST_GYRO_CAL if self.valid & 1 else 0)
+              | (P.ST_LEVEL_CAL if self.valid & 2 else 0)
               | (P.ST_RAMPING if ramping else 0) | (P.ST_EVER_ARMED if self.ever_armed else 0)
               | (P.ST_BATTERY if self.vbat_min_mv else 0))
         seq, code, res = self.req
