@@ -18,6 +18,12 @@ Topics (QoS in brackets):
   (e.g. roll.kp) then esc1..esc4 [us], position = values; header.stamp = the /attitude stamp.
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
 - /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
+- /esc_applied: sensor_msgs/msg/JointState [reliable, keep last 10], serial_bridge only: what
+  the board applied in each telemetry frame. name = esc1..esc4 then the flags armed, imu_ok,
+  link_timeout, wd_tripped, hw_reset, killed, esc_cal, imu_cal; effort = the pulse widths [us]
+  on the pins (spin-up ramp, kill and watchdogs included), then 0/1 per flag.
+- /battery: sensor_msgs/msg/BatteryState [reliable, keep last 10], serial_bridge with battery
+  sense: voltage [V] at 1 Hz.
 
 When a command takes effect: the plant applies an /esc_command as soon as it arrives. In
 lockstep that is the sample time t_k it answers (zero latency, as the batch evaluator); in real
@@ -32,6 +38,8 @@ ESC_TOPIC = '/esc_command'
 STATE_TOPIC = '/controller/state'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 CLOCK_TOPIC = '/clock'
+ESC_APPLIED_TOPIC = '/esc_applied'
+BATTERY_TOPIC = '/battery'
 
 ATTITUDE_TYPE = 'sensor_msgs/msg/Imu'
 SETPOINT_TYPE = 'geometry_msgs/msg/Vector3Stamped'

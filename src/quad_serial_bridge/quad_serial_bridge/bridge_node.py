@@ -28,6 +28,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
 from .link import LinkConfig, LinkSupervisor
+from .stand_setup import StandSetup
 
 # name: (default, low, high, unit, description) -- the one place the parameters are declared.
 FLOAT_PARAMS = {
@@ -43,7 +44,7 @@ FLOAT_PARAMS = {
 FRAME_TIME_S = 33 * 10 / 115200.0   # a telemetry frame on the wire; subtracted from the stamp
 
 
-class SerialBridge(Node):
+class SerialBridge(StandSetup, Node):
     """The /serial_bridge node."""
 
     def __init__(self):
@@ -79,6 +80,7 @@ class SerialBridge(Node):
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
         self.create_timer(0.01, self._tick, callback_group=group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=group)
+        self._init_setup(group)     # ESC / IMU calibration, motor test, esc_applied, battery
         self._running = True
         self._thread = threading.Thread(target=self._serial_loop, daemon=True)
         self._thread.start()
@@ -162,6 +164,7 @@ class SerialBridge(Node):
         msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = t.p, t.q, t.r
         msg.linear_acceleration_covariance[0] = -1.0
         self.pub.publish(msg)
+        self._publish_applied(t, msg.header.stamp)
 
     def _on_esc(self, msg):
         if len(msg.effort) != 4:
@@ -234,6 +237,13 @@ class SerialBridge(Node):
         status.level = DiagnosticStatus.OK if state == 'up' else (
             DiagnosticStatus.WARN if state == 'waiting' else DiagnosticStatus.ERROR)
         status.message = f"link {state}, {'armed' if self.link.armed else 'disarmed'}"
+        battery_low = self._publish_battery()
+        if values.get('kill_latched') == 'True':
+            status.level = DiagnosticStatus.ERROR
+            status.message += ', kill input latched'
+        elif battery_low and status.level == DiagnosticStatus.OK:
+            status.level = DiagnosticStatus.WARN
+            status.message += f", battery low ({values.get('battery_v')} V)"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()

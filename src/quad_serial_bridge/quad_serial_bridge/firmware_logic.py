@@ -235,8 +235,16 @@ class FirmwareLogic:
             return False
         kind, self.cal_running = self.cal_running, 0
         cols = list(zip(*self._cal_samples))
-        still = (all(max(c) - min(c) <= TILT_STILL_RAD for c in cols[:2])
-                 and all(max(c) - min(c) <= GYRO_STILL_RAD_S for c in cols[2:]))
+        # The firmware compares raw sample spreads; the virtual sensor's white noise (the
+        # plant's sensor.rate_noise_std, ~1 deg/s) is far above an MPU6050's, so here the
+        # spreads are of 0.2 s block means: motion moves them, white noise averages out.
+        k = max(1, len(cols[0]) // 5)
+
+        def spread(c):
+            means = [sum(c[i:i + k]) / len(c[i:i + k]) for i in range(0, len(c), k)]
+            return max(means) - min(means)
+        still = (all(spread(c) <= TILT_STILL_RAD for c in cols[:2])
+                 and all(spread(c) <= GYRO_STILL_RAD_S for c in cols[2:]))
         seq, code, _ = self.req
         if not still:
             res = 5

@@ -13,6 +13,11 @@ Safety rules (docs/serial_protocol.md, "Safety"):
 - armed, an /esc_command older than command_timeout_s, telemetry older than
   telemetry_timeout_s, the port going away, a HELLO (the board restarted) or the firmware
   reporting itself disarmed disarm the bridge (latched: re-arming is an explicit request).
+- before propellers spin: arming is also refused while the kill input is latched, during an
+  ESC or IMU calibration and below the battery floor; REQUEST frames go out with `request()`
+  and their STATUS answer is read back with `request_result()`; a motor test
+  (`request_arm(test=True)`) arms without the controller and sends its own pulses
+  (`set_test`) at 50 Hz instead of /esc_command, under the same telemetry checks.
 """
 from dataclasses import dataclass
 import math
@@ -33,6 +38,7 @@ class LinkConfig:
     esc_max_us: float = 2000.0
     esc_stop_us: float = 1000.0
     arm_max_tilt_rad: float = 0.5236
+    battery_min_v: float = 0.0      # 0: no battery floor
 
 
 class LinkSupervisor:
@@ -61,6 +67,10 @@ class LinkSupervisor:
         self._keepalive_s = -1.0
         self.echo_s = 0.0           # last round trip: command written -> telemetry echoing it
         self.sim_resets = 0
+        self.status = None          # last Status frame of the board
+        self.status_rx_s = None
+        self._requests = {}         # request seq -> code, waiting for their STATUS answer
+        self.test_esc = None        # motor test: the pulses to send (None: no test)
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -92,6 +102,9 @@ class LinkSupervisor:
                 self.rx_seq.update(frame.seq)
                 self._on_telemetry(msg, now_s)
                 out.append(msg)
+            elif isinstance(msg, P.Status):
+                self.rx_seq.update(frame.seq)
+                self.status, self.status_rx_s = msg, now_s
             else:
                 self.unknown_frames += 1
         return out
@@ -115,6 +128,7 @@ class LinkSupervisor:
             self.armed = True
         elif self.armed and not msg.armed:
             reason = 'firmware watchdog tripped' if msg.flags & P.FLAG_WD_TRIPPED else \
+                'hardware kill input latched' if msg.flags & P.FLAG_KILLED else \
                 'firmware reports disarmed'
             self._disarm(reason)
 
@@ -122,7 +136,7 @@ class LinkSupervisor:
     def esc_command(self, esc_us, now_s):
         """Record an /esc_command [us]; return the frame to write now (or None if disarmed)."""
         self.last_esc = (now_s, tuple(esc_us))
-        if not self.armed:
+        if not self.armed or self.test_esc is not None:
             return None
         return self._command(self._clamp(esc_us), True, now_s)
 
@@ -130,15 +144,22 @@ class LinkSupervisor:
         """Run the timeouts; return (frame to write or None, disarm reason or None)."""
         c = self.config
         reason = None
+        testing = self.test_esc is not None
         if self.armed or self.arming:
             if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s:
                 reason = 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
-            elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
+            elif not testing and (self.last_esc is None
+                                  or now_s - self.last_esc[0] > c.command_timeout_s):
                 reason = '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
             elif self._lagging():
                 reason = self._lag_reason()
             if reason:
                 self._disarm(reason)
+        if self.armed and testing:
+            if now_s - self._keepalive_s < KEEPALIVE_S:
+                return None, reason
+            self._keepalive_s = now_s
+            return self._command(self.test_esc, True, now_s), reason
         if self.armed:
             return None, reason     # commands go out as /esc_command arrives
         if not self.connected or (not self.arming and now_s - self._keepalive_s < KEEPALIVE_S):
@@ -146,8 +167,12 @@ class LinkSupervisor:
         self._keepalive_s = now_s
         return self._command((c.esc_stop_us,) * 4, self.arming, now_s), reason
 
-    def request_arm(self, now_s):
-        """Return (accepted, reason); on acceptance the next tick sends the arming edge."""
+    def request_arm(self, now_s, test=False):
+        """
+        Return (accepted, reason); on acceptance the next tick sends the arming edge.
+
+        test: arm for a motor test (no /esc_command needed; the bridge sends the pulses).
+        """
         c = self.config
         t = self.last
         if not self.connected:
@@ -158,17 +183,68 @@ class LinkSupervisor:
             return False, self._lag_reason()
         if not t.imu_ok:
             return False, 'the firmware reports the IMU not ok'
+        refusal = self._setup_refusal(t)
+        if refusal:
+            return False, refusal
         if abs(t.roll) > c.arm_max_tilt_rad or abs(t.pitch) > c.arm_max_tilt_rad:
             return False, ('attitude roll %.1f deg, pitch %.1f deg is outside the arm limit '
                            '%.1f deg' % (math.degrees(t.roll), math.degrees(t.pitch),
                                          math.degrees(c.arm_max_tilt_rad)))
-        if self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
+        if test:
+            if self.armed or self.arming:
+                return False, 'armed: disarm (~/arm false) before a motor test'
+            self.test_esc = (c.esc_stop_us,) * 4
+        elif self.test_esc is not None:
+            return False, 'a motor test is running'
+        elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
             return False, 'no /esc_command in the last %.0f ms: start the controller first' % (
                 c.command_timeout_s * 1e3)
         if self.armed:
             return True, 'already armed'
         self.arming = True
         return True, 'arming'
+
+    def _setup_refusal(self, t):
+        """Return why the board's set-up state forbids arming now ('' when it does not)."""
+        if t.flags & P.FLAG_KILLED:
+            return 'the hardware kill input has latched: release it and reset the board'
+        if t.flags & P.FLAG_ESC_CAL:
+            return 'an ESC calibration is running'
+        st = self.status
+        if st is not None and st.mode == P.MODE_IMU_CAL:
+            return 'an IMU calibration is running'
+        floor = self.config.battery_min_v
+        if floor > 0.0 and st is not None and st.vbat_mv and st.vbat_mv * 1e-3 < floor:
+            return 'battery %.2f V is below battery_min_v %.2f V' % (st.vbat_mv * 1e-3, floor)
+        return ''
+
+    # ---- requests (calibration, settings) and the motor test ---------------------------------
+    def request(self, code, arg=0, value=0):
+        """Return (seq, frame) of a REQUEST; its answer is read with request_result(seq)."""
+        seq = self.tx_seq
+        self.tx_seq = (seq + 1) & 0xFF
+        self._requests[seq] = code
+        if len(self._requests) > 16:
+            self._requests.pop(next(iter(self._requests)))
+        return seq, P.encode(P.Request(code, arg, value), seq)
+
+    def request_result(self, seq, final=True):
+        """Return the board's Status answering request `seq` (final: not RES_BUSY) or None."""
+        st = self.status
+        if st is None or st.req_seq != seq or st.req_code != self._requests.get(seq):
+            return None
+        if final and st.req_result == P.RES_BUSY:
+            return None
+        return st
+
+    def set_test(self, esc_us):
+        """Set the pulses [us] the motor test sends (clamped; the firmware still ramps them)."""
+        self.test_esc = self._clamp(esc_us)
+
+    def end_test(self):
+        """End a motor test: disarmed, back to /esc_command."""
+        self.test_esc = None
+        self._disarm('motor test finished')
 
     def _lagging(self):
         # The echo waits up to one telemetry period (20 ms) at the board; allow for it.
@@ -243,4 +319,20 @@ class LinkSupervisor:
                                                   self.hello.protocol) if self.hello else '?'),
             'imu_ok': str(bool(t and t.imu_ok)),
             'firmware_watchdog_tripped': str(bool(t and t.flags & P.FLAG_WD_TRIPPED)),
+            **self._setup_counters(t),
         }
+
+    def _setup_counters(self, t):
+        st = self.status
+        out = {'kill_latched': str(bool(t and t.flags & P.FLAG_KILLED)),
+               'esc_calibration': str(bool(t and t.flags & P.FLAG_ESC_CAL)),
+               'imu_calibration_stored': str(bool(t and t.flags & P.FLAG_IMU_CAL))}
+        if st is not None:
+            out.update({
+                'board_mode': P.MODE_NAMES.get(st.mode, str(st.mode)),
+                'spinup_ramp_ms': str(st.ramp_ms),
+                'imu_orientation': str(st.orientation),
+                'imu_calibration_corrupt': str(bool(st.status & P.ST_CAL_CORRUPT)),
+                'battery_v': ('%.2f' % (st.vbat_mv * 1e-3) if st.status & P.ST_BATTERY
+                              else 'not sensed')})
+        return out

@@ -6,6 +6,8 @@ requests and STATUS, IMU calibration with the stillness check and its EEPROM rec
 cases run on the compiled firmware in test_simavr_safety.py; the boot window (60 s) is only
 checked here, where it costs no simulated minute.
 """
+import math
+
 import pytest
 
 from quad_serial_bridge import calibration as C
@@ -131,7 +133,7 @@ def test_gyro_calibration_refuses_a_moving_stand_and_stores_a_still_one():
     fw = FirmwareLogic(0.0)
     fw.request(P.Request(P.REQ_GYRO_CAL), 1, 0.0)
     for k in range(51):
-        wobble = 0.1 if k % 2 else -0.1                      # rad/s: a moving stand
+        wobble = 0.2 * math.sin(2 * math.pi * k / 50)       # rad/s: a stand swinging at 1 Hz
         if fw.imu_sample((0.0, 0.0, 0.0), (0.01 + wobble, -0.02, 0.005), k * 0.02):
             break
     assert fw.req == (1, P.REQ_GYRO_CAL, 5) and not fw.cal_stored
@@ -140,6 +142,14 @@ def test_gyro_calibration_refuses_a_moving_stand_and_stores_a_still_one():
         if fw.imu_sample((0.1, -0.05, 0.0), (0.01, -0.02, 0.005), 2.0 + k * 0.02):
             break
     assert fw.req == (2, P.REQ_GYRO_CAL, P.RES_OK) and fw.cal_stored
+    fw.request(P.Request(P.REQ_GYRO_CAL), 3, 4.0)           # white noise as the plant's sensor
+    rng = __import__('random').Random(1)
+    for k in range(51):
+        noisy = tuple(v + rng.gauss(0.0, 0.02) for v in (0.01, -0.02, 0.005))
+        if fw.imu_sample((0.1, -0.05, 0.0), noisy, 4.0 + k * 0.02):
+            break
+    assert fw.req == (3, P.REQ_GYRO_CAL, P.RES_OK)
+    fw.gyro_bias = (0.01, -0.02, 0.005)
     att, rates = fw.correct((0.1, -0.05, 0.3), (0.01, -0.02, 0.005))
     assert rates == pytest.approx((0.0, 0.0, 0.0)) and att == (0.1, -0.05, 0.3)
     status, rec = C.unpack(fw.record())
