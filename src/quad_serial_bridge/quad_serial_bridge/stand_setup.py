@@ -49,10 +49,10 @@ class StandSetup:
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=f'{text} [{unit}]', floating_point_range=[
                     FloatingPointRange(from_value=low, to_value=high)]))
+        names = ', '.join(f'{i} {n}' for i, n in enumerate(C.ORIENTATION_NAMES))
         self.declare_parameter('imu_orientation', -1, ParameterDescriptor(
             description='IMU mounting, sent to the board and stored in its EEPROM: -1 keeps '
-                        'the stored one; ' + ', '.join(f'{i} {n}' for i, n in
-                                                      enumerate(C.ORIENTATION_NAMES)),
+                        'the stored one; ' + names,
             integer_range=[IntegerRange(from_value=-1, to_value=7, step=1)]))
         self.declare_parameter('motor_test.motors', [1, 2, 3, 4], ParameterDescriptor(
             description='Motors the motor test spins, in this order (1..4).'))
