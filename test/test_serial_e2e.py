@@ -158,6 +158,9 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
     for attempt in range(1, ATTEMPTS + 1):
         stand.reset()           # level again (after a disarm it lies on a stop): arm limits
         _arm(rclpy_node, arm, bridge)
+        # The board ramps the pulses up over its spin-up ramp (1 s) after arming; plant_sim
+        # has no ramp, so the episode starts once the ramp is over.
+        spin_until(rclpy_node, lambda: False, timeout=1.2)
         before = disarms()
         # Parameters are set already: setting them again mid-flight may stall the controller.
         cost_serial, run, coverage = _fly(stand, scenario, None,
