@@ -43,7 +43,7 @@ def recompute_from_bag(bag_dir, duration_s, rate_hz):
     """Metrics from the bag alone: /attitude samples vs the /attitude_setpoint in effect."""
     topics = read_bag(bag_dir)
     attitude = {}
-    for _, msg in topics[itf.ATTITUDE_TOPIC]:
+    for _, msg in topics[itf.absolute(itf.ATTITUDE_TOPIC)]:
         q = msg.orientation
         attitude[itf.stamp_to_ns(msg.header.stamp)] = itf.quaternion_to_euler(q.x, q.y, q.z, q.w)
     stamps = sorted(attitude)
@@ -52,7 +52,7 @@ def recompute_from_bag(bag_dir, duration_s, rate_hz):
     stamps = [s for s in stamps if s <= end]
     setpoints = sorted((itf.stamp_to_ns(m.header.stamp) or t0,
                         (m.vector.x, m.vector.y, m.vector.z))
-                       for _, m in topics[itf.SETPOINT_TOPIC])
+                       for _, m in topics[itf.absolute(itf.SETPOINT_TOPIC)])
     err = []
     for s in stamps:
         r = [v for t, v in setpoints if t <= s][-1]

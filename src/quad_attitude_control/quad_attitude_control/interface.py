@@ -5,6 +5,12 @@ One place for what `plant_sim`, `serial_bridge`, the controller, the tuner and t
 exchange, so the controller cannot tell the simulator from the stand. Pure: no rclpy import,
 so message classes and QoS profiles are built by the callers from the names below.
 
+Names are relative (`attitude`, not `/attitude`), so `--ros-args -r __ns:=/stand2` moves a
+node with all its topics and services under /stand2 and two stands run side by side; /clock
+and /diagnostics stay absolute (use_sim_time reads /clock; diagnostic aggregators read
+/diagnostics, each status names its node). `absolute()` gives the resolved name, e.g. for a bag.
+In the default namespace the names below are the ones resolved.
+
 Topics (QoS in brackets):
 - /attitude: sensor_msgs/msg/Imu [sensor data: best effort, keep last 5]. orientation = the
   quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = rates (p, q, r) [rad/s],
@@ -32,14 +38,14 @@ two modes.
 """
 import math
 
-ATTITUDE_TOPIC = '/attitude'
-SETPOINT_TOPIC = '/attitude_setpoint'
-ESC_TOPIC = '/esc_command'
-STATE_TOPIC = '/controller/state'
+ATTITUDE_TOPIC = 'attitude'
+SETPOINT_TOPIC = 'attitude_setpoint'
+ESC_TOPIC = 'esc_command'
+STATE_TOPIC = 'controller/state'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 CLOCK_TOPIC = '/clock'
-ESC_APPLIED_TOPIC = '/esc_applied'
-BATTERY_TOPIC = '/battery'
+ESC_APPLIED_TOPIC = 'esc_applied'
+BATTERY_TOPIC = 'battery'
 
 ATTITUDE_TYPE = 'sensor_msgs/msg/Imu'
 SETPOINT_TYPE = 'geometry_msgs/msg/Vector3Stamped'
@@ -59,6 +65,14 @@ ESC_QOS_DEPTH = 1
 # repaired after the writer's next heartbeat (~3 s in Fast DDS), so the history must outlast
 # that, or a lagging recorder loses samples (measured: 204 gaps in 30 000 samples at 2 000).
 STATE_QOS_DEPTH = 20000
+
+
+def absolute(name, namespace='/'):
+    """Return the resolved name of a topic of this contract in `namespace` ('/stand2')."""
+    if name.startswith('/'):
+        return name
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{name}'
 
 
 def euler_to_quaternion(roll, pitch, yaw):

@@ -6,6 +6,10 @@ file; Ctrl-C (or SIGTERM) stops them all, and if one exits the others are stoppe
 
     sim_graph --mode lockstep --variant adaptive_it2_nl_fopid --scenario pulse
 
+`--namespace stand2` puts the three nodes and all their topics and services under /stand2
+(`-r __ns:=/stand2`; the parameter files are rewritten so their node keys match), so two
+stands' graphs run side by side on one ROS domain.
+
 `--rt-priority N` runs plant_sim and the controller on SCHED_FIFO priority N (QUAD_RT_PRIORITY,
 see quad_attitude_control.spinning): on a loaded machine it keeps the real-time loop's jitter and
 latency at their unloaded values.
@@ -17,7 +21,10 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+
+import yaml
 
 from quad_attitude_control.paths import config_dir
 
@@ -35,20 +42,49 @@ def _executable(package, name):
                             f'and {prefix}); run `colcon build --symlink-install` first.')
 
 
-def build_commands(mode, variant, scenario, params_file, plant_file):
+def namespace_args(namespace):
+    """Return the ROS arguments that put a node under `namespace` ([] for the root)."""
+    ns = namespace.strip('/')
+    return ['-r', f'__ns:=/{ns}'] if ns else []
+
+
+def namespaced_params_file(path, namespace, out_dir=None):
+    """
+    Return a parameter file whose node keys match the nodes under `namespace`.
+
+    A key `plant_sim:` applies only to /plant_sim; under -r __ns:=/stand2 the node is
+    /stand2/plant_sim, so the keys are rewritten to `/stand2/plant_sim` (keys that start
+    with '/', such as `/**`, are kept). Returns `path` itself for the root namespace.
+    """
+    ns = namespace.strip('/')
+    if not ns or path is None:
+        return path
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    doc = {(k if str(k).startswith('/') else f'/{ns}/{k}'): v for k, v in doc.items()}
+    out_dir = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix='sim_graph_'))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / f'{ns.replace("/", "_")}.{Path(path).name}'
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def build_commands(mode, variant, scenario, params_file, plant_file, namespace=''):
     """Return [(label, argv)] of the three processes of the simulated graph."""
     sim = ['-p', 'use_sim_time:=true'] if mode == 'lockstep' else []
-    ctrl = ['--ros-args', '-p', f'variant:={variant}', *sim]
+    ns = namespace_args(namespace)
+    params_file = namespaced_params_file(params_file, namespace)
+    plant_file = namespaced_params_file(plant_file, namespace)
+    ctrl = ['--ros-args', '-p', f'variant:={variant}', *sim, *ns]
     if params_file:
         ctrl[1:1] = ['--params-file', str(params_file)]
     return [
         ('plant_sim', [_executable('quad_plant_sim', 'plant_sim'), '--ros-args',
-                       '--params-file', str(plant_file), '-p', f'mode:={mode}']),
+                       '--params-file', str(plant_file), '-p', f'mode:={mode}', *ns]),
         ('attitude_controller', [_executable('quad_attitude_control', 'controller'), *ctrl]),
         # Lockstep runs up to ~100x real time: 10 s of simulated hover (>= 0.1 s of wall time)
         # before the scenario lets the player's whole schedule reach the controller first.
         ('setpoint_player', [_executable('quad_tuning', 'setpoint_player'), '--ros-args',
-                             '-p', f'scenario:={scenario}', *sim,
+                             '-p', f'scenario:={scenario}', *sim, *ns,
                              *(['-p', 'start_delay_s:=10.0'] if mode == 'lockstep' else [])]),
     ]
 
@@ -64,6 +100,8 @@ def _parse(argv):
                         help='controller parameter file (default: the controller defaults)')
     parser.add_argument('--plant-file', default=None,
                         help='plant parameter file (default: config/plant_sim.yaml)')
+    parser.add_argument('--namespace', default='',
+                        help='ROS namespace of the whole graph, e.g. stand2 (default: none)')
     parser.add_argument('--rt-priority', type=int, default=0,
                         help='SCHED_FIFO priority 1-99 of plant_sim and the controller '
                              '(default 0: normal scheduling)')
@@ -96,7 +134,7 @@ def main(argv=None):
             return 2
     try:
         commands = build_commands(args.mode, args.variant, args.scenario, args.params_file,
-                                  plant_file)
+                                  plant_file, args.namespace)
     except FileNotFoundError as exc:
         print(f'sim_graph: {exc}')
         return 2

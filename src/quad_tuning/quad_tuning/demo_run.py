@@ -61,13 +61,21 @@ def ros_value(value):
     return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()
 
 
-def start_graph(procs, plant_file, scenario, mode='lockstep'):
-    """Start plant_sim (with the scenario's plant options) and attitude_controller, sim time."""
+def start_graph(procs, plant_file, scenario, mode='lockstep', namespace=''):
+    """
+    Start plant_sim (with the scenario's plant options) and attitude_controller, sim time.
+
+    namespace: e.g. 'stand2' puts both nodes and their topics under /stand2 (the parameter
+    file is rewritten for it: quad_plant_sim.sim_graph.namespaced_params_file).
+    """
+    from quad_plant_sim.sim_graph import namespace_args, namespaced_params_file
     sim = ['-p', 'use_sim_time:=true']
     overrides = [a for k, v in scenario.plant.items() for a in ('-p', f'{k}:={ros_value(v)}')]
+    ns = namespace_args(namespace)
+    plant_file = namespaced_params_file(plant_file, namespace, procs.log_dir)
     procs.start('quad_plant_sim', 'plant_sim',
-                ['--params-file', str(plant_file), '-p', f'mode:={mode}', *overrides])
-    procs.start('quad_attitude_control', 'controller', sim)
+                ['--params-file', str(plant_file), '-p', f'mode:={mode}', *overrides, *ns])
+    procs.start('quad_attitude_control', 'controller', [*sim, *ns])
 
 
 def fly_all(session, scenario, variants, progress_out=sys.stderr):
@@ -152,6 +160,8 @@ def parse_args(argv):
     parser.add_argument('--out', type=Path, default=None, help='default: results/demo')
     parser.add_argument('--plant-params', type=Path, default=None,
                         help='default: config/plant_sim.yaml')
+    parser.add_argument('--namespace', default='',
+                        help='run the graph under this ROS namespace (e.g. stand2)')
     return parser.parse_args(argv)
 
 
@@ -174,13 +184,13 @@ def run_demo(argv):
     started = time.monotonic()
     procs = GraphProcesses(out / 'logs')
     rclpy.init()
-    node = rclpy.create_node('demo_report')
+    node = rclpy.create_node('demo_report', namespace='/' + args.namespace.strip('/'))
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         print(f'Starting plant_sim (lockstep) + attitude_controller; scenario {args.scenario}, '
               f'{scenario.duration_s:.0f} s; variants {", ".join(variants)}', file=sys.stderr)
-        start_graph(procs, plant_file, scenario)
+        start_graph(procs, plant_file, scenario, namespace=args.namespace)
         session = GraphSession(node, executor)
         session.wait_for_graph()
         runs, sources = fly_all(session, scenario, variants)

@@ -75,8 +75,9 @@ def _unchanged_for(read, seconds):
 class GraphSession:
     """Drive episodes on a running graph from one rclpy node (spun by this class)."""
 
-    def __init__(self, node, executor, controller='/attitude_controller', plant='/plant_sim',
+    def __init__(self, node, executor, controller='attitude_controller', plant='plant_sim',
                  max_missing_fraction=0.0):
+        # Names relative to `node`'s namespace: a probe node in /stand2 drives /stand2's graph.
         # max_missing_fraction: 0 for a lockstep simulator (every sample must arrive); a
         # real-time stand may lose a frame now and then (its metrics use what arrived).
         self.max_missing_fraction = max_missing_fraction
@@ -235,9 +236,12 @@ class GraphSession:
     def _decode(rec):
         """Turn the raw records into values and fill the bag (once, after the episode)."""
         bag = rec['bag']
-        for topic, msgtype, key in ((itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, 'attitude'),
-                                    (itf.ESC_TOPIC, itf.ESC_TYPE, 'esc'),
-                                    (itf.STATE_TOPIC, itf.STATE_TYPE, 'signals')):
+        ns = rec.get('namespace', '/')
+        for topic, msgtype, key in ((itf.absolute(itf.ATTITUDE_TOPIC, ns), itf.ATTITUDE_TYPE,
+                                     'attitude'),
+                                    (itf.absolute(itf.ESC_TOPIC, ns), itf.ESC_TYPE, 'esc'),
+                                    (itf.absolute(itf.STATE_TOPIC, ns), itf.STATE_TYPE,
+                                     'signals')):
             decoded = {}
             for stamp, data in rec[key].items():
                 data = exact_cdr(msgtype, data)
@@ -261,7 +265,9 @@ class GraphSession:
         msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in r)
         self.setpoint_pub.publish(msg)
         if self._recording is not None:
-            self._recording['bag'].add(itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE, stamp_ns,
+            self._recording['bag'].add(itf.absolute(itf.SETPOINT_TOPIC,
+                                                    self.node.get_namespace()),
+                                       itf.SETPOINT_TYPE, stamp_ns,
                                        serialize_message(msg))
 
     # -- the episode -----------------------------------------------------------------------
@@ -302,7 +308,8 @@ class GraphSession:
             raise GraphError(f'the scenario has {len(changes)} setpoint changes; '
                              f'/attitude_setpoint keeps the last {itf.SETPOINT_QOS_DEPTH} '
                              '(split the scenario).')
-        self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {}}
+        self._recording = {'bag': BagBuffer(), 'attitude': {}, 'esc': {}, 'signals': {},
+                           'namespace': self.node.get_namespace()}
         self._publish_setpoint(0, changes[0][1])      # zero stamp: in effect now
         if start is not None:
             # Lockstep: the whole schedule is with the controller before the plant moves, so

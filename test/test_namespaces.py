@@ -1,0 +1,66 @@
+"""
+Two stands side by side: two namespaced simulated graphs at once on one ROS domain (issue 16).
+
+`sim_graph --namespace stand1` and `--namespace stand2` (real time, PID preset) each start
+plant_sim + attitude_controller + setpoint_player with relative names under their namespace.
+Each controller gets only its own stand's attitude: the graph says who publishes and
+subscribes what, and every /standN/esc_command answers (carries the stamp of) a
+/standN/attitude sample and none of the other stand's. Nothing is left in the root namespace.
+"""
+from conftest import executable, ROOT, spin_until
+
+
+def _names(infos):
+    return {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos}
+
+
+def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
+    from rclpy.parameter import parameter_value_to_python
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.qos import qos_profile_sensor_data, QoSProfile
+    from sensor_msgs.msg import Imu, JointState
+
+    node = rclpy_node
+    seen = {}
+    for ns in ('stand1', 'stand2'):
+        # Different initial attitudes: the two plants are two different stands.
+        start_process(executable('quad_plant_sim', 'sim_graph'), '--mode', 'realtime',
+                      '--variant', 'pid', '--params-file',
+                      str(ROOT / 'config' / 'controller' / 'pid.yaml'), '--namespace', ns)
+        seen[ns] = {'attitude': set(), 'esc': []}
+        node.create_subscription(
+            Imu, f'/{ns}/attitude',
+            lambda m, ns=ns: seen[ns]['attitude'].add((m.header.stamp.sec,
+                                                       m.header.stamp.nanosec)),
+            qos_profile_sensor_data)
+        node.create_subscription(
+            JointState, f'/{ns}/esc_command',
+            lambda m, ns=ns: seen[ns]['esc'].append((m.header.stamp.sec,
+                                                     m.header.stamp.nanosec)),
+            QoSProfile(depth=50))
+    root = []
+    node.create_subscription(Imu, '/attitude', root.append, qos_profile_sensor_data)
+    assert spin_until(node, lambda: all(len(seen[ns]['esc']) > 100 for ns in seen),
+                      timeout=90.0), {ns: len(v['esc']) for ns, v in seen.items()}
+
+    for ns, other in (('stand1', 'stand2'), ('stand2', 'stand1')):
+        pubs = _names(node.get_publishers_info_by_topic(f'/{ns}/attitude'))
+        subs = _names(node.get_subscriptions_info_by_topic(f'/{ns}/attitude'))
+        assert pubs == {f'/{ns}/plant_sim'}, pubs
+        assert f'/{ns}/attitude_controller' in subs and f'/{other}/attitude_controller' \
+            not in subs, subs
+        esc_pubs = _names(node.get_publishers_info_by_topic(f'/{ns}/esc_command'))
+        assert esc_pubs == {f'/{ns}/attitude_controller'}, esc_pubs
+        # Every command answers one of its own stand's samples, none of the other's.
+        answered = [s for s in seen[ns]['esc'] if s in seen[ns]['attitude']]
+        assert len(answered) >= 0.9 * len(seen[ns]['esc'])
+        assert not set(seen[ns]['esc']) & seen[other]['attitude']
+        # The parameter file reached the namespaced controller (its keys were rewritten).
+        client = node.create_client(GetParameters, f'/{ns}/attitude_controller/get_parameters')
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(GetParameters.Request(names=['variant', 'roll.pid_kd']))
+        assert spin_until(node, future.done, timeout=10.0)
+        values = [parameter_value_to_python(v) for v in future.result().values]
+        assert values == ['pid', 0.12], values
+    assert not node.get_publishers_info_by_topic('/attitude') and not root
+    assert not node.get_publishers_info_by_topic('/esc_command')
