@@ -86,6 +86,10 @@ def test_arming_ramps_the_pulses_up_from_stop_over_the_ramp_time(board):
         assert late and all(abs(w - target) <= TOL_US for w in late)
         early = [w for t, w in pulses if t < t_edge + 0.05]
         assert max(early) < STOP_US + 60                 # no step: ~1050 us after 50 ms
+        if pin == 0:
+            t_1500 = min(t for t, w in pulses if w >= 1500 - TOL_US) - t_edge
+            print(f'simavr spin-up ramp: 1500 us reached {t_1500 * 1e3:.0f} ms after the '
+                  f'arming edge (the old firmware: within one 2.5 ms period)')
     # Telemetry reports what the pins carry (the ramped pulses), and STATUS says RAMPING.
     tel = sim.messages(P.Telemetry, t_edge + 0.1, t_edge + 0.2)
     assert tel and all(m.armed and 1090 <= m.esc_us[0] <= 1210 for _, m in tel)
@@ -135,10 +139,16 @@ def test_kill_input_acts_in_the_interrupt_while_the_loop_is_hung(board):
     # ~100 ms after the last command): a kill at 1.02 s stops them within two periods.
     sim = board(1.2, _armed_at(0.5, 1.2, (1400,) * 4), mpu_tilt_rad=LEVEL,
                 i2c_stuck_s=(1.0, 2.0), kill_s=1.02)
+    last_high = 0.0
     for pin in range(4):
         highs = [t for t, w in sim.pulses[pin] if t > 1.0 and w > STOP_US + 50]
         assert highs and max(highs) <= 1.02 + 2 * PERIOD_S, max(highs)
         assert all(abs(w - STOP_US) <= TOL_US for w in sim.pulse_widths(pin, 1.03, 1.1))
+        last_high = max(last_high, max(highs))
+    first_stop = min(t for pin in range(4) for t, w in sim.pulses[pin]
+                     if t > last_high and abs(w - STOP_US) <= TOL_US)
+    print(f'simavr kill with the loop hung: stop pulses from {(first_stop - 1.02) * 1e3:.2f} ms '
+          f'after the kill (two 2.5 ms samples latch it)')
     assert sim.resets == [] or min(sim.resets) > 1.1
 
 
