@@ -729,7 +729,11 @@ void loop()
       imu_ok = imu_update(dt > 0.05f ? 0.05f : dt);
       if (!imu_ok) {
         disarm();
-        cal_running = 0;
+        if (cal_running) {
+          cal_running = 0;
+          req_result = QP_RES_NO_IMU;   // the calibration ends without a result
+          send_status();
+        }
       }
     } else if (now - last_imu_try_us > IMU_RETRY_US) {
       last_imu_try_us = now;
