@@ -71,6 +71,7 @@ def test_signatures_follow_the_mixer_torques():
     for motor, (axis, tilt, yaw) in M.SIGNATURES.items():
         torque = {'roll': 0.0, 'pitch': 0.0}
         torque[axis] = 0.01 * tilt
+        # s_min 0, s_max 1e9 rad^2/s^2: far from saturation, the unconstrained allocation.
         w = rotor_speeds_sq(10.0, torque['roll'], torque['pitch'], 0.001 * yaw, 0.17,
-                            1.34e-5, 5.8e-7)
+                            1.34e-5, 5.8e-7, 0.0, 1e9)
         assert max(range(4), key=lambda i: w[i]) == motor - 1
