@@ -126,12 +126,19 @@ def test_a_board_that_never_echoes_is_not_armed(graph, start_node, start_process
     assert board.alive() and bridge.alive()
 
 
+def _firmware():
+    """Return the /diagnostics `firmware` value of the virtual Arduino's HELLO."""
+    from quad_serial_bridge.protocol import PROTOCOL_VERSION
+    from quad_serial_bridge.virtual_arduino import FW_VERSION
+    return '%d.%d (protocol %d)' % (*FW_VERSION, PROTOCOL_VERSION)
+
+
 def test_boot_handshake_with_an_uno_that_resets_on_open(graph, start_node, start_process):
     # Issue 15 item 6: a real Uno resets when the port opens and then sends HELLO.
     board, bridge = _start(start_node, start_process, graph, '--reset-on-open',
                            '--boot-delay', '0.5', wait_s=2.0)
     d = graph.diagnostics()
-    assert d['hellos'] == '1' and d['firmware'] == '1.0 (protocol 1)', d
+    assert d['hellos'] == '1' and d['firmware'] == _firmware(), d
     assert d['link_state'] == 'up' and d['armed'] == 'False'
     events = graph.read_events()
     resets = [e for e in events if e['event'] == 'dtr_reset']
@@ -159,7 +166,7 @@ def test_boot_handshake_when_the_bridge_waits_for_the_board(graph, start_node, s
     board = _start_board(start_process, graph, '--reset-on-open', '--boot-delay', '0.5')
     assert spin_until(graph.node, lambda: len(graph.attitude) > 10, timeout=30.0), bridge.log()
     d = graph.diagnostics()
-    assert d['hellos'] == '1' and d['firmware'] == '1.0 (protocol 1)' and d['reconnects'] == '0'
+    assert d['hellos'] == '1' and d['firmware'] == _firmware() and d['reconnects'] == '0'
     assert len([e for e in graph.read_events() if e['event'] == 'dtr_reset']) == 1
     assert board.alive() and bridge.alive()
 
