@@ -166,3 +166,49 @@ def test_every_limit_applies_at_once():
     link.configure(LinkConfig(esc_stop_us=950.0))
     (f,) = P.Parser().feed(link.stop_frame(board.t + 0.1))
     assert P.decode(f).esc_us == (950,) * 4
+
+
+def test_a_motor_test_sends_its_pulses_at_50_hz_woken_by_next_deadline():
+    # Merge of issues 15 and 16: the motor test's pulses are a timed rule of the tick thread.
+    # tick sends them every 20 ms, next_deadline wakes the thread for them (not a 0.5 ms poll
+    # on a stale /esc_command: a test needs none), and a telemetry loss still stops it early.
+    link, board = _link()
+    ok, reason = link.request_arm(board.t, test=True)
+    assert ok, reason
+    board.run(0.1)                      # the arming edge, no /esc_command from here on
+    assert link.armed and link.test_esc is not None
+    link.set_test((1200.0, 1000.0, 1000.0, 1000.0))
+    t, end, next_tel = board.t, board.t + 1.0, board.t + 0.011
+    sent, wakes = [], 0
+    while t < end:
+        deadline = link.next_deadline(t)
+        assert deadline >= t + 0.0005
+        t = min(deadline, next_tel)
+        if t == next_tel:
+            link.receive(_telemetry(board.seq, board.cmd_seq, FLAGS | P.FLAG_ARMED), t)
+            board.seq = (board.seq + 1) & 0xFF
+            next_tel += 0.02
+            continue
+        wakes += 1
+        frame, reason = link.tick(t)
+        assert reason is None, reason
+        if frame is not None:
+            seq, cmd = _command(frame)
+            board.cmd_seq = seq
+            sent.append((t, cmd))
+    assert link.armed
+    assert all(cmd.arm and cmd.esc_us == (1200, 1000, 1000, 1000) for _, cmd in sent)
+    gaps = [b[0] - a[0] for a, b in zip(sent, sent[1:])]
+    assert len(sent) >= 48 and max(gaps) <= 0.02 + 1e-9, (len(sent), max(gaps))
+    assert wakes <= len(sent) + 5, f'{wakes} wake-ups for {len(sent)} frames'
+    # Telemetry stops: the deadline brings the stop STOP_LEAD_S before the timeout.
+    t_rx = link.last_rx_s
+    for _ in range(1000):
+        t = link.next_deadline(t)
+        frame, reason = link.tick(t)
+        if not link.armed:
+            break
+    assert not link.armed and 'telemetry' in link.disarm_reason
+    assert t <= t_rx + 0.1 - STOP_LEAD_S + 0.001     # (a strict ">": one 0.5 ms re-check)
+    link.end_test()
+    assert link.test_esc is None and not link.armed
