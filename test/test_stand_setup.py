@@ -138,3 +138,39 @@ def test_kill_latches_and_esc_applied_shows_the_ramp(graph, start_node, start_pr
     assert not again.success and 'kill' in again.message, again.message
     diag = graph.diagnostics()
     assert diag['kill_latched'] == 'True' and 'kill' in diag['disarm_reason']
+
+
+def test_setup_parameters_apply_live_or_are_refused_with_the_reason(graph, start_node,
+                                                                    start_process, tmp_path):
+    # Merge of issues 15 and 16: a limit change rebuilds the link's limits and must keep the
+    # battery floor; the board refuses a new ramp or mounting while armed, so the bridge
+    # refuses those changes then (issue 15 item 1: applied at once or refused, with a reason).
+    from test_serial_safety import _set
+    _start(start_node, start_process, graph, '--vbat-mv', '14000',
+           params=('battery_min_v:=15.0',))
+    script = tmp_path / 'pd_controller.py'
+    script.write_text(CONTROLLER)
+    start_process(PYTHON, str(script))
+    graph.wait_controller()
+    graph.spin(0.5)
+    low = graph.arm_when_fresh()
+    assert not low.success and 'battery 14.00 V is below' in low.message, low.message
+    assert _set(graph.node, 'esc_max_us', 1900.0).successful
+    still = graph.arm_when_fresh()
+    assert not still.success and 'battery 14.00 V is below' in still.message, still.message
+    assert _set(graph.node, 'battery_min_v', 13.0).successful
+    graph.spin(0.5)                             # the new floor reaches the board too
+    armed = graph.arm_when_fresh()
+    assert armed.success, armed.message
+    for name, value in (('spinup_ramp_s', 0.5), ('imu_orientation', 1)):
+        result = _set(graph.node, name, value)
+        assert not result.successful and name in result.reason and 'armed' in result.reason, \
+            (name, result.reason)
+    assert graph.arm(False).success
+    assert _set(graph.node, 'spinup_ramp_s', 0.5).successful
+    ramp = None
+    for _ in range(5):
+        ramp = graph.diagnostics().get('spinup_ramp_ms')
+        if ramp == '500':
+            break
+    assert ramp == '500', ramp

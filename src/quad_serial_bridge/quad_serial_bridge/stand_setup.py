@@ -7,8 +7,14 @@ arguments), plus the topics of what the board applied (`esc_applied`) and its ba
 (`battery`). The rules live in the firmware (REQUEST / STATUS frames, docs/serial_protocol.md)
 and in the pure modules link.py and motor_test.py; this module moves requests and answers.
 Services that wait for the board are coroutines: the single-threaded executor keeps serving
-/esc_command, the 10 ms link tick and /diagnostics while they wait.
+/esc_command and /diagnostics while they wait (the link's timeouts, keepalives and the motor
+test's pulses run in the bridge's tick thread, at LinkSupervisor.next_deadline).
+Parameter changes apply at once: battery_min_v is the link's arming floor at the next check
+and goes to the board with spinup_ramp_s and imu_orientation within 0.1 s; the board refuses a
+new ramp or mounting while armed, so the bridge refuses those two changes then (and the
+mounting during a calibration), with the reason.
 """
+from dataclasses import replace
 import time
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -58,7 +64,8 @@ class StandSetup:
             description='Motors the motor test spins, in this order (1..4).'))
         self.add_on_set_parameters_callback(self._check_setup_params)
         self.add_post_set_parameters_callback(self._setup_params_set)
-        self.link.config.battery_min_v = self.get_parameter('battery_min_v').value
+        self.link.configure(replace(self.link.config,
+                                    battery_min_v=self.get_parameter('battery_min_v').value))
         self._group = group
         self._test_sink = None
         self._settings_due = True
@@ -81,6 +88,10 @@ class StandSetup:
     # ---- parameters -----------------------------------------------------------------------
     def _check_setup_params(self, params):
         for prm in params:
+            if prm.name in ('spinup_ramp_s', 'imu_orientation'):
+                reason = self._board_busy_reason(prm.name)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
             if prm.name == 'motor_test.motors':
                 motors = list(prm.value)
                 if not motors or any(m not in (1, 2, 3, 4) for m in motors) \
@@ -89,10 +100,23 @@ class StandSetup:
                         'motor_test.motors takes distinct motor numbers 1..4, e.g. [1, 2, 3, 4].'))
         return SetParametersResult(successful=True)
 
+    def _board_busy_reason(self, name):
+        """Return why the board would refuse a new `name` now ('' when it would take it)."""
+        link = self.link
+        if link.armed or link.arming or link.test_esc is not None:
+            return (f'{name} cannot change while armed or in a motor test (the board refuses '
+                    'it): disarm first.')
+        st = link.status
+        if name == 'imu_orientation' and st is not None and st.mode != P.MODE_FLIGHT:
+            return (f'{name} cannot change during a calibration '
+                    f'({P.MODE_NAMES.get(st.mode, st.mode)}): wait for it to end or abort it.')
+        return ''
+
     def _setup_params_set(self, params):
         for prm in params:
             if prm.name == 'battery_min_v':
-                self.link.config.battery_min_v = prm.value
+                with self.lock:
+                    self.link.configure(replace(self.link.config, battery_min_v=prm.value))
             if prm.name in ('spinup_ramp_s', 'battery_min_v', 'imu_orientation'):
                 self._settings_due = True
 
@@ -260,6 +284,7 @@ class StandSetup:
         duration = self.get_parameter('motor_test.duration_s').value
         with self.lock:
             ok, reason = self.link.request_arm(time.monotonic(), test=True)
+        self._wake.set()        # the tick thread sends the arming edge now
         if not ok:
             response.success, response.message = False, f'refused: {reason}'
             return response
@@ -270,6 +295,7 @@ class StandSetup:
         finally:
             with self.lock:
                 self.link.end_test()
+            self._wake.set()    # disarmed: the stop keepalive at once
             self._test_sink = None
         if isinstance(results, str):
             response.success, response.message = False, results
