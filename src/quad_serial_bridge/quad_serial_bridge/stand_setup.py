@@ -68,7 +68,8 @@ class StandSetup:
                                     battery_min_v=self.get_parameter('battery_min_v').value))
         self._group = group
         self._test_sink = None
-        self._settings_due = True
+        self._settings_due = True           # battery floor
+        self._board_settings_due = True     # ramp and mounting (refused by an armed board)
         self.applied_pub = self.create_publisher(JointState, itf.ESC_APPLIED_TOPIC, 10)
         self.battery_pub = self.create_publisher(BatteryState, itf.BATTERY_TOPIC, 10)
         services = [
@@ -100,6 +101,12 @@ class StandSetup:
                         'motor_test.motors takes distinct motor numbers 1..4, e.g. [1, 2, 3, 4].'))
         return SetParametersResult(successful=True)
 
+    def _board_armed(self):
+        """Return True while the bridge or the board (its last telemetry) is armed or testing."""
+        link = self.link
+        return bool(link.armed or link.arming or link.test_esc is not None
+                    or (link.last is not None and link.last.armed))
+
     def _board_busy_reason(self, name):
         """Return why the board would refuse a new `name` now ('' when it would take it)."""
         link = self.link
@@ -117,23 +124,33 @@ class StandSetup:
             if prm.name == 'battery_min_v':
                 with self.lock:
                     self.link.configure(replace(self.link.config, battery_min_v=prm.value))
-            if prm.name in ('spinup_ramp_s', 'battery_min_v', 'imu_orientation'):
+            if prm.name == 'battery_min_v':
                 self._settings_due = True
+            if prm.name in ('spinup_ramp_s', 'imu_orientation'):
+                self._board_settings_due = True
 
     def _send_settings_if_due(self):
         """Send ramp, battery floor and orientation after each HELLO and each change."""
         if self.link.hellos != getattr(self, '_settings_hellos', None):
             self._settings_hellos = self.link.hellos
-            self._settings_due = True
-        if not self._settings_due or self.ser is None or self.link.last is None:
+            self._settings_due = self._board_settings_due = True
+        if self.ser is None or self.link.last is None:
             return
-        self._settings_due = False
+        if self._settings_due:
+            self._settings_due = False
+            floor_mv = round(self.get_parameter('battery_min_v').value * 1e3)
+            with self.lock:
+                self._write(self.link.request(P.REQ_BATTERY, 0, floor_mv)[1])
+        # The board refuses a new ramp or mounting while armed: they wait until its telemetry
+        # says disarmed (a change is refused while the bridge is armed; this covers the
+        # milliseconds between ~/arm false and the board's disarm).
+        if not self._board_settings_due or self._board_armed():
+            return
+        self._board_settings_due = False
         ramp_ms = round(self.get_parameter('spinup_ramp_s').value * 1e3)
-        floor_mv = round(self.get_parameter('battery_min_v').value * 1e3)
         orientation = self.get_parameter('imu_orientation').value
         with self.lock:
             self._write(self.link.request(P.REQ_RAMP_MS, 0, ramp_ms)[1])
-            self._write(self.link.request(P.REQ_BATTERY, 0, floor_mv)[1])
             if orientation >= 0 and (self.link.status is None
                                      or self.link.status.orientation != orientation):
                 self._write(self.link.request(P.REQ_ORIENTATION, orientation)[1])
