@@ -17,10 +17,14 @@ def _names(infos):
 def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
     from rclpy.parameter import parameter_value_to_python
     from rcl_interfaces.srv import GetParameters
-    from rclpy.qos import qos_profile_sensor_data, QoSProfile
+    from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Imu, JointState
 
     node = rclpy_node
+    # Best effort as the publisher, but a deep queue: with sensor-data depth 5 a probe starved
+    # for 100 ms on the loaded machine dropped samples the controller did get, and the
+    # "every command answers one of its own stand's samples" count fell below 90 %.
+    sensor_deep = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT)
     seen = {}
     for ns in ('stand1', 'stand2'):
         # Different initial attitudes: the two plants are two different stands.
@@ -32,7 +36,7 @@ def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
             Imu, f'/{ns}/attitude',
             lambda m, ns=ns: seen[ns]['attitude'].add((m.header.stamp.sec,
                                                        m.header.stamp.nanosec)),
-            qos_profile_sensor_data)
+            sensor_deep)
         node.create_subscription(
             JointState, f'/{ns}/esc_command',
             lambda m, ns=ns: seen[ns]['esc'].append((m.header.stamp.sec,
@@ -52,8 +56,12 @@ def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
         esc_pubs = _names(node.get_publishers_info_by_topic(f'/{ns}/esc_command'))
         assert esc_pubs == {f'/{ns}/attitude_controller'}, esc_pubs
         # Every command answers one of its own stand's samples, none of the other's.
-        answered = [s for s in seen[ns]['esc'] if s in seen[ns]['attitude']]
-        assert len(answered) >= 0.9 * len(seen[ns]['esc'])
+        # (Counted from the probe's first attitude sample: the commands before it answer
+        # samples sent before the probe's best-effort subscription was matched.)
+        first = min(seen[ns]['attitude'])
+        esc = [s for s in seen[ns]['esc'] if s >= first]
+        answered = [s for s in esc if s in seen[ns]['attitude']]
+        assert len(esc) > 50 and len(answered) >= 0.9 * len(esc), (len(answered), len(esc))
         assert not set(seen[ns]['esc']) & seen[other]['attitude']
         # The parameter file reached the namespaced controller (its keys were rewritten).
         client = node.create_client(GetParameters, f'/{ns}/attitude_controller/get_parameters')
