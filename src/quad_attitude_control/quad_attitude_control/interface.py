@@ -5,6 +5,12 @@ One place for what `plant_sim`, `serial_bridge`, the controller, the tuner and t
 exchange, so the controller cannot tell the simulator from the stand. Pure: no rclpy import,
 so message classes and QoS profiles are built by the callers from the names below.
 
+Names are relative (`attitude`, not `/attitude`), so `--ros-args -r __ns:=/stand2` moves a
+node with all its topics and services under /stand2 and two stands run side by side; /clock
+and /diagnostics stay absolute (use_sim_time reads /clock; diagnostic aggregators read
+/diagnostics, each status names its node). `absolute()` gives the resolved name, e.g. for a bag.
+In the default namespace the names below are the ones resolved.
+
 Topics (QoS in brackets):
 - /attitude: sensor_msgs/msg/Imu [sensor data: best effort, keep last 5]. orientation = the
   quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = rates (p, q, r) [rad/s],
@@ -18,6 +24,12 @@ Topics (QoS in brackets):
   (e.g. roll.kp) then esc1..esc4 [us], position = values; header.stamp = the /attitude stamp.
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
 - /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
+- /esc_applied: sensor_msgs/msg/JointState [reliable, keep last 10], serial_bridge only: what
+  the board applied in each telemetry frame. name = esc1..esc4 then the flags armed, imu_ok,
+  link_timeout, wd_tripped, hw_reset, killed, esc_cal, imu_cal; effort = the pulse widths [us]
+  on the pins (spin-up ramp, kill and watchdogs included), then 0/1 per flag.
+- /battery: sensor_msgs/msg/BatteryState [reliable, keep last 10], serial_bridge with battery
+  sense: voltage [V] at 1 Hz.
 
 When a command takes effect: the plant applies an /esc_command as soon as it arrives. In
 lockstep that is the sample time t_k it answers (zero latency, as the batch evaluator); in real
@@ -26,12 +38,14 @@ two modes.
 """
 import math
 
-ATTITUDE_TOPIC = '/attitude'
-SETPOINT_TOPIC = '/attitude_setpoint'
-ESC_TOPIC = '/esc_command'
-STATE_TOPIC = '/controller/state'
+ATTITUDE_TOPIC = 'attitude'
+SETPOINT_TOPIC = 'attitude_setpoint'
+ESC_TOPIC = 'esc_command'
+STATE_TOPIC = 'controller/state'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 CLOCK_TOPIC = '/clock'
+ESC_APPLIED_TOPIC = 'esc_applied'
+BATTERY_TOPIC = 'battery'
 
 ATTITUDE_TYPE = 'sensor_msgs/msg/Imu'
 SETPOINT_TYPE = 'geometry_msgs/msg/Vector3Stamped'
@@ -51,6 +65,14 @@ ESC_QOS_DEPTH = 1
 # repaired after the writer's next heartbeat (~3 s in Fast DDS), so the history must outlast
 # that, or a lagging recorder loses samples (measured: 204 gaps in 30 000 samples at 2 000).
 STATE_QOS_DEPTH = 20000
+
+
+def absolute(name, namespace='/'):
+    """Return the resolved name of a topic of this contract in `namespace` ('/stand2')."""
+    if name.startswith('/'):
+        return name
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return f'{ns}/{name}'
 
 
 def euler_to_quaternion(roll, pitch, yaw):

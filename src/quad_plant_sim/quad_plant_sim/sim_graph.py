@@ -9,6 +9,10 @@ file; Ctrl-C (or SIGTERM) stops them all, and if one exits the others are stoppe
 A `--params-file`'s variant wins unless `--variant` is given. `--no-player` starts plant_sim and
 the controller only, the graph `gwo_tuner -p evaluator:=graph` flies its candidates through.
 
+`--namespace stand2` puts the three nodes and all their topics and services under /stand2
+(`-r __ns:=/stand2`; the parameter files are rewritten so their node keys match), so two
+stands' graphs run side by side on one ROS domain.
+
 `--rt-priority N` runs plant_sim and the controller on SCHED_FIFO priority N (QUAD_RT_PRIORITY,
 see quad_attitude_control.spinning): on a loaded machine it keeps the real-time loop's jitter and
 latency at their unloaded values.
@@ -20,7 +24,10 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+
+import yaml
 
 from quad_attitude_control.paths import config_dir
 
@@ -38,16 +45,46 @@ def _executable(package, name):
                             f'and {prefix}); run `colcon build --symlink-install` first.')
 
 
-def build_commands(mode, variant, scenario, params_file, plant_file, player=True):
+def namespace_args(namespace):
+    """Return the ROS arguments that put a node under `namespace` ([] for the root)."""
+    ns = namespace.strip('/')
+    return ['-r', f'__ns:=/{ns}'] if ns else []
+
+
+def namespaced_params_file(path, namespace, out_dir=None):
+    """
+    Return a parameter file whose node keys match the nodes under `namespace`.
+
+    A key `plant_sim:` applies only to /plant_sim; under -r __ns:=/stand2 the node is
+    /stand2/plant_sim, so the keys are rewritten to `/stand2/plant_sim` (keys that start
+    with '/', such as `/**`, are kept). Returns `path` itself for the root namespace.
+    """
+    ns = namespace.strip('/')
+    if not ns or path is None:
+        return path
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    doc = {(k if str(k).startswith('/') else f'/{ns}/{k}'): v for k, v in doc.items()}
+    out_dir = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix='sim_graph_'))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir / f'{ns.replace("/", "_")}.{Path(path).name}'
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def build_commands(mode, variant, scenario, params_file, plant_file, player=True, namespace=''):
     """
     Return [(label, argv)] of the processes of the simulated graph.
 
     `variant` None leaves the variant to the parameter file (or the controller's default); a
     name is placed after the file on the controller's command line, so it wins over the file.
     `player` False leaves out setpoint_player (a client such as gwo_tuner plays the scenario).
+    `namespace` puts every node under it (the parameter files' node keys rewritten to match).
     """
     sim = ['-p', 'use_sim_time:=true'] if mode == 'lockstep' else []
-    ctrl = ['--ros-args']
+    ns = namespace_args(namespace)
+    params_file = namespaced_params_file(params_file, namespace)
+    plant_file = namespaced_params_file(plant_file, namespace)
+    ctrl = ['--ros-args', *ns]
     if params_file:
         ctrl += ['--params-file', str(params_file)]
     if variant:
@@ -55,12 +92,12 @@ def build_commands(mode, variant, scenario, params_file, plant_file, player=True
     ctrl += sim
     commands = [
         ('plant_sim', [_executable('quad_plant_sim', 'plant_sim'), '--ros-args',
-                       '--params-file', str(plant_file), '-p', f'mode:={mode}']),
+                       '--params-file', str(plant_file), '-p', f'mode:={mode}', *ns]),
         ('attitude_controller', [_executable('quad_attitude_control', 'controller'), *ctrl]),
         # Lockstep runs up to ~100x real time: 10 s of simulated hover (>= 0.1 s of wall time)
         # before the scenario lets the player's whole schedule reach the controller first.
         ('setpoint_player', [_executable('quad_tuning', 'setpoint_player'), '--ros-args',
-                             '-p', f'scenario:={scenario}', *sim,
+                             '-p', f'scenario:={scenario}', *sim, *ns,
                              *(['-p', 'start_delay_s:=10.0'] if mode == 'lockstep' else [])]),
     ]
     return commands if player else commands[:2]
@@ -81,6 +118,8 @@ def _parse(argv):
     parser.add_argument('--no-player', action='store_true',
                         help='start plant_sim and the controller only (for a client that plays '
                              'the scenario itself: gwo_tuner -p evaluator:=graph)')
+    parser.add_argument('--namespace', default='',
+                        help='ROS namespace of the whole graph, e.g. stand2 (default: none)')
     parser.add_argument('--rt-priority', type=int, default=0,
                         help='SCHED_FIFO priority 1-99 of plant_sim and the controller '
                              '(default 0: normal scheduling)')
@@ -113,7 +152,8 @@ def main(argv=None):
             return 2
     try:
         commands = build_commands(args.mode, args.variant, args.scenario, args.params_file,
-                                  plant_file, player=not args.no_player)
+                                  plant_file, player=not args.no_player,
+                                  namespace=args.namespace)
     except FileNotFoundError as exc:
         print(f'sim_graph: {exc}')
         return 2

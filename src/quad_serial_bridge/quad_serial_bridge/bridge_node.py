@@ -14,6 +14,8 @@ next deadline (LinkSupervisor.next_deadline), not on an executor timer: a busy e
 burst of messages, a garbage collection, a slow log) cannot delay the stop pulse.
 Parameter changes are checked (ranges, esc_stop_us <= esc_min_us < esc_max_us) and take
 effect at once: the next frame obeys new limits; port and baud are fixed at start.
+The "before propellers spin" services (ESC and IMU calibration, motor test), the esc_applied
+and battery topics and their parameters are the StandSetup mixin's (stand_setup.py).
 """
 import gc
 import os
@@ -41,6 +43,7 @@ from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
+from .stand_setup import StandSetup
 
 # name: (default, low, high, unit, description) -- the one place the parameters are declared.
 FLOAT_PARAMS = {
@@ -71,12 +74,14 @@ def _limits_problem(p):
     return None
 
 
-def _link_config(p):
+def _link_config(p, battery_min_v=0.0):
+    """Return the LinkConfig of the float parameters `p` (battery_min_v: stand_setup's)."""
     return LinkConfig(p['telemetry_timeout_s'], p['command_timeout_s'], p['esc_min_us'],
-                      p['esc_max_us'], p['esc_stop_us'], p['arm_max_tilt_rad'])
+                      p['esc_max_us'], p['esc_stop_us'], p['arm_max_tilt_rad'],
+                      battery_min_v)
 
 
-class SerialBridge(NamedParameterErrors, Node):
+class SerialBridge(NamedParameterErrors, StandSetup, Node):
     """The /serial_bridge node."""
 
     def __init__(self):
@@ -117,6 +122,7 @@ class SerialBridge(NamedParameterErrors, Node):
         self.create_service(SetBool, '~/arm', self._on_arm, callback_group=group)
         self.create_service(Trigger, '~/reset', self._on_reset, callback_group=group)
         self.create_timer(1.0, self._publish_diagnostics, callback_group=group)
+        self._init_setup(group)     # ESC / IMU calibration, motor test, esc_applied, battery
         self._running = True
         self._wake = threading.Event()
         self._thread = threading.Thread(target=self._serial_loop, daemon=True)
@@ -141,7 +147,8 @@ class SerialBridge(NamedParameterErrors, Node):
             return
         p = {n: self.get_parameter(n).value for n in FLOAT_PARAMS}
         with self.lock:
-            self.link.configure(_link_config(p))
+            # battery_min_v is stand_setup's parameter: keep it.
+            self.link.configure(_link_config(p, self.link.config.battery_min_v))
             self.reconnect_period_s = p['reconnect_period_s']
             self.arm_timeout_s = p['arm_timeout_s']
         self._wake.set()        # the deadlines may be earlier now
@@ -223,6 +230,7 @@ class SerialBridge(NamedParameterErrors, Node):
         msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = t.p, t.q, t.r
         msg.linear_acceleration_covariance[0] = -1.0
         self.pub.publish(msg)
+        self._publish_applied(t, msg.header.stamp)
 
     def _on_esc(self, msg):
         if len(msg.effort) != 4:
@@ -318,6 +326,13 @@ class SerialBridge(NamedParameterErrors, Node):
         status.level = DiagnosticStatus.OK if state == 'up' else (
             DiagnosticStatus.WARN if state == 'waiting' else DiagnosticStatus.ERROR)
         status.message = f"link {state}, {'armed' if self.link.armed else 'disarmed'}"
+        battery_low = self._publish_battery()
+        if values.get('kill_latched') == 'True':
+            status.level = DiagnosticStatus.ERROR
+            status.message += ', kill input latched'
+        elif battery_low and status.level == DiagnosticStatus.OK:
+            status.level = DiagnosticStatus.WARN
+            status.message += f", battery low ({values.get('battery_v')} V)"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
