@@ -61,3 +61,20 @@ def test_paired_needs_same_seeds():
     assert stats.paired([1.0, 1.0], [1.0, 1.0])['p'] == 1.0
     with pytest.raises(ValueError, match='differ in length'):
         stats.paired([1.0, 2.0], [1.0])
+
+
+def test_findings_name_the_unconverged_tuned_sets(tmp_path):
+    import json
+    from quad_tuning.experiments.findings import search_caveat
+    summary = {'variants': {'it2_fopid': {}, 'pid': {}}}
+    (tmp_path / 'it2_fopid.summary.json').write_text(json.dumps({
+        'refinement': {'converged': False, 'iterations': 100}, 'runs_requested': 30,
+        'convergence': {'runs_improving_over_0_5': 30}}))
+    (tmp_path / 'pid.summary.json').write_text(json.dumps({
+        'refinement': {'converged': True, 'iterations': 37},
+        'convergence': {'runs_improving_over_0_5': 0}}))
+    text = search_caveat(summary, tmp_path)
+    assert 'it2_fopid (refinement stopped at its cap of 100 iterations, 30/30 GWO runs' in text
+    assert 'pid (' not in text
+    (tmp_path / 'it2_fopid.summary.json').unlink()
+    assert search_caveat(summary, tmp_path) == ''

@@ -72,10 +72,49 @@ def floor_sentence(summary):
             f"{xf['half']:.3f} × floor.")
 
 
+def search_caveat(summary, tuned_dir=None):
+    """
+    Return a sentence naming the variants whose tuned set is not a converged optimum, or ''.
+
+    Read from config/tuned/<variant>.summary.json (the tuner's own record): a refinement that
+    stopped at its cap, or GWO runs still improving by > 0.5 deg s over their last quarter.
+    A paired test separates two sets of gains; whether the better set shows a better law, or
+    a search that went further, these records say.
+    """
+    import json
+    from pathlib import Path
+    if tuned_dir is None:
+        from quad_attitude_control.paths import config_dir
+        tuned_dir = config_dir() / 'tuned'
+    open_ = []
+    for v in summary['variants']:
+        path = Path(tuned_dir) / f'{v}.summary.json'
+        if not path.exists():
+            continue
+        doc = json.loads(path.read_text())
+        ref = doc.get('refinement') or {}
+        improving = (doc.get('convergence') or {}).get('runs_improving_over_0_5', 0)
+        why = []
+        if ref and not ref.get('converged', True):
+            why.append(f'refinement stopped at its cap of {ref.get("iterations")} iterations')
+        if improving:
+            why.append(f'{improving}/{doc.get("runs_requested", "?")} GWO runs still improving')
+        if why:
+            open_.append(f'{v} ({", ".join(why)})')
+    if not open_:
+        return ''
+    return ('The tuned sets of ' + '; '.join(open_) + ' are not converged optima of their '
+            'spaces (config/tuned/*.summary.json): a difference between variants may be the '
+            "search's, not the law's (docs/tuning.md).")
+
+
 def findings(summary):
     """Return the findings sentences of a comparison summary."""
     out = [ordering(summary, score) for score in ('measured', 'true')]
     out += paper_ordering(summary)
+    caveat = search_caveat(summary)
+    if caveat:
+        out.append(caveat)
     sentence = floor_sentence(summary)
     if sentence:
         out.append(sentence)
