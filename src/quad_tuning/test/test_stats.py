@@ -75,6 +75,6 @@ def test_findings_name_the_unconverged_tuned_sets(tmp_path):
         'convergence': {'runs_improving_over_0_5': 0}}))
     text = search_caveat(summary, tmp_path)
     assert 'it2_fopid (refinement stopped at its cap of 100 iterations, 30/30 GWO runs' in text
-    assert 'pid (' not in text
+    assert text.count('(refinement') == 1        # pid converged: not named
     (tmp_path / 'it2_fopid.summary.json').unlink()
     assert search_caveat(summary, tmp_path) == ''
