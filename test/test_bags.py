@@ -115,10 +115,10 @@ def test_episode_bags_read_by_rosbags_and_mcap(start_node, rclpy_node, tmp_path)
         assert first == t0 == start == summary.statistics.message_start_time
         assert first + duration == end - 1 == summary.statistics.message_end_time
         assert duration == (scenario.n_samples - 1) * period
-        assert counts[itf.ATTITUDE_TOPIC] == scenario.n_samples
+        assert counts[itf.absolute(itf.ATTITUDE_TOPIC)] == scenario.n_samples
         # log time = sample time; the zero-stamped setpoint took effect at the episode start
         for topic, t, msg in by_mcap:
-            if topic == itf.SETPOINT_TOPIC and stamp(msg) == 0:
+            if topic == itf.absolute(itf.SETPOINT_TOPIC) and stamp(msg) == 0:
                 assert t == t0
             else:
                 assert t == stamp(msg), topic
@@ -128,8 +128,8 @@ def test_episode_bags_read_by_rosbags_and_mcap(start_node, rclpy_node, tmp_path)
         qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
                for t in meta['topics_with_message_count']}
         assert all(qos[topic] for topic in counts), qos
-        assert [q['reliability'] for q in qos[itf.ATTITUDE_TOPIC]] == ['reliable']
-        assert [q['reliability'] for q in qos[itf.SETPOINT_TOPIC]] == ['reliable']
+        assert [q['reliability'] for q in qos[itf.absolute(itf.ATTITUDE_TOPIC)]] == ['reliable']
+        assert [q['reliability'] for q in qos[itf.absolute(itf.SETPOINT_TOPIC)]] == ['reliable']
 
 
 def test_played_demo_bag_reaches_topic_echo_and_the_controller(
@@ -159,7 +159,7 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
     run = session.run_episode(scenario, params=params, timeout_s=180.0)
     bag = run['bag'].write(tmp_path / 'episode')
     flown, _ = read_with_rosbags(bag)
-    flown_esc = {stamp(m): tuple(m.effort) for t, _, m in flown if t == itf.ESC_TOPIC}
+    flown_esc = {stamp(m): tuple(m.effort) for t, _, m in flown if t == itf.absolute(itf.ESC_TOPIC)}
     plant.stop()
     reset = rclpy_node.create_client(Trigger, '/attitude_controller/reset')
     assert reset.wait_for_service(timeout_sec=10)
@@ -167,15 +167,15 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
     assert spin_until(rclpy_node, future.done, timeout=10) and future.result().success
     replayed = {}
     rclpy_node.create_subscription(
-        JointState, itf.ESC_TOPIC,
+        JointState, itf.absolute(itf.ESC_TOPIC),
         lambda m: replayed.setdefault(stamp(m), tuple(m.effort)), 100)
     echo = subprocess.Popen(
-        [sys.executable, '-m', 'ros2cli_lite', 'topic', 'echo', '--once', itf.ATTITUDE_TOPIC,
+        [sys.executable, '-m', 'ros2cli_lite', 'topic', 'echo', '--once', itf.absolute(itf.ATTITUDE_TOPIC),
          itf.ATTITUDE_TYPE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(3.0)                      # echo's subscription is up before the first sample
     play = subprocess.Popen(
         [sys.executable, '-m', 'ros2cli_lite', 'bag', 'play', str(bag), '--clock',
-         '--delay', '1', '--topics', itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC],
+         '--delay', '1', '--topics', itf.absolute(itf.ATTITUDE_TOPIC), itf.absolute(itf.SETPOINT_TOPIC)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=90), 'play hung'
     spin_until(rclpy_node, lambda: len(replayed) >= scenario.n_samples, timeout=3)

@@ -8,6 +8,7 @@ really flew the edited file (the node reports it as its gains_file).
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -31,8 +32,10 @@ def test_demo_names_each_gains_file_and_commit_and_flags_an_edited_one(tmp_path)
     commit = subprocess.run(['git', '-C', str(repo), 'rev-parse', '--short', 'HEAD'],
                             capture_output=True, text=True, check=True).stdout.strip()
     pid = repo / 'config' / 'tuned' / 'pid.yaml'
-    pid.write_text(pid.read_text().replace('roll.pid_kp: 1.2165008223550153',
-                                           'roll.pid_kp: 0.9'))
+    text = pid.read_text()
+    edited = re.sub(r'roll\.pid_kp: [0-9.e+-]+', 'roll.pid_kp: 0.9', text)
+    assert edited != text
+    pid.write_text(edited)
     out = tmp_path / 'out'
     env = dict(os.environ, QUAD_CONFIG_DIR=str(repo / 'config'))
     proc = subprocess.run([sys.executable, '-m', 'quad_tuning.demo', '--variants',

@@ -26,9 +26,9 @@ from quad_attitude_control import interface as itf  # noqa: E402
 PID_FILE = str(ROOT / 'config' / 'controller' / 'pid.yaml')
 PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
 LAYOUT = ROOT / 'config' / 'foxglove' / 'stand_layout.json'
-GRAPH_TOPICS = {itf.ATTITUDE_TOPIC: itf.ATTITUDE_TYPE, itf.ESC_TOPIC: itf.ESC_TYPE,
-                itf.STATE_TOPIC: itf.STATE_TYPE, itf.SETPOINT_TOPIC: itf.SETPOINT_TYPE,
-                itf.DIAGNOSTICS_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
+GRAPH_TOPICS = {itf.absolute(itf.ATTITUDE_TOPIC): itf.ATTITUDE_TYPE, itf.absolute(itf.ESC_TOPIC): itf.ESC_TYPE,
+                itf.absolute(itf.STATE_TOPIC): itf.STATE_TYPE, itf.absolute(itf.SETPOINT_TOPIC): itf.SETPOINT_TYPE,
+                itf.absolute(itf.DIAGNOSTICS_TOPIC): 'diagnostic_msgs/msg/DiagnosticArray'}
 DERIVED = ('/live_view/tf', '/live_view/attitude_deg', '/live_view/controller',
            '/live_view/link')
 
@@ -81,7 +81,7 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
             channel = topics[topic]
             assert (channel['encoding'], channel['schemaName'], channel['schemaEncoding']) == \
                 ('cdr', msgtype, 'ros2msg'), channel
-        assert 'MSG: geometry_msgs/Quaternion' in topics[itf.ATTITUDE_TOPIC]['schema']
+        assert 'MSG: geometry_msgs/Quaternion' in topics[itf.absolute(itf.ATTITUDE_TOPIC)]['schema']
         # foxglove-sdk 0.30.3 may refuse a subscribe sent right after a channel's advertise
         # ("attempted to subscribe to unknown channel"): let the server settle first
         client.pump(1.0)
@@ -90,19 +90,19 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
         client.pump(2.0)                             # subscriptions settle
         client.messages.clear()
         client.pump(4.0)
-        attitude = [(t, client.decode(itf.ATTITUDE_TOPIC, p))
-                    for t, _, p in client.received(itf.ATTITUDE_TOPIC)]
+        attitude = [(t, client.decode(itf.absolute(itf.ATTITUDE_TOPIC), p))
+                    for t, _, p in client.received(itf.absolute(itf.ATTITUDE_TOPIC))]
         span_s = (attitude[-1][0] - attitude[0][0]) * 1e-9
         rate = (len(attitude) - 1) / span_s
         assert 45.0 <= rate <= 55.0, rate
         assert all(m.header.frame_id == itf.FRAME_ID for _, m in attitude)
         for topic in set(GRAPH_TOPICS) | set(DERIVED) - {'/live_view/link'}:
             received = client.received(topic)
-            if topic not in (itf.SETPOINT_TOPIC, itf.DIAGNOSTICS_TOPIC):
+            if topic not in (itf.absolute(itf.SETPOINT_TOPIC), itf.absolute(itf.DIAGNOSTICS_TOPIC)):
                 assert len(received) >= 0.8 * len(attitude), (topic, len(received))
             for _, _, payload in received:
                 client.decode(topic, payload)            # every message decodes
-        assert client.received(itf.DIAGNOSTICS_TOPIC), 'no /diagnostics served'
+        assert client.received(itf.absolute(itf.DIAGNOSTICS_TOPIC)), 'no /diagnostics served'
         # the derived channels match the /attitude sample they come from
         by_stamp = {stamp_ns(m): m.orientation for _, m in attitude}
         by_log_time = {t: m.orientation for t, m in attitude}
@@ -185,7 +185,7 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
             angular_velocity_covariance=__import__('numpy').zeros(9),
             linear_acceleration=t['geometry_msgs/msg/Vector3'](0.0, 0.0, 0.0),
             linear_acceleration_covariance=__import__('numpy').zeros(9))
-        buffer.add(itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, s,
+        buffer.add(itf.absolute(itf.ATTITUDE_TOPIC), itf.ATTITUDE_TYPE, s,
                    TYPESTORE.serialize_cdr(msg, itf.ATTITUDE_TYPE))
     bag = buffer.write(tmp_path / 'replay')
     port = free_port()
@@ -193,18 +193,18 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
                '-p', f'bag:={bag}', '-p', 'rate:=2.0', '-p', 'loop:=true')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
     try:
-        assert client.pump(60, until=lambda: itf.ATTITUDE_TOPIC in client.topics())
+        assert client.pump(60, until=lambda: itf.absolute(itf.ATTITUDE_TOPIC) in client.topics())
         assert client.server_info and 'time' in client.server_info['capabilities']
         client.pump(1.0)                     # see the subscribe race above
         client.subscribe(None)
 
         def seen():
-            return {t for t, _, _ in client.received(itf.ATTITUDE_TOPIC)}
+            return {t for t, _, _ in client.received(itf.absolute(itf.ATTITUDE_TOPIC))}
 
         assert client.pump(60, until=lambda: set(stamps) <= seen()), len(seen())
         assert seen() <= set(stamps)                     # log times are the bag's
-        for t, _, payload in client.received(itf.ATTITUDE_TOPIC):
-            assert stamp_ns(client.decode(itf.ATTITUDE_TOPIC, payload)) == t
+        for t, _, payload in client.received(itf.absolute(itf.ATTITUDE_TOPIC)):
+            assert stamp_ns(client.decode(itf.absolute(itf.ATTITUDE_TOPIC), payload)) == t
         assert client.times and all(start <= x <= stamps[-1] for x in client.times)
         assert client.received('/live_view/tf')
     finally:

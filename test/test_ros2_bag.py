@@ -53,7 +53,12 @@ def record_counted(start_process, bag, *record_args, count=N):
         time.sleep(0.2)
     time.sleep(1.0)                       # the last reliable samples reach the recorder
     rec.send_signal(signal.SIGINT)
-    out, err = rec.communicate(timeout=30)
+    try:
+        out, err = rec.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        rec.kill()                        # never leave a recorder on the test domain
+        out, err = rec.communicate()
+        raise AssertionError('ros2 bag record did not stop on SIGINT:\n' + err)
     assert rec.returncode == 0, err
     return err
 

@@ -390,9 +390,11 @@ class GraphSession:
     def _finish_bag(self, bag, t0):
         """Start the episode's bag at its first sample; note each topic's offered QoS."""
         bag.start_at(t0)
+        ns = self.node.get_namespace()
         for topic in (itf.ATTITUDE_TOPIC, itf.SETPOINT_TOPIC, itf.ESC_TOPIC, itf.STATE_TOPIC):
-            bag.qos[topic] = [bag_qos(info.qos_profile)
-                              for info in self.node.get_publishers_info_by_topic(topic)]
+            name = itf.absolute(topic, ns)          # the bag's records carry resolved names
+            bag.qos[name] = [bag_qos(info.qos_profile)
+                             for info in self.node.get_publishers_info_by_topic(name)]
 
     def _wait_first_sample(self, timeout_s, stall_s):
         """

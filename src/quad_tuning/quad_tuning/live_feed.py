@@ -241,19 +241,19 @@ class LiveFeed:
         return None
 
     def _derive(self, topic, data, log_time_ns):
-        if topic == itf.ATTITUDE_TOPIC:
+        if topic == itf.absolute(itf.ATTITUDE_TOPIC):
             self._attitude(data, log_time_ns)
-        elif topic == itf.SETPOINT_TOPIC:
+        elif topic == itf.absolute(itf.SETPOINT_TOPIC):
             msg = decode(data, itf.SETPOINT_TYPE)
             v = msg.vector
             self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
-        elif topic == itf.STATE_TOPIC and self.controller.has_sinks():
+        elif topic == itf.absolute(itf.STATE_TOPIC) and self.controller.has_sinks():
             names, positions = self._joint_state.read(data)
             keys = self._keys.get(names)
             if keys is None:
                 keys = self._keys[names] = tuple(n.replace('.', '_') for n in names)
             self.controller.log(json_object(keys, positions), log_time=log_time_ns)
-        elif topic == itf.DIAGNOSTICS_TOPIC and self.link.has_sinks():
+        elif topic == itf.absolute(itf.DIAGNOSTICS_TOPIC) and self.link.has_sinks():
             self._link(data, log_time_ns)
 
     def _attitude(self, data, log_time_ns):

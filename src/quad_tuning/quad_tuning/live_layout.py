@@ -41,7 +41,7 @@ def attitude_plots():
 
 def esc_plot():
     """Return the plot of the four ESC pulse widths of /esc_command [us]."""
-    return _plot('ESC pulses', [(f'{itf.ESC_TOPIC}.effort[{m}]', name)
+    return _plot('ESC pulses', [(f'{itf.absolute(itf.ESC_TOPIC)}.effort[{m}]', name)
                                 for m, name in enumerate(itf.ESC_NAMES)], 'us')
 
 
@@ -69,7 +69,7 @@ def layout():
         fixed_frame=feed.WORLD_FRAME, follow_tf=itf.FRAME_ID))
     diagnostics = fl.DiagnosticsSummaryPanel(
         title='diagnostics', config=fl.DiagnosticsSummaryConfig(
-            topic_to_render=itf.DIAGNOSTICS_TOPIC, sort_by_level=True))
+            topic_to_render=itf.absolute(itf.DIAGNOSTICS_TOPIC), sort_by_level=True))
     return fl.Layout(content=_split('column', [
         _split('row', attitude_plots()),
         _split('row', [esc_plot(), gains_plot(), stand]),

@@ -118,7 +118,7 @@ class LiveView(Node):
                        for p in publishers)
         durable = reliable and all(
             p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
-        schedule = reliable and topic == itf.SETPOINT_TOPIC
+        schedule = reliable and topic == itf.absolute(itf.SETPOINT_TOPIC)
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST,
                          depth=itf.SETPOINT_QOS_DEPTH if schedule else VIEWER_DEPTH,
                          reliability=ReliabilityPolicy.RELIABLE if durable or schedule

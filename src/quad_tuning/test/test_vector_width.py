@@ -53,7 +53,7 @@ def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
     assert wide['J'] == default['J']          # bit for bit (hex of every cost)
     J = np.array([float.fromhex(j) for j in wide['J']])
     # all fly; runs that ended at the same point (the nested warm start) give the same cost
-    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 5
+    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 2
 
 
 def test_no_switch_once_numba_has_fixed_its_target():

@@ -152,6 +152,8 @@ def main(args):
     _stop_on_sigterm()
     writer = Writer(uri, version=9, storage_plugin=StoragePlugin.MCAP)
     with CliNode('rosbag2_recorder') as cli:
+        # after rclpy.init: Ctrl-C raises at once instead of only shutting the context down
+        signal.signal(signal.SIGINT, signal.getsignal(signal.SIGTERM))
         writer.open()
         log('INFO', 'rosbag2_storage',
             f"Opened database '{uri / (uri.name + '.mcap')}' for READ_WRITE.")

@@ -117,15 +117,18 @@ def to_bag(run, scenario, path):
     """Write a flown run as an MCAP rosbag2 folder at `path` (the topics of a graph flight)."""
     bag = BagBuffer()
     period = round(1e9 / scenario.rate_hz)
+    # bags hold resolved names
+    att, esc, sp = (itf.absolute(t) for t in (itf.ATTITUDE_TOPIC, itf.ESC_TOPIC,
+                                              itf.SETPOINT_TOPIC))
     for k in range(len(run['t'])):
         ns = T0_NS + k * period
-        bag.records.append((itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE, ns, TYPESTORE.serialize_cdr(
+        bag.records.append((att, itf.ATTITUDE_TYPE, ns, TYPESTORE.serialize_cdr(
             _imu(ns, run['y'][k], run['rates'][k]), itf.ATTITUDE_TYPE)))
-        bag.records.append((itf.ESC_TOPIC, itf.ESC_TYPE, ns + 1, TYPESTORE.serialize_cdr(
+        bag.records.append((esc, itf.ESC_TYPE, ns + 1, TYPESTORE.serialize_cdr(
             _esc(ns, run['esc'][k]), itf.ESC_TYPE)))
     for t, r in scenario.setpoint_changes():
         ns = T0_NS + round(t * 1e9)
-        bag.records.append((itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE, T0_NS - 1,
+        bag.records.append((sp, itf.SETPOINT_TYPE, T0_NS - 1,
                             TYPESTORE.serialize_cdr(_setpoint(ns, r), itf.SETPOINT_TYPE)))
     return bag.write(path)
 

@@ -43,6 +43,14 @@ def _stamp(msg):
     return itf.stamp_to_ns(msg.header.stamp)
 
 
+def _contract_name(topic, wanted):
+    """Return the contract's (relative) name of a recorded topic name, or None."""
+    for name in wanted:
+        if topic == name or topic == itf.absolute(name) or topic.endswith('/' + name):
+            return name
+    return None
+
+
 def read_recording(path, max_missing=0.05):
     """Return the Recording of a rosbag2 folder; RecordingError for a bag that cannot serve."""
     from rosbags.rosbag2 import Reader
@@ -54,17 +62,22 @@ def read_recording(path, max_missing=0.05):
     topics = {name: [] for name in wanted}
     try:
         with Reader(path) as reader:
-            conns = [c for c in reader.connections if c.topic in wanted]
+            # bags hold resolved names (/attitude, or /stand2/attitude under a namespace)
+            names = {c.topic: _contract_name(c.topic, wanted) for c in reader.connections}
+            conns = [c for c in reader.connections if names[c.topic]]
             for conn, _, data in reader.messages(connections=conns):
-                topics[conn.topic].append(TYPESTORE.deserialize_cdr(data, conn.msgtype))
+                topics[names[conn.topic]].append(
+                    TYPESTORE.deserialize_cdr(data, conn.msgtype))
     except RecordingError:
         raise
     except Exception as exc:         # rosbags raises its own types for a broken bag
         raise RecordingError(f'{path} is not a readable rosbag2 ({exc}).') from exc
     for topic in (itf.ATTITUDE_TOPIC, itf.ESC_TOPIC):
         if not topics[topic]:
-            raise RecordingError(f'{path} has no {topic} messages; record {itf.ATTITUDE_TOPIC} '
-                                 f'and {itf.ESC_TOPIC} (and {itf.SETPOINT_TOPIC}).')
+            a, e, sp = (itf.absolute(t) for t in (itf.ATTITUDE_TOPIC, itf.ESC_TOPIC,
+                                                  itf.SETPOINT_TOPIC))
+            raise RecordingError(f'{path} has no {itf.absolute(topic)} messages; record {a} '
+                                 f'and {e} (and {sp}).')
     return _assemble(topics, str(path), max_missing)
 
 
