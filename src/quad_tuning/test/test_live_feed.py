@@ -19,6 +19,12 @@ from quad_attitude_control import interface as itf
 from quad_tuning import live_feed
 from rclpy.serialization import serialize_message
 
+# the resolved names the view sees on the graph
+ATTITUDE = itf.absolute(itf.ATTITUDE_TOPIC)
+SETPOINT = itf.absolute(itf.SETPOINT_TOPIC)
+STATE = itf.absolute(itf.STATE_TOPIC)
+DIAGNOSTICS = itf.absolute(itf.DIAGNOSTICS_TOPIC)
+
 
 def imu_bytes(stamp_ns, rpy):
     from sensor_msgs.msg import Imu
@@ -65,32 +71,32 @@ def read_mcap(path):
 
 def test_sink_gets_graph_messages_and_derived_channels(tmp_path):
     feed = live_feed.LiveFeed()
-    for topic, msgtype in ((itf.ATTITUDE_TOPIC, itf.ATTITUDE_TYPE),
-                           (itf.SETPOINT_TOPIC, itf.SETPOINT_TYPE),
-                           (itf.STATE_TOPIC, itf.STATE_TYPE),
-                           (itf.DIAGNOSTICS_TOPIC, 'diagnostic_msgs/msg/DiagnosticArray')):
+    for topic, msgtype in ((ATTITUDE, itf.ATTITUDE_TYPE),
+                           (SETPOINT, itf.SETPOINT_TYPE),
+                           (STATE, itf.STATE_TYPE),
+                           (DIAGNOSTICS, 'diagnostic_msgs/msg/DiagnosticArray')):
         feed.add_topic(topic, msgtype)
     writer = foxglove.open_mcap(str(tmp_path / 'feed.mcap'), context=feed.context)
     t0 = 5_000_000_000
     sent = {}
-    feed.on_message(itf.SETPOINT_TOPIC, setpoint_bytes(0, (0.0, 0.0, 0.0)), 1)
-    feed.on_message(itf.SETPOINT_TOPIC, setpoint_bytes(t0 + 40_000_000, (0.2, -0.1, 0.0)), 2)
+    feed.on_message(SETPOINT, setpoint_bytes(0, (0.0, 0.0, 0.0)), 1)
+    feed.on_message(SETPOINT, setpoint_bytes(t0 + 40_000_000, (0.2, -0.1, 0.0)), 2)
     for k in range(5):
         stamp = t0 + k * 20_000_000
         rpy = (0.01 * k, -0.02 * k, 0.03)
         data = imu_bytes(stamp, rpy)
         sent[stamp] = (data, rpy)
-        assert feed.on_message(itf.ATTITUDE_TOPIC, data, 1000 + k) is None
+        assert feed.on_message(ATTITUDE, data, 1000 + k) is None
         state = {'roll.kp': 1.0 + k, 'roll.kd': 0.1, 'pitch.w_lower': math.nan, 'esc1': 1100.0}
-        assert feed.on_message(itf.STATE_TOPIC, state_bytes(stamp, state), 1000 + k) is None
-    feed.on_message(itf.DIAGNOSTICS_TOPIC, link_bytes(3), 2000)
-    assert feed.on_message(itf.STATE_TOPIC, b'\x00\x01\x00\x00garbage', 3000) is not None
+        assert feed.on_message(STATE, state_bytes(stamp, state), 1000 + k) is None
+    feed.on_message(DIAGNOSTICS, link_bytes(3), 2000)
+    assert feed.on_message(STATE, b'\x00\x01\x00\x00garbage', 3000) is not None
     writer.close()
     got = read_mcap(tmp_path / 'feed.mcap')
-    schema, channel, _ = got[itf.ATTITUDE_TOPIC][0]
+    schema, channel, _ = got[ATTITUDE][0]
     assert (schema.name, schema.encoding, channel.message_encoding) == (
         itf.ATTITUDE_TYPE, 'ros2msg', 'cdr')
-    assert [bytes(m.data) for _, _, m in got[itf.ATTITUDE_TOPIC]] == \
+    assert [bytes(m.data) for _, _, m in got[ATTITUDE]] == \
         [sent[s][0] for s in sorted(sent)]                  # passed through unchanged
     tf = live_feed.decode(bytes(got[live_feed.TF_TOPIC][2][2].data), live_feed.TF_TYPE)
     (transform,) = tf.transforms

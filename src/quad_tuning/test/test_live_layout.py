@@ -33,7 +33,7 @@ def test_tree_and_configs_agree():
 def test_every_plot_path_names_a_served_topic():
     doc = json.loads(live_layout.layout_text())
     served = {live_feed.ATTITUDE_DEG_TOPIC, live_feed.CONTROLLER_TOPIC, live_feed.LINK_TOPIC,
-              itf.ESC_TOPIC}
+              itf.absolute(itf.ESC_TOPIC)}
     paths = [p for c in doc['configById'].values() for p in c.get('paths', [])]
     assert len(paths) == 3 * 2 + 4 + 6 + 5
     for p in paths:
@@ -43,4 +43,4 @@ def test_every_plot_path_names_a_served_topic():
     assert {v.split('.')[1] for v in attitude} == set(live_feed.ATTITUDE_FIELDS)
     assert doc['configById']['3D!stand']['followTf'] == itf.FRAME_ID
     assert doc['configById']['DiagnosticSummary!diagnostics']['topicToRender'] == \
-        itf.DIAGNOSTICS_TOPIC
+        itf.absolute(itf.DIAGNOSTICS_TOPIC)
