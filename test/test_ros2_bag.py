@@ -225,5 +225,10 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
                       '--delay', '2')
     assert spin_until(rclpy_node, lambda: len(listener.seen['/plain/text']) > 250, timeout=60)
     loop.send_signal(signal.SIGINT)
-    loop.communicate(timeout=20)
+    try:
+        loop.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        loop.kill()                       # never leave a player on the test domain
+        loop.communicate()
+        raise AssertionError('ros2 bag play --loop did not stop on SIGINT')
     assert listener.seen['/plain/text'][:200] == list(range(1, 101)) * 2

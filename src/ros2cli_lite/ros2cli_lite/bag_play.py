@@ -195,6 +195,8 @@ def main(args):
         return error_text(f"Could not read bag '{args.bag_path}': {exc}")
     try:
         with CliNode('rosbag2_player') as cli:
+            # after rclpy.init: Ctrl-C raises at once instead of only shutting the context down
+            signal.signal(signal.SIGINT, signal.getsignal(signal.SIGTERM))
             log('INFO', 'rosbag2_storage', f"Opened database '{args.bag_path}' for READ_ONLY.")
             try:
                 player = Player(cli, reader, args.topics)
