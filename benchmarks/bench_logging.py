@@ -32,7 +32,7 @@ import sys
 import tempfile
 import time
 
-from benchlib import emit, figure, parse_args, StealMeter
+from benchlib import emit, figure, parse_args, StealMeter, stop_process_groups
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,15 +91,7 @@ class Processes:
 
     def stop(self):
         """SIGINT every process group, SIGKILL what is left after 5 s."""
-        for p in self.procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+        stop_process_groups(self.procs)
         self.procs = []
 
 

@@ -24,13 +24,12 @@ The machine is shared: every figure carries the 1-minute load average at its sta
 (load_1min), and the printout shows it.
 """
 import os
-import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from benchlib import emit, figure, parse_args, StealMeter
+from benchlib import emit, figure, parse_args, StealMeter, stop_process_groups
 import numpy as np
 from quad_plant_sim import model
 
@@ -81,15 +80,7 @@ class Graph:
 
     def stop(self):
         """SIGINT every process group, SIGKILL what is left after 5 s."""
-        for p in self.procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+        stop_process_groups(self.procs)
         self.procs = []
 
 

@@ -29,7 +29,6 @@ import argparse
 import json
 import os
 from pathlib import Path
-import signal
 import statistics
 import subprocess
 import sys
@@ -148,15 +147,8 @@ class _Graph:
         self.node.destroy_node()
         import rclpy
         rclpy.shutdown(context=self.context)
-        for p in self.procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGINT)
-        for p in self.procs:
-            try:
-                p.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
+        from benchlib import stop_process_groups
+        stop_process_groups(self.procs)
 
 
 def _stop_latency_ms(graph, t_fault):

@@ -81,3 +81,19 @@ def emit(figures, out):
         print(f"{name:<40}{value:>14} {fig['unit']:<12} target {fig['target']}")
     if out:
         Path(out).write_text(json.dumps(figures, indent=2) + '\n')
+
+
+def stop_process_groups(procs):
+    """SIGINT every process group of `procs`, SIGKILL what is left after 5 s."""
+    import os
+    import signal
+    import subprocess
+    for p in procs:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
