@@ -100,8 +100,10 @@ class GraphSession:
         self._attitude_reliable = None
         # Raw (CDR) callbacks: the recorder only notes the stamp and keeps the bytes, so it
         # keeps pace with lockstep; decoding happens once the episode is over.
-        node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep, raw=True)
-        node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state, deep, raw=True)
+        self._esc_sub = node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep,
+                                                 raw=True)
+        self._state_sub = node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state,
+                                                   deep, raw=True)
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
         self._get_params = node.create_client(GetParameters, f'{controller}/get_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
@@ -139,11 +141,24 @@ class GraphSession:
                 raise GraphError(f'{what} ({client.srv_name}) did not answer in {timeout_s} s.')
 
     def wait_for_graph(self, timeout_s=20.0):
-        """Wait for the controller's and the plant's services, then subscribe to /attitude."""
+        """
+        Wait for the controller's and the plant's services, then for the recorder's topics.
+
+        A service seen is not a topic matched: on a loaded machine the recorder's readers can
+        match the controller's writers seconds after its services appear, and an episode
+        flown before that records no /esc_command (the bag then lacks it). So the wait ends
+        when /attitude, /esc_command and /controller/state each have a matched publisher.
+        """
         for client in (self._set_params, self._reset_ctrl, self._reset_plant):
             if not client.wait_for_service(timeout_sec=timeout_s):
                 raise GraphError(f'{client.srv_name} did not appear within {timeout_s} s.')
-        self._subscribe_attitude(timeout_s)
+        if self._attitude_sub is None:
+            self._subscribe_attitude(timeout_s)
+        subs = (self._attitude_sub, self._esc_sub, self._state_sub)
+        if not self._spin_until(lambda: all(s.get_publisher_count() for s in subs), timeout_s):
+            unmatched = [s.topic_name for s in subs if not s.get_publisher_count()]
+            raise GraphError(f'no publisher matched {", ".join(unmatched)} within '
+                             f'{timeout_s} s.')
 
     def _subscribe_attitude(self, timeout_s):
         # Ask for reliable delivery where every publisher offers it (plant_sim in lockstep),
@@ -383,6 +398,9 @@ class GraphSession:
         self._spin_until(complete, 0.2 if self.max_missing_fraction else 6.0)
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
+        if not rec['esc']:
+            raise IncompleteEpisode('the recorder received no /esc_command in the episode '
+                                    '(its reader was not matched); the bag would lack it.')
         rec = self._decode(rec)
         self._finish_bag(rec['bag'], t0)
         return self._assemble(rec, scenario, t0, end_ns)
