@@ -68,8 +68,8 @@ def _run(argv, cwd=ROOT, timeout=120):
 def _declared_parameters(package, exe):
     """Return the parameter names the node `package/exe` declares (None: not known here)."""
     if (package, exe) == ('quad_attitude_control', 'controller'):
-        from quad_attitude_control import params
-        return set(params.SPECS) | {"use_sim_time"}
+        from quad_attitude_control import gain_sources, params, supply
+        return set(params.SPECS) | set(gain_sources.SPECS) | set(supply.SPECS) | {'use_sim_time'}
     if (package, exe) == ('quad_tuning', 'gwo_tuner'):
         from quad_tuning.tuner_node import PARAMETERS
         return {name for name, *_ in PARAMETERS} | {'use_sim_time'}

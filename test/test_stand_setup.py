@@ -174,3 +174,43 @@ def test_setup_parameters_apply_live_or_are_refused_with_the_reason(graph, start
         if ramp == '500':
             break
     assert ramp == '500', ramp
+
+
+def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start_process):
+    # Issue 16 item 4: the board's battery sense reaches the controller's mixer. The virtual
+    # board measures 14.5 V: the controller flies with it (supply_v is the law's own value),
+    # and falls back to battery_v, warning, once the readings stop (the bridge is gone).
+    _, bridge = _start(start_node, start_process, graph, '--vbat-mv', '14500',
+                       params=('battery_min_v:=13.0',))
+    controller = start_node('quad_attitude_control', 'controller')
+
+    def supply(source):
+        found = [{kv.key: kv.value for kv in s.values} for m in graph.diag for s in m.status
+                 if s.name == 'attitude_controller']
+        return next((d for d in reversed(found) if source in d['supply_source']), None)
+
+    assert spin_until(graph.node, lambda: supply('measured'), timeout=90.0), controller.log()
+    assert float(supply('measured')['supply_v']) == pytest.approx(14.5, abs=0.01)
+    refused = _set_controller(graph.node, 'battery_source', 'adc')
+    assert not refused.successful and 'one of measured, fixed' in refused.reason
+    assert _set_controller(graph.node, 'battery_source', 'fixed').successful
+    assert spin_until(graph.node, lambda: supply('fixed'), timeout=10.0), controller.log()
+    assert float(supply('fixed')['supply_v']) == 16.8
+    assert _set_controller(graph.node, 'battery_source', 'measured').successful
+    graph.diag.clear()
+    assert spin_until(graph.node, lambda: supply('measured'), timeout=10.0), controller.log()
+    bridge.stop()
+    assert spin_until(graph.node, lambda: supply('old'), timeout=20.0), controller.log()
+    assert float(supply('old')['supply_v']) == 16.8
+    assert 'mixer supply voltage 14.50 V: measured' in controller.log()
+
+
+def _set_controller(node, name, value):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    cli = node.create_client(SetParameters, '/attitude_controller/set_parameters')
+    assert cli.wait_for_service(timeout_sec=10.0)
+    future = cli.call_async(SetParameters.Request(
+        parameters=[Parameter(name, value=value).to_parameter_msg()]))
+    assert spin_until(node, future.done, timeout=10.0)
+    return future.result().results[0]

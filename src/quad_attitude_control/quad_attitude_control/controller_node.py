@@ -12,7 +12,10 @@ config/controller presets), within the same parameter request, so a per-gain val
 request or set afterwards wins; a variant with no gains file is refused. At start the gains of
 the starting variant are loaded the same way, under the values given on the command line.
 A steady-clock watchdog publishes the stop command when no attitude arrived for watchdog_s
-(0.1 s); so does any non-finite input.
+(0.1 s); so does any non-finite input. The mixer's supply voltage is the stand's measured
+battery (/battery, from serial_bridge with the battery sense on) while a fresh, plausible reading
+exists, else battery_v (supply.py; `battery_source: fixed` ignores the topic); /diagnostics says
+which (supply_v, supply_source) and warns when a measurement went stale or is implausible.
 
 Per sample the node reads /attitude as CDR bytes and publishes both answers from pre-serialized
 templates (wire.py): rclpy's message conversions were most of a lockstep step.
@@ -31,12 +34,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import Imu, JointState
+from sensor_msgs.msg import BatteryState, Imu, JointState
 from std_srvs.srv import Trigger
 
 from . import gain_sources as gs
 from . import interface as itf
 from . import params as prm
+from . import supply
 from . import wire
 from .law import AttitudeLaw
 from .param_names import NamedParameterErrors
@@ -125,7 +129,7 @@ class AttitudeController(NamedParameterErrors, Node):
     def __init__(self):
         """Declare parameters, create the law, topics, the reset service and the watchdog."""
         super().__init__('attitude_controller')
-        for spec in [*prm.SPECS.values(), *gs.SPECS.values()]:
+        for spec in [*prm.SPECS.values(), *gs.SPECS.values(), *supply.SPECS.values()]:
             self.declare_parameter(spec.name, spec.default, descriptor(spec))
         self._switch = None
         self._load_start_gains()
@@ -135,6 +139,13 @@ class AttitudeController(NamedParameterErrors, Node):
             raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
         self.law = AttitudeLaw(values['variant'], values)
         self._compile_law()
+        for name in supply.SPECS:
+            reason = supply.check(name, self.get_parameter(name).value)
+            if reason:
+                raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
+        self.supply = supply.SupplyVoltage()
+        self._supply_kind = None
+        self._configure_supply(values['battery_v'])
         self._watchdog_s = values['watchdog_s']
         self.add_pre_set_parameters_callback(self._add_variant_gains)
         self.add_on_set_parameters_callback(self._validate)
@@ -157,12 +168,15 @@ class AttitudeController(NamedParameterErrors, Node):
         self.create_subscription(
             Vector3Stamped, itf.SETPOINT_TOPIC, self._on_setpoint,
             QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable))
+        self.create_subscription(BatteryState, itf.BATTERY_TOPIC, self._on_battery,
+                                 QoSProfile(depth=10, reliability=reliable))
         self.create_service(Trigger, '~/reset', self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.01, self._watchdog, clock=steady)
         # /diagnostics once a second right after an answer went out (not from a timer that
         # could hold up an /attitude callback), or from this timer when no sample arrives.
         self.create_timer(1.0, self._diagnostics_if_due, clock=steady)
+        self.create_timer(0.5, self._apply_supply, clock=steady)     # a reading going stale
         self._last_diag = time.monotonic()
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         if self._sim_time:
@@ -255,6 +269,11 @@ class AttitudeController(NamedParameterErrors, Node):
                     'changes; set gains_search_path to choose where gains come from.')
             if p.name in gs.SPECS:
                 continue
+            if p.name in supply.SPECS:
+                reason = supply.check(p.name, p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
+                continue
             value = list(p.value) if isinstance(p.value, (list, tuple)) or hasattr(
                 p.value, 'tolist') else p.value
             reason = prm.check(p.name, value)
@@ -267,9 +286,10 @@ class AttitudeController(NamedParameterErrors, Node):
     def _apply(self, parameters):
         names = {p.name for p in parameters}
         values = {name: self._value(name) for name in prm.SPECS}
-        if names - {'variant'} - set(gs.SPECS):
-            self.law.configure(values)
+        if names - {'variant'} - set(gs.SPECS) - set(supply.SPECS):
+            self.law.configure(values)          # back to battery_v: the supply is set again
             self._watchdog_s = values['watchdog_s']
+        self._configure_supply(values['battery_v'])
         if values['variant'] != self.law.variant:
             old = self.law.variant
             self.law.set_variant(values['variant'])
@@ -278,6 +298,32 @@ class AttitudeController(NamedParameterErrors, Node):
                       'gains kept (gains_search_path is empty)')
             self.get_logger().info(f'variant switched {old} -> {values["variant"]} (bumpless), '
                                    f'{source}')
+
+    def _configure_supply(self, battery_v):
+        self.supply.configure(self.get_parameter('battery_source').value, battery_v,
+                              self.get_parameter('battery_timeout_s').value,
+                              self.get_parameter('battery_filter_s').value)
+        self._apply_supply()
+
+    def _on_battery(self, msg):
+        self.supply.reading(float(msg.voltage), time.monotonic())
+        self._apply_supply()
+
+    def _apply_supply(self):
+        """Give the mixer the supply voltage in effect now; log when its source changes."""
+        volts, why, warn = self.supply.state(time.monotonic())
+        if volts != self.law.supply_voltage():
+            self.law.set_supply_voltage(volts)
+        kind = 'measured' if why == 'measured' else 'battery_v'
+        if kind != self._supply_kind:
+            if self._supply_kind is not None or kind == 'measured':
+                text = f'mixer supply voltage {volts:.2f} V: {why}'
+                if warn:        # (an rclpy call site keeps one severity)
+                    self.get_logger().warn(text)
+                else:
+                    self.get_logger().info(text)
+            self._supply_kind = kind
+        self._supply_why = (volts, why, warn)
 
     def _on_setpoint(self, msg):
         v = msg.vector
@@ -361,13 +407,17 @@ class AttitudeController(NamedParameterErrors, Node):
         periods = np.array(self._periods[-200:]) if self._periods else np.zeros(1)
         computes = np.array(self._computes[-200:]) if self._computes else np.zeros(1)
         failsafe = self._stale or self._nonfinite
-        status.level = DiagnosticStatus.ERROR if failsafe else DiagnosticStatus.OK
+        volts, why, warn = self._supply_why
+        status.level = (DiagnosticStatus.ERROR if failsafe else
+                        DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
         status.message = ('stop command: ' + ('no attitude' if self._stale else 'non-finite')
-                          if failsafe else 'running')
+                          if failsafe else 'running' + (f'; supply {why}' if warn else ''))
         status.values = [KeyValue(key=k, value=v) for k, v in (
             ('variant', self.law.variant),
             ('gains_file', self.get_parameter('gains_file').value),
             ('failsafe', str(failsafe).lower()),
+            ('supply_v', f'{self.law.supply_voltage():.3f}'),
+            ('supply_source', why),
             ('samples', str(self._count)),
             ('loop_period_mean_s', f'{periods.mean():.6f}'),
             ('loop_period_max_s', f'{periods.max():.6f}'),

@@ -29,7 +29,7 @@ Topics (QoS in brackets):
   link_timeout, wd_tripped, hw_reset, killed, esc_cal, imu_cal; effort = the pulse widths [us]
   on the pins (spin-up ramp, kill and watchdogs included), then 0/1 per flag.
 - /battery: sensor_msgs/msg/BatteryState [reliable, keep last 10], serial_bridge with battery
-  sense: voltage [V] at 1 Hz.
+  sense: voltage [V] at 1 Hz; the controller's mixer uses it (supply.py).
 
 When a command takes effect: the plant applies an /esc_command as soon as it arrives. In
 lockstep that is the sample time t_k it answers (zero latency, as the batch evaluator); in real

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import params as prm
 from . import variants as v
-from .packing import new_memory, new_outputs, pack_params, variant_id
+from .packing import derive_supply, new_memory, new_outputs, pack_params, variant_id
 
 
 class AttitudeLaw:
@@ -56,6 +56,24 @@ class AttitudeLaw:
         self._params = full
         if old is None or old.shape != P.shape:
             self.reset()
+
+    def set_supply_voltage(self, volts):
+        """
+        Fly with supply voltage `volts` [V] in the mixer from the next step; memories are kept.
+
+        The same law as one configured with battery_v = volts (the speed limits follow it);
+        params() still reports the configured battery_v, and configure() returns to it.
+        """
+        if not (np.isfinite(volts) and volts > 0.0):
+            raise ValueError(f'supply voltage must be a positive number of volts, not {volts!r}.')
+        self._P[:, v.G_VBAT] = volts
+        derive_supply(self._P)
+        for row in (v.G_VBAT, v.G_SMIN, v.G_SMAX):
+            self._PT[row, :] = self._P[:, row]
+
+    def supply_voltage(self, n=0):
+        """Return the supply voltage [V] the mixer of candidate n uses."""
+        return float(self._P[n, v.G_VBAT])
 
     def params(self, n=0):
         """Return the full parameter dict of candidate n."""

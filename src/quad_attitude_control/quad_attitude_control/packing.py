@@ -87,6 +87,13 @@ def _lowpass(hz, ts):
     return np.where(hz > 0.0, 1.0 - np.exp(-2.0 * math.pi * np.maximum(hz, 0.0) * ts), 0.0)
 
 
+def derive_supply(P):
+    """Recompute the columns that follow the supply voltage G_VBAT (the speed limits), in place."""
+    for col, us in ((v.G_SMIN, v.G_USMIN), (v.G_SMAX, v.G_USMAX)):
+        P[:, col] = speed_sq_at_pulse(P[:, us], P[:, v.G_D], P[:, v.G_KTM], P[:, v.G_KEM],
+                                      P[:, v.G_RM], P[:, v.G_VBAT], P[:, v.G_US0], P[:, v.G_US1])
+
+
 def derive(P):
     """Recompute every derived column of P from its raw columns, in place."""
     ts = 1.0 / P[:, v.G_RATE]
@@ -95,9 +102,7 @@ def derive(P):
     safe_tau = np.where(tau > 0.0, tau, 1.0)
     P[:, v.G_BUMP] = np.where(tau > 0.0, np.exp(-ts / safe_tau), 0.0)
     P[:, v.G_BUMPT] = np.where(tau > 0.0, ts / safe_tau, 0.0)
-    for col, us in ((v.G_SMIN, v.G_USMIN), (v.G_SMAX, v.G_USMAX)):
-        P[:, col] = speed_sq_at_pulse(P[:, us], P[:, v.G_D], P[:, v.G_KTM], P[:, v.G_KEM],
-                                      P[:, v.G_RM], P[:, v.G_VBAT], P[:, v.G_US0], P[:, v.G_US1])
+    derive_supply(P)
     for ax in range(3):
         o = v.NG + ax * v.NA
         raw = P[:, o + v.A_MF_RAW:o + v.A_MF_RAW + MF_SIZE]
