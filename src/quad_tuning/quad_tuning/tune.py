@@ -7,10 +7,11 @@ Tune the controllers with GWO (Eqs. (30)-(37)) on the cost of Eq. (38): two prot
 `paper`: 30 runs x 30 agents x 100 iterations on `pulse` with one noise table (the stand's seed),
 as the paper did. `robust` (DESIGN §7, "Tuning that generalises"): every candidate is scored on K
 training noise seeds (TRAIN_SEEDS, common to all candidates), the larger variants start one wolf
-of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and a
-batched pattern search refines the best runs, so a larger variant never ends worse than that
-point; the chosen set must stay well-behaved over 10 minutes of repeated pulses
-(quad_tuning.longrun) or it is not written. Both write, per variant, the tuned parameter file,
+of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and
+run half the GWO iterations, and a batched pattern search with combined moves refines the three
+best distinct run bests, so a larger variant never ends worse than that point; the chosen set
+must stay well-behaved over 10 minutes of repeated pulses (quad_tuning.longrun) or it is not
+written. Both write, per variant, the tuned parameter file,
 the statistics over runs, convergence curves and figures, and across variants the Wilcoxon
 rank-sum p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a
 folder (config/tuned only when asked for). All runs of a variant advance in lockstep, so each
@@ -104,10 +105,16 @@ ACCEPT_SEED = 500
 VALIDATION_SEED0 = 100
 PROTOCOLS = {
     'paper': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 0, 'warm_start': False,
-              'refine_iterations': 0, 'accept': False, 'validation_seeds': 0},
+              'warm_fraction': 1.0, 'refine_iterations': 0, 'accept': False,
+              'validation_seeds': 0},
     'robust': {'agents': 30, 'iterations': 60, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
-               'refine_iterations': 100, 'accept': True, 'validation_seeds': 8},
+               'warm_fraction': 0.5, 'refine_iterations': 30, 'accept': True,
+               'validation_seeds': 8},
 }
+# Why the robust protocol gives a warm-started variant half the GWO iterations: in the study of
+# cca0500 (60 iterations each) the median run of every warm-started variant never left the
+# nested point, and GWO gained 0.17-0.29 deg s over it, against 0.49-0.88 for the refinement
+# that followed; the iterations go to the combined-move refinement (see refine) instead.
 
 
 def make_evaluator(kind, space, scenario, **options):
@@ -140,17 +147,31 @@ def tune_variant(space, cost, agents, iterations, runs, seed, schedule='quadrati
     return result, time.monotonic() - start, time.process_time() - cpu
 
 
+def _costs(cost, X, bound):
+    return np.asarray(cost(X, bound) if getattr(cost, 'accepts_bound', False) else cost(X),
+                      dtype=float)
+
+
 def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64,
-           progress=None):
+           progress=None, multiples=(1.0, 2.0, 4.0)):
     """
     Batched pattern search from the rows of `starts` [m, d] with costs [m]; return (x, J, n).
 
     Every iteration probes each active start at +-step x span along every coordinate (2 d
-    probes per start, one evaluator call for all), moves a start to its best probe if that is
-    better and halves its step otherwise; a start whose step falls below `min_step` has
-    converged (no coordinate move of that size improves it) and is no longer probed. Stops
-    after `iterations` or when every start has converged; n is the iterations run.
+    probes per start, one evaluator call for all), then along the combined move: every
+    coordinate whose better probe improved, at once, at `multiples` x step (one more call,
+    len(multiples) points per start). A start moves to the best point of the two calls if it
+    is better (a combined move at the largest multiple also doubles its step, up to 0.25)
+    and halves its step otherwise; a start whose step falls below `min_step` has converged
+    (no coordinate move of that size improves it) and is no longer probed. Stops after
+    `iterations` or when every start has converged; n is the iterations run.
     Deterministic; costs never increase.
+
+    Why the combined move: a plain compass search moves one coordinate per iteration, so
+    in 45 to 93 dimensions 100 iterations move at most 100 coordinates once. Measured on the
+    committed GWO bests (K = 2 seeds, 2-core VM, quiet): it2_fopid 26.53 -> 25.03 deg s in
+    100 plain iterations (71 s), -> 24.33 in 30 combined ones (24 s) and 24.08 in 100;
+    adaptive_it2_nl_fopid 24.86 -> 23.99 in 100 plain iterations (182 s) or 40 combined (78 s).
     """
     x = np.array(starts, dtype=float, ndmin=2)
     j = np.array(costs, dtype=float, ndmin=1)
@@ -158,6 +179,7 @@ def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64
     span = space.upper - space.lower
     steps = np.full(m, float(step))
     eye = np.eye(d)
+    mult = np.asarray(multiples, dtype=float)
     done = 0
     evaluations = 0
     for t in range(iterations):
@@ -165,24 +187,45 @@ def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64
         if act.size == 0:
             break
         a = act.size
-        probes = np.concatenate([x[act, None, :] + steps[act, None, None] * span * eye,
-                                 x[act, None, :] - steps[act, None, None] * span * eye], axis=1)
-        probes = np.clip(probes, space.lower, space.upper).reshape(a * 2 * d, d)
-        bound = np.repeat(j[act], 2 * d)
-        pj = np.asarray(cost(probes, bound) if getattr(cost, 'accepts_bound', False)
-                        else cost(probes), dtype=float).reshape(a, 2 * d)
-        evaluations += probes.shape[0]
-        best = np.argmin(pj, axis=1)
+        delta = steps[act, None, None] * span * eye
+        probes = np.clip(np.concatenate([x[act, None, :] + delta, x[act, None, :] - delta],
+                                        axis=1), space.lower, space.upper)
+        pj = _costs(cost, probes.reshape(a * 2 * d, d),
+                    np.repeat(j[act], 2 * d)).reshape(a, 2 * d)
+        plus, minus, now = pj[:, :d], pj[:, d:], j[act, None]
+        sign = np.where((plus < now) & (plus <= minus), 1.0,
+                        np.where((minus < now) & (minus < plus), -1.0, 0.0))
+        move = steps[act, None] * span * sign                                  # [a, d]
+        combined = np.clip(x[act, None, :] + mult[None, :, None] * move[:, None, :],
+                           space.lower, space.upper)                          # [a, k, d]
+        cj = _costs(cost, combined.reshape(a * mult.size, d),
+                    np.repeat(j[act], mult.size)).reshape(a, mult.size)
+        evaluations += a * (2 * d + mult.size)
         for k, i in enumerate(act):
-            if pj[k, best[k]] < j[i]:
-                x[i] = probes.reshape(a, 2 * d, d)[k, best[k]]
-                j[i] = pj[k, best[k]]
+            bp, bc = int(np.argmin(pj[k])), int(np.argmin(cj[k]))
+            if cj[k, bc] <= pj[k, bp] and cj[k, bc] < j[i]:
+                x[i], j[i] = combined[k, bc], cj[k, bc]
+                if bc == mult.size - 1:
+                    steps[i] = min(2.0 * steps[i], max(0.25, float(step)))
+            elif pj[k, bp] < j[i]:
+                x[i], j[i] = probes[k, bp], pj[k, bp]
             else:
                 steps[i] *= 0.5
         done = t + 1
         if progress is not None:
             progress(t, j, evaluations)
     return x, j, done
+
+
+def distinct_best(x, costs, n):
+    """Return the indices of the `n` lowest costs with pairwise distinct rows of `x`."""
+    chosen = []
+    for i in np.argsort(costs, kind='stable'):
+        if all(not np.array_equal(x[i], x[k]) for k in chosen):
+            chosen.append(int(i))
+        if len(chosen) == n:
+            break
+    return np.array(chosen, dtype=int)
 
 
 def convergence(curves):
@@ -354,13 +397,15 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         scenario='pulse', bounds=None, out_dir=None, schedule='quadratic', command='',
         sink=None, evaluator_options=None, protocol='paper', train_seeds=None,
         warm_start=None, refine_iterations=None, accept=None, nested=None, plant_params=None,
-        validation_seeds=None):
+        validation_seeds=None, warm_iterations=None):
     """
     Tune each variant and write its outputs; return the cross-variant summary dict.
 
     `protocol` ('paper' or 'robust', PROTOCOLS) gives the defaults of `train_seeds` (K: the
     candidates are scored on seeds 1..K; 0 = the stand's own seed, one table), `warm_start`
-    (one wolf per run at the nested it2_fopid point), `refine_iterations` (pattern search from
+    (one wolf per run at the nested it2_fopid point; such a variant runs `warm_iterations`
+    GWO iterations, default the protocol's warm_fraction x iterations), `refine_iterations`
+    (combined-move pattern search from the three best distinct run bests
     the best runs), `validation_seeds` (V: the final candidates are ranked on seeds 1..K and
     VALIDATION_SEED0..+V) and `accept` (the 10-minute long-run check before a set is written).
     `nested`: it2_fopid parameters (dict or file) for the warm start when it2_fopid is not
@@ -373,6 +418,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     proto = PROTOCOLS[protocol]
     train_seeds = proto['train_seeds'] if train_seeds is None else int(train_seeds)
     warm_start = proto['warm_start'] if warm_start is None else bool(warm_start)
+    warm_iterations = (max(1, int(round(proto['warm_fraction'] * iterations)))
+                       if warm_iterations is None else int(warm_iterations))
     refine_iterations = (proto['refine_iterations'] if refine_iterations is None
                          else int(refine_iterations))
     accept = proto['accept'] if accept is None else bool(accept)
@@ -394,6 +441,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'agents': agents, 'iterations': iterations, 'runs_requested': runs,
                 'seed': seed, 'schedule': schedule,
                 'train_seeds': seeds, 'warm_start': warm_start,
+                'warm_iterations': warm_iterations if warm_start else None,
                 'refine_iterations': refine_iterations, 'long_run_acceptance': accept,
                 'validation_seeds': validation_seeds,
                 'plant_params_file': source}
@@ -406,29 +454,37 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     summaries = {}
     for v in variants:
         steal0 = _steal_ticks()
+        started = time.monotonic()
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
         cost = make_evaluator(evaluator, space, scenario, **options)
-        progress = Progress(v, iterations, sink=sink)
         nested_pt = None
         initial = None
+        its = iterations
         if warm_start and v not in ('it2_fopid', 'pid') and it2 is not None:
             x0, exact = nested_start(space, it2[0])
             j0 = float(np.asarray(cost(x0[None, :])).ravel()[0])
             nested_pt = (x0, j0)
             initial = x0[None, :]
-        result, seconds, cpu = tune_variant(space, cost, agents, iterations, runs, seed,
+            its = warm_iterations
+        progress = Progress(v, its, sink=sink)
+        result, seconds, cpu = tune_variant(space, cost, agents, its, runs, seed,
                                             schedule, progress, initial)
-        summary = variant_summary(space, result, seconds, settings, cpu)
+        summary = variant_summary(space, result, seconds, dict(settings, iterations=its), cpu)
         if nested_pt is not None:
             summary['nested'] = {'source': it2[1], 'cost': nested_pt[1], 'exact': exact,
                                  'gwo_gain': float(nested_pt[1] - result.best_cost.min())}
         refined = None
         if refine_iterations > 0:
-            top = np.argsort(result.best_cost, kind='stable')[:3]
+            top = distinct_best(result.best_x, result.best_cost, 3)
             t0 = time.monotonic()
+            told = Progress(f'{v} refinement', refine_iterations, sink=sink)
+            best_so_far = []
+
+            def refine_progress(t, j, evaluations, told=told, best_so_far=best_so_far):
+                best_so_far.append(float(np.min(j)))
+                told(t, j, evaluations)
             rx, rj, done = refine(cost, space, result.best_x[top], result.best_cost[top],
-                                  refine_iterations, progress=Progress(
-                                      f'{v} refinement', refine_iterations, sink=sink))
+                                  refine_iterations, progress=refine_progress)
             refined = (rx, rj)
             if sink is None and done < refine_iterations:
                 print(file=sys.stderr)          # end the progress line of a converged search
@@ -438,6 +494,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'costs_before': [float(c) for c in result.best_cost[top]],
                 'costs_after': [float(c) for c in rj],
                 'gain': float(result.best_cost.min() - rj.min()),
+                'last_quarter_change': float(
+                    best_so_far[max(0, int(round(0.75 * done)) - 1)] - best_so_far[-1])
+                if best_so_far else 0.0,
                 'wall_time_s': round(time.monotonic() - t0, 3)}
         validate = None
         if validation_seeds and evaluator == 'batch':
@@ -454,8 +513,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         steal1 = _steal_ticks()
         summary['steal_pct'] = round(100.0 * (steal1[0] - steal0[0])
                                      / max(1, steal1[1] - steal0[1]), 2)
-        summary['total_wall_time_s'] = round(seconds + summary.get('refinement', {}).get(
-            'wall_time_s', 0.0), 3)
+        # Everything of this variant: GWO, refinement, validation, the long run, held-out seeds.
+        summary['total_wall_time_s'] = round(time.monotonic() - started, 3)
         write_variant(out_dir, space, result, summary, params)
         if params is None:
             msg = (f'{v}: no tuned set passed the 10-minute long-run check; '
@@ -492,7 +551,8 @@ def summary_of(summaries, costs=None, command=''):
     if costs is None:
         costs = {v: np.array([r['best_cost'] for r in s['runs']]) for v, s in summaries.items()}
     first = next(iter(summaries.values()))
-    keys = ('protocol', 'train_seeds', 'validation_seeds', 'warm_start', 'refine_iterations',
+    keys = ('protocol', 'train_seeds', 'validation_seeds', 'warm_start', 'warm_iterations',
+            'refine_iterations',
             'long_run_acceptance', 'machine', 'plant_params_file')
     return {'command': command or first['command'],
             'variant_commands': {v: s['command'] for v, s in summaries.items()},
@@ -559,6 +619,9 @@ def build_parser():
     p.add_argument('--train-seeds', type=int, default=None, metavar='K',
                    help='score each candidate on noise seeds 1..K (0: the stand seed; '
                         'default: the protocol, robust 2)')
+    p.add_argument('--warm-iterations', type=int, default=None,
+                   help='GWO iterations of a warm-started variant (default: the protocol, '
+                        'robust: half of --iterations)')
     p.add_argument('--refine-iterations', type=int, default=None,
                    help='pattern-search iterations after GWO (default: the protocol)')
     p.add_argument('--validation-seeds', type=int, default=None, metavar='V',
@@ -601,6 +664,8 @@ def main(argv=None):
         for name, value in sizes.items():
             if value < (3 if name == 'agents' else 1):
                 raise ValueError(f'--{name} is too small.')
+        if args.warm_iterations is not None and args.warm_iterations < 1:
+            raise ValueError('--warm-iterations is too small.')
         for name in ('train_seeds', 'validation_seeds', 'refine_iterations'):
             if getattr(args, name) is not None and getattr(args, name) < 0:
                 raise ValueError(f'--{name.replace("_", "-")} must be 0 or more.')
@@ -620,6 +685,7 @@ def main(argv=None):
                     args.evaluator, args.scenario, args.bounds, args.out, args.schedule,
                     command, protocol=args.protocol, train_seeds=args.train_seeds,
                     refine_iterations=args.refine_iterations,
+                    warm_iterations=args.warm_iterations,
                     validation_seeds=args.validation_seeds,
                     accept=False if args.no_acceptance else None, nested=args.nested,
                     plant_params=args.plant_params)

@@ -69,7 +69,11 @@ def test_robust_study_never_ends_worse_than_the_nested_point(tmp_path):
     assert max(r['best_cost'] for r in s['runs']) <= s['nested']['cost']
     assert s['chosen']['train_cost'] <= s['nested']['cost']
     assert s['refinement']['costs_after'][0] <= s['refinement']['costs_before'][0]
-    assert s['convergence']['to_iteration'] == 3 and len(s['convergence']['change_per_run']) == 2
+    # The warm-started variant runs half the GWO iterations (round(0.5 x 3) = 2), it2_fopid all.
+    assert s['warm_iterations'] == s['iterations'] == s['convergence']['to_iteration'] == 2
+    assert it2['iterations'] == it2['convergence']['to_iteration'] == 3
+    assert len(s['convergence']['change_per_run']) == 2
+    assert 'last_quarter_change' in s['refinement']
     held = s['heldout']
     assert held['seeds'] == [tune.HELDOUT_SEED0, tune.HELDOUT_SEED0 + tune.HELDOUT_SEEDS - 1]
     assert np.isclose(held['gap_pct'], 100 * (held['train_cost'] - held['mean']) / held['mean'])
