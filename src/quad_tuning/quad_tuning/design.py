@@ -242,24 +242,35 @@ def load_space(variant=None, path=None):
     return space
 
 
-def nested_params(variant, it2_params):
+# Which smaller variants each fuzzy variant contains (flies exactly, nested_params).
+CONTAINS = {'it2_fopid': (),
+            'it2_nl_fopid': ('it2_fopid',),
+            'adaptive_it2_fopid': ('it2_fopid',),
+            'adaptive_it2_nl_fopid': ('it2_fopid', 'it2_nl_fopid', 'adaptive_it2_fopid')}
+
+
+def nested_params(variant, params, source='it2_fopid'):
     """
-    Return the controller parameters of `variant` that fly exactly as it2_fopid's `it2_params`.
+    Return the controller parameters of `variant` that fly exactly as `source`'s `params`.
 
     Every fuzzy variant contains it2_fopid (DESIGN §7): the nonlinear FOPID with K_i2 = 0,
     alpha_i = 0, beta_i = 1 is K_i1 x (K_i1 = K_i), and the adaptive scaling with gamma = 0
-    keeps K_p(t) = K_p, K_d(t) = K_d whatever the leakage or the slope lambda(t).
+    keeps K_p(t) = K_p, K_d(t) = K_d whatever the leakage or the slope lambda(t). So
+    adaptive_it2_nl_fopid also contains it2_nl_fopid (gamma = 0) and adaptive_it2_fopid (the
+    nonlinear FOPID reduced); CONTAINS lists the pairs.
     """
-    out = {k: v for k, v in it2_params.items() if k != 'variant'}
+    if source != variant and source not in CONTAINS.get(variant, ()):
+        raise ValueError(f'{variant} does not contain {source}.')
+    out = {k: v for k, v in params.items() if k != 'variant'}
     out['variant'] = variant
-    if variant in ('it2_nl_fopid', 'adaptive_it2_nl_fopid'):
+    if 'nl' in variant.split('_') and 'nl' not in source.split('_'):
         for axis in AXES:
             for i in (1, 2, 3):
-                out[f'{axis}.k{i}1'] = float(it2_params.get(f'{axis}.k{i}', 0.0))
+                out[f'{axis}.k{i}1'] = float(params.get(f'{axis}.k{i}', 0.0))
                 out[f'{axis}.k{i}2'] = 0.0
                 out[f'{axis}.alpha{i}'] = 0.0
                 out[f'{axis}.beta{i}'] = 1.0
-    if variant in ('adaptive_it2_fopid', 'adaptive_it2_nl_fopid'):
+    if variant.startswith('adaptive') and not source.startswith('adaptive'):
         for axis in AXES:
             out[f'{axis}.gamma_p'] = 0.0
             out[f'{axis}.gamma_d'] = 0.0

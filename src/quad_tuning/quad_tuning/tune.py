@@ -6,12 +6,13 @@ Tune the controllers with GWO (Eqs. (30)-(37)) on the cost of Eq. (38): two prot
 
 `paper`: 30 runs x 30 agents x 100 iterations on `pulse` with one noise table (the stand's seed),
 as the paper did. `robust` (DESIGN §7, "Tuning that generalises"): every candidate is scored on K
-training noise seeds (TRAIN_SEEDS, common to all candidates), the larger variants start one wolf
-of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and
-run half the GWO iterations, and a batched pattern search with combined moves refines the three
-best distinct run bests, so a larger variant never ends worse than that point; the chosen set
-must stay well-behaved over 10 minutes of repeated pulses (quad_tuning.longrun) or it is not
-written. Both write, per variant, the tuned parameter file,
+training noise seeds (TRAIN_SEEDS, common to all candidates); the larger variants start one wolf
+of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and,
+for adaptive_it2_nl_fopid, at the nested points of it2_nl_fopid and adaptive_it2_fopid tuned
+before it (design.CONTAINS), and run half the GWO iterations; a batched pattern search with
+combined moves refines the three best distinct run bests, so a larger variant never ends worse
+than those points; the chosen set must stay well-behaved over 10 minutes of repeated pulses
+(quad_tuning.longrun) or it is not written. Both write, per variant, the tuned parameter file,
 the statistics over runs, convergence curves and figures, and across variants the Wilcoxon
 rank-sum p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a
 folder (config/tuned only when asked for). All runs of a variant advance in lockstep, so each
@@ -29,7 +30,7 @@ import numpy as np
 
 from . import gwo, outputs
 from .rates import format_rate
-from .design import FUZZY_VARIANTS, VARIANTS, load_space
+from .design import CONTAINS, FUZZY_VARIANTS, VARIANTS, load_space
 from .vector_width import use_wide_vectors
 
 
@@ -262,10 +263,10 @@ def _steal_ticks():
         return 0, 0
 
 
-def nested_start(space, it2_params):
-    """Return (vector, exact?) of the nested it2_fopid point in `space` (clipped to its box)."""
+def nested_start(space, params, source='it2_fopid'):
+    """Return (vector, exact?) of `source`'s nested point in `space` (clipped to its box)."""
     from .design import nested_params
-    x = space.from_params(nested_params(space.variant, it2_params))
+    x = space.from_params(nested_params(space.variant, params, source))
     clipped = space.clip(x)
     return clipped, bool(np.array_equal(clipped, x))
 
@@ -326,7 +327,8 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None)
     """
     Return (params, chosen dict, rejected list): the best candidate that passes the checks.
 
-    The candidates are the refined points, every run's best and the nested point. With
+    The candidates are the refined points, every run's best and the nested points
+    (`nested`: (vector, cost, source variant) each). With
     `validate` (a cost on the validation seeds), each is scored there too and they are ranked
     by the mean over the training and validation seeds (`train_cost` of the result): GWO's
     minimum over thousands of candidates on K seeds is biased low on those seeds (the winner's
@@ -338,8 +340,8 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None)
             options.append([float(j), f'refinement of start {k}', x])
     for r in np.argsort(result.best_cost, kind='stable'):
         options.append([float(result.best_cost[r]), f'run {int(r)}', result.best_x[r]])
-    if nested is not None:
-        options.append([nested[1], 'nested it2_fopid point', nested[0]])
+    for x, j, src in nested or ():
+        options.append([j, f'nested {src} point', x])
     if validate is not None:
         X = np.array([o[2] for o in options])
         jv = np.asarray(validate(X), dtype=float)
@@ -403,7 +405,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
 
     `protocol` ('paper' or 'robust', PROTOCOLS) gives the defaults of `train_seeds` (K: the
     candidates are scored on seeds 1..K; 0 = the stand's own seed, one table), `warm_start`
-    (one wolf per run at the nested it2_fopid point; such a variant runs `warm_iterations`
+    (one wolf per run at the nested it2_fopid point, and at those of the smaller variants tuned
+    earlier in this call that the variant contains; such a variant runs `warm_iterations`
     GWO iterations, default the protocol's warm_fraction x iterations), `refine_iterations`
     (combined-move pattern search from the three best distinct run bests
     the best runs), `validation_seeds` (V: the final candidates are ranked on seeds 1..K and
@@ -451,6 +454,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     if plant_params is not None:
         options['plant_params'] = plant_params
     it2 = _nested_source(nested, out_dir) if warm_start else None
+    nested_from = {}        # the larger variants tuned in this study, for the ones above them
     summaries = {}
     for v in variants:
         steal0 = _steal_ticks()
@@ -460,11 +464,18 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         nested_pt = None
         initial = None
         its = iterations
+        points = []         # (vector, cost, source variant, where from, exact) per nested point
         if warm_start and v not in ('it2_fopid', 'pid') and it2 is not None:
-            x0, exact = nested_start(space, it2[0])
-            j0 = float(np.asarray(cost(x0[None, :])).ravel()[0])
+            for src in CONTAINS[v]:
+                got = it2 if src == 'it2_fopid' else nested_from.get(src)
+                if got is None:
+                    continue
+                x0, ok = nested_start(space, got[0], src)
+                points.append((x0, float(np.asarray(cost(x0[None, :])).ravel()[0]), src,
+                               got[1], ok))
+            x0, j0, _, _, exact = points[0]
             nested_pt = (x0, j0)
-            initial = x0[None, :]
+            initial = np.array([pt[0] for pt in points])
             its = warm_iterations
         progress = Progress(v, its, sink=sink)
         result, seconds, cpu = tune_variant(space, cost, agents, its, runs, seed,
@@ -473,6 +484,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         if nested_pt is not None:
             summary['nested'] = {'source': it2[1], 'cost': nested_pt[1], 'exact': exact,
                                  'gwo_gain': float(nested_pt[1] - result.best_cost.min())}
+            summary['nested_points'] = [
+                {'variant': src, 'source': where, 'cost': j, 'exact': ok}
+                for _, j, src, where, ok in points]
         refined = None
         if refine_iterations > 0:
             top = distinct_best(result.best_x, result.best_cost, 3)
@@ -503,8 +517,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
             validate = make_evaluator(evaluator, space, scenario,
                                       **dict(options, seeds=validation_seeds))
             validate.weights = (max(1, train_seeds), len(validation_seeds))
-        params, chosen, rejected = _choose(space, result, refined, nested_pt, accept,
-                                           plant_params, validate)
+        params, chosen, rejected = _choose(space, result, refined,
+                                           [(x, j, src) for x, j, src, _, _ in points],
+                                           accept, plant_params, validate)
         summary['chosen'] = chosen
         summary['rejected_by_long_run'] = rejected
         if params is not None and evaluator == 'batch':
@@ -523,6 +538,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         summaries[v] = summary
         if v == 'it2_fopid' and params is not None:
             it2 = (params, 'it2_fopid of this study')
+        elif params is not None:
+            nested_from[v] = (params, f'{v} of this study')
     if len(variants) > 1:
         total = merge(out_dir, variants, command)
     else:

@@ -3,6 +3,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 from quad_attitude_control import params as cparams
 
 from quad_tuning import outputs, tune
@@ -55,6 +56,23 @@ def test_nested_point_flies_exactly_as_it2_fopid():
         assert exact, f'the nested point lies outside the bounds of {v}'
         costs[v] = BatchEvaluator(space, 'pulse', seeds=[1, 2])(x[None, :])[0]
     assert len(set(costs.values())) == 1, costs
+
+
+def test_adaptive_nl_contains_each_smaller_variant_exactly():
+    """adaptive_it2_nl_fopid at the nested point of a smaller variant flies as that one."""
+    from quad_attitude_control.paths import config_dir
+    from quad_tuning.batch_eval import BatchEvaluator
+    from quad_tuning.design import CONTAINS, load_space
+    big = load_space('adaptive_it2_nl_fopid')
+    for src in CONTAINS['adaptive_it2_nl_fopid'][1:]:
+        params = outputs.load_parameter_file(config_dir() / 'tuned' / f'{src}.yaml')
+        small = load_space(src)
+        x, exact = tune.nested_start(big, params, src)
+        assert exact, f'the nested {src} point lies outside the bounds of adaptive_it2_nl_fopid'
+        mine = BatchEvaluator(small, 'pulse', seeds=[1, 2])(small.from_params(params)[None, :])
+        assert BatchEvaluator(big, 'pulse', seeds=[1, 2])(x[None, :])[0] == mine[0], src
+    with pytest.raises(ValueError, match='does not contain'):
+        tune.nested_start(load_space('it2_nl_fopid'), params, 'adaptive_it2_fopid')
 
 
 def test_robust_study_never_ends_worse_than_the_nested_point(tmp_path):
