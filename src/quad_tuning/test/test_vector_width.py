@@ -28,9 +28,18 @@ x = np.ones(256)
 axpy(x, x)
 asm = '\n'.join(axpy.inspect_asm().values())
 from quad_attitude_control.paths import config_dir
+from quad_tuning.tune import nested_start
 space = design.load_space('adaptive_it2_nl_fopid')
-summary = json.loads((config_dir() / 'tuned' / f'{space.variant}.summary.json').read_text())
-X = np.array([run['best_vector'] for run in summary['runs']])     # 30 tuned controllers
+tuned = config_dir() / 'tuned'
+summary = json.loads((tuned / f'{space.variant}.summary.json').read_text())
+# Tuned controllers: the 30 run bests and the chosen (refined) set of adaptive_it2_nl_fopid,
+# and it2_fopid's 30 cold-started run bests at their nested points in this space (the warm-
+# started runs may all end at one point).
+X = [run['best_vector'] for run in summary['runs']] + [summary['chosen']['vector']]
+it2 = design.load_space('it2_fopid')
+for run in json.loads((tuned / 'it2_fopid.summary.json').read_text())['runs']:
+    X.append(nested_start(space, it2.to_params(np.array(run['best_vector'])))[0])
+X = np.array(X)
 J = batch_eval.BatchEvaluator(space, 'pulse', noise=True)(X)
 print(json.dumps({'wide': wide, 'zmm': 'zmm' in asm, 'again': use_wide_vectors(),
                   'J': [float(j).hex() for j in J], 'distinct': len({tuple(x) for x in X})}))
@@ -53,7 +62,7 @@ def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
     assert wide['J'] == default['J']          # bit for bit (hex of every cost)
     J = np.array([float.fromhex(j) for j in wide['J']])
     # all fly; runs that ended at the same point (the nested warm start) give the same cost
-    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 2
+    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 30
 
 
 def test_no_switch_once_numba_has_fixed_its_target():
