@@ -166,9 +166,13 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
     future = reset.call_async(Trigger.Request())
     assert spin_until(rclpy_node, future.done, timeout=10) and future.result().success
     replayed = {}
+    # The controller's answers as /controller/state carries them (esc1..esc4 of each sample;
+    # keep last 20000, repaired): /esc_command keeps the last 1, and a reader here may lose some.
+    names = list(itf.ESC_NAMES)
     rclpy_node.create_subscription(
-        JointState, itf.absolute(itf.ESC_TOPIC),
-        lambda m: replayed.setdefault(stamp(m), tuple(m.effort)), 100)
+        JointState, itf.absolute(itf.STATE_TOPIC),
+        lambda m: replayed.setdefault(stamp(m), tuple(m.position[m.name.index(n)]
+                                                      for n in names)), 1000)
     echo = subprocess.Popen(
         [sys.executable, '-m', 'ros2cli_lite', 'topic', 'echo', '--once', itf.absolute(itf.ATTITUDE_TOPIC),
          itf.ATTITUDE_TYPE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -185,5 +189,6 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
     assert out.startswith('header:\n  stamp:\n    sec: ') and "frame_id: stand" in out
     assert out.endswith('---\n')
     answered = [s for s in flown_esc if s in replayed]
-    assert len(answered) >= 0.95 * scenario.n_samples, (len(answered), len(flown_esc))
+    missed = sorted(round((s - min(flown_esc)) / 2e7) for s in flown_esc if s not in replayed)
+    assert len(answered) >= 0.95 * scenario.n_samples, (len(answered), len(flown_esc), missed)
     assert all(replayed[s] == flown_esc[s] for s in answered)

@@ -93,23 +93,34 @@ class GraphSession:
         self._last_stamp_ns = None
         self._max_seen_ns = -1
         self._floor_ns = -1
-        # Deep reader queues: lockstep runs as fast as plant and controller exchange messages,
-        # and a recorder that falls behind must buffer, not drop (best effort keeps `depth`).
-        deep = RECORD_QUEUE_DEPTH
         self._attitude_sub = None
         self._attitude_reliable = None
         # Raw (CDR) callbacks: the recorder only notes the stamp and keeps the bytes, so it
         # keeps pace with lockstep; decoding happens once the episode is over.
-        self._esc_sub = node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc, deep,
-                                                 raw=True)
-        self._state_sub = node.create_subscription(JointState, itf.STATE_TOPIC, self._on_state,
-                                                   deep, raw=True)
+        self._esc_sub = self._state_sub = None
+        self._subscribe_commands()
         self._set_params = node.create_client(SetParameters, f'{controller}/set_parameters')
         self._get_params = node.create_client(GetParameters, f'{controller}/get_parameters')
         self._reset_ctrl = node.create_client(Trigger, f'{controller}/reset')
         self._reset_plant = node.create_client(Trigger, f'{plant}/reset')
         self._set_plant_params = node.create_client(SetParameters, f'{plant}/set_parameters')
         self._pause = node.create_client(SetBool, f'{plant}/pause')
+
+    def _subscribe_commands(self):
+        """
+        (Re)create the readers of /esc_command and /controller/state.
+
+        Deep reader queues: lockstep runs as fast as plant and controller exchange messages, and
+        a recorder that falls behind must buffer, not drop (best effort keeps `depth`).
+        """
+        for sub in (self._esc_sub, self._state_sub):
+            if sub is not None:
+                self.node.destroy_subscription(sub)
+        deep = RECORD_QUEUE_DEPTH
+        self._esc_sub = self.node.create_subscription(JointState, itf.ESC_TOPIC, self._on_esc,
+                                                      deep, raw=True)
+        self._state_sub = self.node.create_subscription(JointState, itf.STATE_TOPIC,
+                                                        self._on_state, deep, raw=True)
 
     # -- plumbing ---------------------------------------------------------------------------
     def _spin_until(self, predicate, timeout_s):
@@ -284,7 +295,33 @@ class GraphSession:
                 else:
                     decoded[stamp] = dict(zip(msg.name, msg.position))
             rec[key] = decoded
+        rec['esc_filled'] = GraphSession._fill_esc(rec, bag, itf.absolute(itf.ESC_TOPIC, ns))
         return rec
+
+    @staticmethod
+    def _fill_esc(rec, bag, topic):
+        """
+        Put the /esc_command samples the recorder lost into the bag; return how many.
+
+        /esc_command is reliable with keep last 1 (a command, not a log): a sample the recorder's
+        reader loses under load cannot be repaired, and on a busy machine it lost most or all of
+        an episode's. /controller/state (keep last 20000, repaired) carries the same sample's
+        command as esc1..esc4, so the missing message is rebuilt from it: the same stamp,
+        names, frame and pulse widths as the controller published.
+        """
+        filled = 0
+        for stamp, sig in rec['signals'].items():
+            if stamp in rec['esc'] or not all(n in sig for n in itf.ESC_NAMES):
+                continue
+            effort = tuple(float(sig[n]) for n in itf.ESC_NAMES)
+            msg = JointState(name=list(itf.ESC_NAMES), effort=list(effort))
+            msg.header.frame_id = itf.FRAME_ID
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(stamp), 1_000_000_000)
+            bag.records.append((topic, itf.ESC_TYPE, stamp,
+                                exact_cdr(itf.ESC_TYPE, serialize_message(msg))))
+            rec['esc'][stamp] = effort
+            filled += 1
+        return filled
 
     def _publish_setpoint(self, stamp_ns, r):
         msg = Vector3Stamped()
@@ -398,9 +435,14 @@ class GraphSession:
         self._spin_until(complete, 0.2 if self.max_missing_fraction else 6.0)
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
-        if not rec['esc']:
-            raise IncompleteEpisode('the recorder received no /esc_command in the episode '
-                                    '(its reader was not matched); the bag would lack it.')
+        if not rec['esc'] and not rec['signals']:
+            # Matched, yet nothing of the controller's arrived (seen on loaded CI machines,
+            # then for every later episode of the same readers): new readers, and fly again.
+            self._subscribe_commands()
+            self._spin_until(lambda: self._esc_sub.get_publisher_count()
+                             and self._state_sub.get_publisher_count(), 10.0)
+            raise IncompleteEpisode('the recorder received nothing from the controller '
+                                    '(/esc_command, /controller/state) in the episode.')
         rec = self._decode(rec)
         self._finish_bag(rec['bag'], t0)
         return self._assemble(rec, scenario, t0, end_ns)
