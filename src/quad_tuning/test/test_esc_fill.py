@@ -21,8 +21,14 @@ def test_lost_commands_are_rebuilt_as_the_controller_sent_them():
         k = stamps.index(stamp)
         sent = esc_wire.fill(stamp=divmod(stamp, 1_000_000_000), effort=commands[k])
         assert (name, msgtype) == (topic, itf.ESC_TYPE)
-        assert data == exact_cdr(itf.ESC_TYPE, bytes(sent))          # the controller's bytes
-        assert tuple(TYPESTORE.deserialize_cdr(data, msgtype).effort) == commands[k]
+        # The controller's message, field by field (CDR padding bytes are not initialised).
+        got = TYPESTORE.deserialize_cdr(data, msgtype)
+        want = TYPESTORE.deserialize_cdr(exact_cdr(itf.ESC_TYPE, bytes(sent)), msgtype)
+        for field in ('name', 'position', 'velocity', 'effort'):
+            assert list(getattr(got, field)) == list(getattr(want, field)), field
+        assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) == (
+            want.header.stamp.sec, want.header.stamp.nanosec, want.header.frame_id)
+        assert tuple(got.effort) == commands[k]
     # A state without the commands (none to rebuild from) adds nothing.
     rec = {'esc': {}, 'signals': {stamps[0]: {'roll.e': 0.0}}}
     assert GraphSession._fill_esc(rec, BagBuffer(), topic) == 0 and rec['esc'] == {}
