@@ -41,10 +41,10 @@ class Publisher:
         return max(i for i, t in self.sent.items() if i % 100 == tag and t <= event['t'])
 
 
-def _set(node, name, value):
+def _set(node, name, value, target='/serial_bridge'):
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
-    cli = node.create_client(SetParameters, '/serial_bridge/set_parameters')
+    cli = node.create_client(SetParameters, f'{target}/set_parameters')
     assert cli.wait_for_service(timeout_sec=10.0)
     future = cli.call_async(SetParameters.Request(
         parameters=[Parameter(name, value=value).to_parameter_msg()]))

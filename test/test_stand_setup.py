@@ -180,6 +180,7 @@ def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start
     # Issue 16 item 4: the board's battery sense reaches the controller's mixer. The virtual
     # board measures 14.5 V: the controller flies with it (supply_v is the law's own value),
     # and falls back to battery_v, warning, once the readings stop (the bridge is gone).
+    from test_serial_safety import _set
     _, bridge = _start(start_node, start_process, graph, '--vbat-mv', '14500',
                        params=('battery_min_v:=13.0',))
     controller = start_node('quad_attitude_control', 'controller')
@@ -191,12 +192,13 @@ def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start
 
     assert spin_until(graph.node, lambda: supply('measured'), timeout=90.0), controller.log()
     assert float(supply('measured')['supply_v']) == pytest.approx(14.5, abs=0.01)
-    refused = _set_controller(graph.node, 'battery_source', 'adc')
+    refused = _set(graph.node, 'battery_source', 'adc', '/attitude_controller')
     assert not refused.successful and 'one of measured, fixed' in refused.reason
-    assert _set_controller(graph.node, 'battery_source', 'fixed').successful
+    assert _set(graph.node, 'battery_source', 'fixed', '/attitude_controller').successful
     assert spin_until(graph.node, lambda: supply('fixed'), timeout=10.0), controller.log()
     assert float(supply('fixed')['supply_v']) == 16.8
-    assert _set_controller(graph.node, 'battery_source', 'measured').successful
+    assert _set(graph.node, 'battery_source', 'measured',
+                '/attitude_controller').successful
     graph.diag.clear()
     assert spin_until(graph.node, lambda: supply('measured'), timeout=10.0), controller.log()
     bridge.stop()
@@ -204,13 +206,3 @@ def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start
     assert float(supply('old')['supply_v']) == 16.8
     assert 'mixer supply voltage 14.50 V: measured' in controller.log()
 
-
-def _set_controller(node, name, value):
-    from rcl_interfaces.srv import SetParameters
-    from rclpy.parameter import Parameter
-    cli = node.create_client(SetParameters, '/attitude_controller/set_parameters')
-    assert cli.wait_for_service(timeout_sec=10.0)
-    future = cli.call_async(SetParameters.Request(
-        parameters=[Parameter(name, value=value).to_parameter_msg()]))
-    assert spin_until(node, future.done, timeout=10.0)
-    return future.result().results[0]
