@@ -488,12 +488,7 @@ class GraphSession:
         names = sorted({n for sig in rec['signals'].values() for n in sig})
         signals = {n: np.array([rec['signals'].get(s, {}).get(n, math.nan) for s in stamps])
                    for n in names}
-        # /esc_command is reliable with depth 1 (a command, not a log): a recorder may miss
-        # some; /controller/state carries the same sample's command as esc1..esc4.
+        # Commands the recorder lost are already rebuilt from /controller/state (_fill_esc).
         esc = np.array([rec['esc'].get(s, nan4) for s in stamps])
-        for m, name in enumerate(itf.ESC_NAMES):
-            if name in signals:
-                missing = np.isnan(esc[:, m])
-                esc[missing, m] = signals[name][missing]
         return {'t': t, 'r': scenario.setpoints(t), 'y': y, 'rates': rates, 'esc': esc,
                 'signals': signals, 'bag': rec['bag'], 't0_ns': t0}
