@@ -53,9 +53,11 @@ FLOAT_PARAMS = {
                           'The stop pulse at most this long after the last /esc_command.'),
     'reconnect_period_s': (0.5, 0.05, 10.0, 's', 'Retry period of a missing serial port.'),
     'arm_timeout_s': (0.5, 0.05, 5.0, 's', 'How long ~/arm waits for the firmware to confirm.'),
-    'esc_min_us': (1000.0, 800.0, 2200.0, 'us', 'Lowest pulse width sent.'),
-    'esc_max_us': (2000.0, 800.0, 2200.0, 'us', 'Highest pulse width sent.'),
-    'esc_stop_us': (1000.0, 800.0, 1100.0, 'us',
+    # The board outputs 1000-2000 us armed (and 1000 us disarmed): a limit outside that would
+    # be sent but not applied, so the ranges are the board's (issue 23 item 8).
+    'esc_min_us': (1000.0, 1000.0, 2000.0, 'us', 'Lowest pulse width sent.'),
+    'esc_max_us': (2000.0, 1000.0, 2000.0, 'us', 'Highest pulse width sent.'),
+    'esc_stop_us': (1000.0, 1000.0, 1100.0, 'us',
                     'The stop pulse width (<= esc_min_us; the firmware arms at <= 1100 us).'),
     'arm_max_tilt_rad': (0.5236, 0.0, 1.0, 'rad', 'Arming needs |roll|, |pitch| below this.'),
 }
@@ -208,8 +210,10 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
                                   'reconnecting, re-arming is explicit.')
 
     def _write(self, frame):
-        """Write a frame under the lock (held by the caller)."""
-        if frame is None or self.ser is None:
+        """Write a frame under the lock (held by the caller); False only when writing failed."""
+        if frame is None:
+            return True         # nothing to write (e.g. /esc_command during a motor test)
+        if self.ser is None:
             return False
         try:
             t0 = time.perf_counter()

@@ -11,7 +11,10 @@ handler): `applied(t)` is what the pins carry -- the stop pulse when killed, sta
 disarmed, the maximum pulse only in the ESC calibration's high phase, armed the commanded
 pulses under the spin-up ramp's ceiling (stop -> max over ramp_ms from the arming edge);
 `kill()` latches until the next boot; `request()` runs the REQUEST codes of
-docs/serial_protocol.md and `status()` is the STATUS frame.
+docs/serial_protocol.md (a repeated request id is answered again, not run again) and
+`status()` is the STATUS frame. `telemetry_sent(seq, t)` records each telemetry frame; a
+command's `tel_seq` acknowledges one, and an ESC calibration ends (result 13) when the PC has
+acknowledged no telemetry frame sent in the last ACK_TIMEOUT_S (it no longer sees the board).
 """
 from . import calibration as C
 from . import protocol as P
@@ -21,6 +24,8 @@ ESC_MAX_US = 2000
 ESC_STOP_US = 1000
 ESC_ARM_MAX_US = 1100
 COMMS_TIMEOUT_S = 0.100
+ACK_TIMEOUT_S = 0.100           # ESC calibration: no acknowledged telemetry for this long
+TEL_HISTORY = 8                 # telemetry frames an acknowledgement is looked up in
 RAMP_DEFAULT_MS = 1000
 ESC_CAL_WINDOW_S = 60.0
 ESC_CAL_HIGH_MAX_S = 30.0
@@ -45,7 +50,10 @@ class FirmwareLogic:
         self.mode_since_s = now_s
         self.cal_running = 0
         self._cal_samples = []
-        self.req = (0, 0, P.RES_OK)          # (seq, code, result) of the last request
+        self.req = (P.REQ_ID_NONE, 0, P.RES_OK)   # (id, code, result) of the last request
+        self._tel_hist = [(None, now_s)] * TEL_HISTORY    # (SEQ, time) of telemetry sent
+        self._tel_i = 0
+        self.last_ack_s = now_s
         self.vbat_min_mv = 0
         self.vbat_mv = 0
         self.load_record(record)
@@ -67,6 +75,7 @@ class FirmwareLogic:
         # A command ending a gap longer than the timeout (buffered while the loop stalled)
         # latches the trip first: it must not resume the motors without a new arm edge.
         self.check(now_s)
+        self.ack(cmd.tel_seq)
         self.last_cmd_s = now_s
         self.link_timeout = False
         self.cmd_seq = seq
@@ -89,6 +98,17 @@ class FirmwareLogic:
             self.armed_at_s = now_s
             self.wd_tripped = False
         self.esc_us = tuple(min(max(int(u), ESC_MIN_US), ESC_MAX_US) for u in cmd.esc_us)
+
+    def telemetry_sent(self, seq, now_s):
+        """Record that the telemetry frame with SEQ `seq` was sent at now_s."""
+        self._tel_hist[self._tel_i] = (seq & 0xFF, now_s)
+        self._tel_i = (self._tel_i + 1) % TEL_HISTORY
+
+    def ack(self, tel_seq):
+        """Take a command's telemetry ack: the newest send time of a frame with that SEQ."""
+        for seq, t in self._tel_hist:
+            if seq == tel_seq and t > self.last_ack_s:
+                self.last_ack_s = t
 
     def deadline_s(self):
         """Return the time at which the comms watchdog fires if no command arrives."""
@@ -146,9 +166,9 @@ class FirmwareLogic:
         if self.mode != P.MODE_FLIGHT:
             self.mode = P.MODE_FLIGHT
             self._stop()
-            seq, code, _ = self.req
+            rid, code, _ = self.req
             if code in (P.REQ_ESC_CAL_START, P.REQ_ESC_CAL_LOW):
-                self.req = (seq, code, result)
+                self.req = (rid, code, result)
             return True
         return False
 
@@ -156,14 +176,18 @@ class FirmwareLogic:
         """Run the mode timers (as the firmware's modes_update); True when STATUS changed."""
         if self.killed and self.armed:
             self._stop()
+        if self.mode != P.MODE_FLIGHT and now_s - self.last_ack_s > ACK_TIMEOUT_S:
+            return self._end_mode(P.RES_NO_TELEMETRY)
         if self.mode == P.MODE_ESC_CAL_HIGH and now_s - self.mode_since_s > ESC_CAL_HIGH_MAX_S:
             return self._end_mode(12)
         if self.mode == P.MODE_ESC_CAL_LOW and now_s - self.mode_since_s > ESC_CAL_LOW_S:
             return self._end_mode(P.RES_OK)
         return False
 
-    def request(self, req, seq, now_s):
+    def request(self, req, now_s):
         """Handle one REQUEST (as the firmware's handle_request); return its result code."""
+        if req.req_id != P.REQ_ID_NONE and req.req_id == self.req[0]:
+            return self.req[2]          # a resend: answered again, not run again
         code = req.code
         if P.REQ_ESC_CAL_START <= code <= P.REQ_ESC_CAL_ABORT:
             res = self._request_esc_cal(req, now_s)
@@ -178,7 +202,7 @@ class FirmwareLogic:
             self.vbat_min_mv, res = req.value, P.RES_OK
         else:
             res = P.RES_OK if code == P.REQ_STATUS else 255
-        self.req = (seq, code, res)
+        self.req = (req.req_id, code, res)
         return res
 
     def _request_esc_cal(self, req, now_s):
@@ -191,6 +215,7 @@ class FirmwareLogic:
                 if refused:
                     return res
             self.mode, self.mode_since_s = P.MODE_ESC_CAL_HIGH, now_s
+            self.last_ack_s = now_s     # the PC that asked saw the board just now
             return P.RES_BUSY
         if req.code == P.REQ_ESC_CAL_LOW:
             if self.mode != P.MODE_ESC_CAL_HIGH:
@@ -245,7 +270,7 @@ class FirmwareLogic:
             return max(means) - min(means)
         still = (all(spread(c) <= TILT_STILL_RAD for c in cols[:2])
                  and all(spread(c) <= GYRO_STILL_RAD_S for c in cols[2:]))
-        seq, code, _ = self.req
+        rid, code, _ = self.req
         if not still:
             res = 5
         else:
@@ -255,7 +280,7 @@ class FirmwareLogic:
             else:
                 self.trim, self.valid = (mean[0], mean[1]), self.valid | 2
             res = self._save()
-        self.req = (seq, code, res)
+        self.req = (rid, code, res)
         return True
 
     def correct(self, attitude, rates):
@@ -296,10 +321,11 @@ class FirmwareLogic:
               | (P.ST_LEVEL_CAL if self.valid & 2 else 0)
               | (P.ST_RAMPING if ramping else 0) | (P.ST_EVER_ARMED if self.ever_armed else 0)
               | (P.ST_BATTERY if self.vbat_min_mv else 0))
-        seq, code, res = self.req
+        rid, code, res = self.req
         mode = P.MODE_IMU_CAL if self.cal_running else self.mode
-        return P.Status(mode, st, seq, code, res, self.orientation, self.ramp_ms,
-                        self.vbat_mv if self.vbat_min_mv else 0, self.gyro_bias, self.trim)
+        return P.Status(mode, st, rid, code, res, self.orientation, self.ramp_ms,
+                        self.vbat_mv if self.vbat_min_mv else 0, self.vbat_min_mv,
+                        self.gyro_bias, self.trim)
 
 
 def applied_at(snapshot, t_s):

@@ -21,17 +21,33 @@ Safety rules (docs/serial_protocol.md, "Safety"):
   controller is late; the command timeout still counts from the last /esc_command.
 - `configure` takes new limits at once: the next frame obeys them.
 - before propellers spin: arming is also refused while the kill input is latched, during an
-  ESC or IMU calibration and below the battery floor; REQUEST frames go out with `request()`
-  and their STATUS answer is read back with `request_result()`; a motor test
-  (`request_arm(test=True)`) arms without the controller and sends its own pulses
-  (`set_test`) every KEEPALIVE_S instead of /esc_command, under the same telemetry and echo
-  checks (no /esc_command timeout); `next_deadline` includes its sends.
+  ESC or IMU calibration, below the battery floor and while the board has not confirmed (in
+  its STATUS) the battery floor, spin-up ramp and mounting asked for (`settings`; the tick
+  sends them again until it does); a motor test (`request_arm(test=True)`) arms without the
+  controller and sends its own pulses (`set_test`: the motor under test at its test pulse,
+  capped at motor_test.MAX_PULSE_US, every other one at esc_stop_us, whatever esc_min_us)
+  every KEEPALIVE_S instead of /esc_command, under the same telemetry and echo checks (no
+  /esc_command timeout); `next_deadline` includes its sends. Any disarm by `tick` writes the
+  stop command at once (not at the next keepalive).
+- requests: `request()` queues a REQUEST with its own 16-bit id (a counter of its own, not the
+  frames' 8-bit SEQ); the tick sends one request at a time, again every REQUEST_RESEND_S with
+  the same id until a STATUS answers that id (the board answers a repeated id without running
+  it again), and gives up after REQUEST_GIVE_UP_S. Every STATUS answering a request is kept
+  for it (`request_result(id)`), so a later STATUS of another request cannot hide it.
+- ESC calibration: while the board is in (or was asked to enter) an ESC calibration, telemetry
+  older than telemetry_timeout_s - STOP_LEAD_S aborts it: the ESC_CAL_ABORT request goes out
+  first and the keepalives stop (the firmware's own rules end it within 100 ms of the last
+  telemetry frame this bridge acknowledged, and its comms watchdog 100 ms after the last
+  keepalive); every command frame acknowledges the last telemetry frame received (`tel_seq`).
 """
+import collections
 from dataclasses import dataclass
 import math
+import random
 import statistics
 
 from . import protocol as P
+from .motor_test import MAX_PULSE_US
 
 KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
 RESEND_S = 0.022     # armed: the last command again when no /esc_command came for this long
@@ -40,6 +56,26 @@ ARMING_REPEAT_S = 0.01   # arming: the arming edge repeated until the firmware c
 # much earlier, for the telemetry frame's wire time (2.9 ms), the stop command's (1.4 ms) and
 # its own wake-up and write (~10 ms on a loaded machine, see bench_serial).
 STOP_LEAD_S = 0.015
+REQUEST_RESEND_S = 0.1   # a request not answered in this time goes out again (same id)
+REQUEST_GIVE_UP_S = 3.0  # ... until this long after it was first sent
+SETTING_RESEND_S = 0.3   # a setting the board's STATUS does not show yet is sent again
+# The board's settings the bridge reconciles: name -> (REQUEST code, STATUS field).
+SETTINGS = {'battery_min_v': (P.REQ_BATTERY, 'vbat_min_mv'),
+            'spinup_ramp_s': (P.REQ_RAMP_MS, 'ramp_ms'),
+            'imu_orientation': (P.REQ_ORIENTATION, 'orientation')}
+
+
+@dataclass
+class PendingRequest:
+    """A REQUEST waiting for the STATUS that answers its id."""
+
+    req_id: int
+    code: int
+    arg: int
+    value: int
+    t_first: float = None       # first sent [s] (None: not yet)
+    t_sent: float = None        # last sent [s]
+    sends: int = 0
 
 
 @dataclass
@@ -95,8 +131,22 @@ class LinkSupervisor:
         self.sim_resets = 0
         self.status = None          # last Status frame of the board
         self.status_rx_s = None
-        self._requests = {}         # request seq -> code, waiting for their STATUS answer
+        self._req_id = random.randrange(1, 0x10000)  # the next request id (0 is never used)
+        self._queue = collections.deque()   # PendingRequest, the head in flight
+        self._codes = {}            # request id -> code, of the last 64 requests
+        self.replies = {}           # request id -> the latest Status answering it
+        self.unanswered = set()     # request ids given up
+        self.request_resends = 0
+        self.tel_seq = 0            # SEQ of the last telemetry frame (each command acks it)
         self.test_esc = None        # motor test: the pulses to send (None: no test)
+        self._test = (0, 0.0)       # motor test: (motor 1..4 or 0, its pulse [us])
+        # The board settings asked for: name -> wanted STATUS value (None: not asked).
+        self.settings = {name: None for name in SETTINGS}
+        self._setting_sent = {}     # name -> when it was last queued
+        self.esc_cal = False        # an ESC calibration asked for or running on the board
+        self._esc_cal_seen = False  # ... and its telemetry flag seen
+        self.cal_abort_reason = ''  # why the bridge aborted the last ESC calibration
+        self._cal_abort = False     # the bridge ended it: abort whatever the board still runs
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -137,11 +187,12 @@ class LinkSupervisor:
                 self._on_hello(msg)
             elif isinstance(msg, P.Telemetry):
                 self.rx_seq.update(frame.seq)
+                self.tel_seq = frame.seq
                 self._on_telemetry(msg, now_s)
                 out.append(msg)
             elif isinstance(msg, P.Status):
                 self.rx_seq.update(frame.seq)
-                self.status, self.status_rx_s = msg, now_s
+                self._on_status(msg, now_s)
             else:
                 self.unknown_frames += 1
         return out
@@ -153,9 +204,26 @@ class LinkSupervisor:
         self._forget_echoes()
         self._disarm('board restarted (HELLO)')
 
+    def _on_status(self, msg, now_s):
+        self.status, self.status_rx_s = msg, now_s
+        code = self._codes.get(msg.req_id)
+        if code is None or code != msg.req_code:
+            return
+        self.replies[msg.req_id] = msg
+        final = msg.req_result != P.RES_BUSY
+        if code == P.REQ_ESC_CAL_ABORT or (code == P.REQ_ESC_CAL_START and final
+                                           and msg.mode == P.MODE_FLIGHT):
+            self.esc_cal = self._esc_cal_seen = False
+
     def _on_telemetry(self, msg, now_s):
         self.last = msg
         self.last_rx_s = now_s
+        if msg.flags & P.FLAG_ESC_CAL:
+            self._esc_cal_seen = True
+            if self._cal_abort and not self._pending(P.REQ_ESC_CAL_ABORT):
+                self._queue.appendleft(self._new_request(P.REQ_ESC_CAL_ABORT))
+        elif self._esc_cal_seen:
+            self.esc_cal = self._esc_cal_seen = False
         # An echo is a cmd_seq the board moved to: a board that never changes it (a frozen or
         # never-echoing one, or one booted at 0) never matches a command by chance.
         moved = self._board_seq is not None and msg.cmd_seq != self._board_seq
@@ -184,16 +252,26 @@ class LinkSupervisor:
         return self._command(self._clamp(esc_us), True, now_s)
 
     def tick(self, now_s):
-        """Run the timeouts; return (frame to write or None, disarm reason or None)."""
+        """Run the timeouts; return (bytes to write or None, disarm reason or None)."""
+        frame, reason = self._tick_commands(now_s)
+        self._queue_settings(now_s)
+        request = self._request_frame(now_s)
+        if request is None:
+            return frame, reason
+        return (frame or b'') + request, reason
+
+    def _tick_commands(self, now_s):
         c = self.config
         reason = self._stale_reason(now_s) if self.armed or self.arming else None
         if reason:
             self._disarm(reason)
+            self._keepalive_s = -1.0    # the stop command now, not at the next keepalive
         if self.armed and self.test_esc is not None:
             # Motor test: the bridge's own pulses at 50 Hz (no /esc_command to follow).
             if now_s - self._keepalive_s < KEEPALIVE_S:
                 return None, reason
             self._keepalive_s = now_s
+            self.test_esc = self._test_pulses()     # under the limits in force now
             return self._command(self.test_esc, True, now_s), reason
         if self.armed:
             # Commands go out as /esc_command arrives; a late one is covered by a resend.
@@ -203,6 +281,8 @@ class LinkSupervisor:
             return None, reason
         if not self.connected:
             return None, reason
+        if self._cal_blind(now_s):
+            return None, reason     # ESC calibration, telemetry lost: aborted, no keepalive
         due = ARMING_REPEAT_S if self.arming else KEEPALIVE_S
         if now_s - self._keepalive_s < due:
             return None, reason
@@ -222,12 +302,18 @@ class LinkSupervisor:
 
     def next_deadline(self, now_s):
         """Return the monotonic time [s] by which `tick` must run again."""
+        return min(self._command_deadline(now_s), self._request_deadline(now_s))
+
+    def _command_deadline(self, now_s):
         c = self.config
+        lead = c.telemetry_timeout_s - STOP_LEAD_S
         if self.arming:
             return min(self._keepalive_s + ARMING_REPEAT_S, now_s + ARMING_REPEAT_S)
         if not self.armed:
-            return max(self._keepalive_s + KEEPALIVE_S, now_s + 0.001)
-        lead = c.telemetry_timeout_s - STOP_LEAD_S
+            due = self._keepalive_s + KEEPALIVE_S
+            if self.esc_cal and self.last_rx_s is not None:
+                due = min(due, self.last_rx_s + lead)     # the calibration's telemetry check
+            return max(due, now_s + 0.001)
         if self.test_esc is not None:
             # Motor test: its next pulse frame; no /esc_command timeout.
             times = [self._keepalive_s + KEEPALIVE_S]
@@ -276,7 +362,7 @@ class LinkSupervisor:
         if test:
             if self.armed or self.arming:
                 return False, 'armed: disarm (~/arm false) before a motor test'
-            self.test_esc = (c.esc_stop_us,) * 4
+            self.set_test()
         elif self.test_esc is not None:
             return False, 'a motor test is running'
         elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
@@ -299,34 +385,166 @@ class LinkSupervisor:
         floor = self.config.battery_min_v
         if floor > 0.0 and st is not None and st.vbat_mv and st.vbat_mv * 1e-3 < floor:
             return 'battery %.2f V is below battery_min_v %.2f V' % (st.vbat_mv * 1e-3, floor)
-        return ''
+        return self._settings_refusal()
+
+    def _settings_refusal(self):
+        """Return why an unconfirmed board setting forbids arming ('' when none does)."""
+        missing = self.unconfirmed()
+        if not missing:
+            return ''
+        name, (want, have) = next(iter(missing.items()))
+        scale = {'battery_min_v': 1e-3, 'spinup_ramp_s': 1e-3}.get(name, 1)
+        shown = '%g' % (want * scale)
+        board = 'no answer (no STATUS)' if have is None else '%g' % (have * scale)
+        return (f'the board has not confirmed {name} {shown} (it reports {board}): the bridge '
+                'keeps sending it; check the link and the firmware (protocol %d)'
+                % P.PROTOCOL_VERSION)
 
     # ---- requests (calibration, settings) and the motor test ---------------------------------
-    def request(self, code, arg=0, value=0):
-        """Return (seq, frame) of a REQUEST; its answer is read with request_result(seq)."""
-        seq = self.tx_seq
-        self.tx_seq = (seq + 1) & 0xFF
-        self._requests[seq] = code
-        if len(self._requests) > 16:
-            self._requests.pop(next(iter(self._requests)))
-        return seq, P.encode(P.Request(code, arg, value), seq)
+    def _new_request(self, code, arg=0, value=0):
+        rid = self._req_id
+        self._req_id = rid % 0xFFFF + 1          # 1..65535, wrapping past 0
+        self._codes[rid] = code
+        if len(self._codes) > 64:
+            self._codes.pop(next(iter(self._codes)))
+            self.replies = {k: v for k, v in self.replies.items() if k in self._codes}
+        if code == P.REQ_ESC_CAL_START:
+            self.esc_cal, self._cal_abort, self.cal_abort_reason = True, False, ''
+        return PendingRequest(rid, code, arg & 0xFF, max(0, min(0xFFFF, int(value))))
 
-    def request_result(self, seq, final=True):
-        """Return the board's Status answering request `seq` (final: not RES_BUSY) or None."""
-        st = self.status
-        if st is None or st.req_seq != seq or st.req_code != self._requests.get(seq):
-            return None
-        if final and st.req_result == P.RES_BUSY:
+    def request(self, code, arg=0, value=0):
+        """Queue a REQUEST; return its id (the tick sends it: wake it); see request_result."""
+        pending = self._new_request(code, arg, value)
+        self._queue.append(pending)
+        return pending.req_id
+
+    def request_result(self, req_id, final=True):
+        """Return the Status answering request `req_id` (final: not RES_BUSY), else None."""
+        st = self.replies.get(req_id)
+        if st is None or (final and st.req_result == P.RES_BUSY):
             return None
         return st
 
-    def set_test(self, esc_us):
-        """Set the pulses [us] the motor test sends (clamped; the firmware still ramps them)."""
-        self.test_esc = self._clamp(esc_us)
+    def request_failed(self, req_id):
+        """Return True when request `req_id` was given up (never answered)."""
+        return req_id in self.unanswered
+
+    def _pending(self, code):
+        return any(r.code == code for r in self._queue)
+
+    def _request_frame(self, now_s):
+        """Return the REQUEST frame to write now (the queue's head, sent or resent) or None."""
+        q = self._queue
+        while q and (q[0].req_id in self.replies or (
+                q[0].t_first is not None and now_s - q[0].t_first > REQUEST_GIVE_UP_S)):
+            done = q.popleft()
+            if done.req_id not in self.replies:
+                self.unanswered.add(done.req_id)
+        if not q or not self.connected:
+            return None
+        head = q[0]
+        if head.t_sent is not None and now_s - head.t_sent < REQUEST_RESEND_S:
+            return None
+        if head.t_sent is not None:
+            self.request_resends += 1
+        head.t_first = now_s if head.t_first is None else head.t_first
+        head.t_sent = now_s
+        head.sends += 1
+        seq = self.tx_seq
+        self.tx_seq = (seq + 1) & 0xFF
+        return P.encode(P.Request(head.code, head.arg, head.value, head.req_id), seq)
+
+    def _request_deadline(self, now_s):
+        if not self._queue or not self.connected:
+            return now_s + 1.0
+        head = self._queue[0]
+        if head.t_sent is None or head.req_id in self.replies:
+            return now_s
+        return max(min(head.t_sent + REQUEST_RESEND_S, head.t_first + REQUEST_GIVE_UP_S),
+                   now_s + 0.0005)
+
+    # ---- board settings: sent until the board's STATUS shows them ---------------------------
+    def _wanted(self):
+        """Return {name: (code, arg, value, STATUS value)} of the settings asked for."""
+        out = {}
+        floor = self.config.battery_min_v
+        out['battery_min_v'] = (P.REQ_BATTERY, 0, round(floor * 1e3), round(floor * 1e3))
+        ramp = self.settings['spinup_ramp_s']
+        if ramp is not None:
+            out['spinup_ramp_s'] = (P.REQ_RAMP_MS, 0, round(ramp * 1e3), round(ramp * 1e3))
+        orientation = self.settings['imu_orientation']
+        if orientation is not None and orientation >= 0:
+            out['imu_orientation'] = (P.REQ_ORIENTATION, orientation, 0, orientation)
+        return out
+
+    def unconfirmed(self):
+        """Return {name: (wanted, the board's value or None)} of settings the board lacks."""
+        st = self.status
+        out = {}
+        for name, (_, _, _, want) in self._wanted().items():
+            have = None if st is None else getattr(st, SETTINGS[name][1])
+            if have != want:
+                out[name] = (want, have)
+        return out
+
+    def _queue_settings(self, now_s):
+        """Queue the settings the board's STATUS does not show (every SETTING_RESEND_S)."""
+        if not self.connected or self.last_rx_s is None \
+                or now_s - self.last_rx_s > self.config.telemetry_timeout_s:
+            return
+        wanted = self._wanted()
+        busy = self.armed or self.arming or self.test_esc is not None or (
+            self.last is not None and self.last.armed) or (
+            self.status is not None and self.status.mode != P.MODE_FLIGHT)
+        for name, (want, _) in self.unconfirmed().items():
+            code, arg, value, _ = wanted[name]
+            if code != P.REQ_BATTERY and busy:
+                continue        # the board refuses a new ramp or mounting while armed
+            if self._pending(code) or now_s - self._setting_sent.get(name, -1e9) \
+                    < SETTING_RESEND_S:
+                continue
+            self._setting_sent[name] = now_s
+            self.request(code, arg, value)
+
+    # ---- ESC calibration: telemetry loss ends it ----------------------------------------------
+    def _cal_blind(self, now_s):
+        """Return True while an ESC calibration must not be kept alive (telemetry lost)."""
+        if not self.esc_cal:
+            return False
+        lead = self.config.telemetry_timeout_s - STOP_LEAD_S
+        if self.last_rx_s is not None and now_s - self.last_rx_s <= lead:
+            return False
+        if not self._cal_abort:
+            self._cal_abort = True
+            self.cal_abort_reason = ('telemetry older than %.0f ms: ESC calibration aborted'
+                                     % (self.config.telemetry_timeout_s * 1e3))
+            self._queue = collections.deque(r for r in self._queue
+                                            if r.code != P.REQ_ESC_CAL_LOW)
+            self._queue.appendleft(self._new_request(P.REQ_ESC_CAL_ABORT))
+        return True
+
+    # ---- motor test --------------------------------------------------------------------------
+    def set_test(self, motor=0, pulse_us=0.0):
+        """
+        Set the motor test's pulses: `motor` (1..4, 0 for none) at pulse_us, the others stop.
+
+        The test pulse is capped at motor_test.MAX_PULSE_US and esc_max_us; the others are
+        esc_stop_us whatever esc_min_us (the firmware still ramps the pulses after arming).
+        """
+        self._test = (motor, pulse_us)
+        self.test_esc = self._test_pulses()
+
+    def _test_pulses(self):
+        c = self.config
+        motor, pulse = self._test
+        top = min(float(MAX_PULSE_US), c.esc_max_us)
+        test = min(max(pulse, c.esc_stop_us), top) if math.isfinite(pulse) else c.esc_stop_us
+        return tuple(test if i + 1 == motor else c.esc_stop_us for i in range(4))
 
     def end_test(self):
         """End a motor test: disarmed, back to /esc_command."""
         self.test_esc = None
+        self._test = (0, 0.0)
         self._disarm('motor test finished')
 
     def _echo_problem(self, now_s):
@@ -375,7 +593,7 @@ class LinkSupervisor:
         self._tx_s = now_s
         if len(self._sent) > 64:
             self._sent.pop(next(iter(self._sent)))
-        return P.encode(P.Command(esc_us, arm), seq)
+        return P.encode(P.Command(esc_us, arm, self.tel_seq), seq)
 
     # ---- diagnostics -----------------------------------------------------------------------
     def state(self, now_s):
@@ -422,9 +640,14 @@ class LinkSupervisor:
 
     def _setup_counters(self, t):
         st = self.status
+        missing = self.unconfirmed()
         out = {'kill_latched': str(bool(t and t.flags & P.FLAG_KILLED)),
                'esc_calibration': str(bool(t and t.flags & P.FLAG_ESC_CAL)),
-               'imu_calibration_stored': str(bool(t and t.flags & P.FLAG_IMU_CAL))}
+               'esc_calibration_aborted': self.cal_abort_reason or 'no',
+               'imu_calibration_stored': str(bool(t and t.flags & P.FLAG_IMU_CAL)),
+               'request_resends': str(self.request_resends),
+               'requests_unanswered': str(len(self.unanswered)),
+               'settings_unconfirmed': ', '.join(missing) or 'none'}
         if st is not None:
             out.update({
                 'board_mode': P.MODE_NAMES.get(st.mode, str(st.mode)),

@@ -20,7 +20,7 @@ HEADER_LEN = 5          # sync (2) + len + type + seq
 CRC_LEN = 2
 OVERHEAD = HEADER_LEN + CRC_LEN
 MAX_PAYLOAD = 32
-PROTOCOL_VERSION = 2    # 2: STATUS, REQUEST, telemetry flags 5-7
+PROTOCOL_VERSION = 3    # 2: STATUS, REQUEST, flags 5-7; 3: request ids, telemetry ack
 
 TYPE_TELEMETRY = 0x01
 TYPE_COMMAND = 0x02
@@ -66,10 +66,11 @@ REQ_ORIENTATION = 6         # arg = 0..7
 REQ_CLEAR_CAL = 7
 REQ_RAMP_MS = 8             # value = RAMP_MIN_MS..RAMP_MAX_MS
 REQ_BATTERY = 9             # value = arming floor [mV], 0 = off
+REQ_ID_NONE = 0             # STATUS.req_id before any REQUEST; the PC never uses it
 PROPS_OFF = 0xA5
 RAMP_MIN_MS, RAMP_MAX_MS = 250, 5000
 # STATUS.req_result, with the sentence a user reads
-RES_OK, RES_BUSY = 0, 1
+RES_OK, RES_BUSY, RES_NO_TELEMETRY = 0, 1, 13
 RESULTS = {
     0: 'done',
     1: 'running',
@@ -86,6 +87,7 @@ RESULTS = {
     10: 'refused: no valid command within 100 ms (the link keeps the comms watchdog fed)',
     11: 'failed: the EEPROM did not read back what was written',
     12: 'ended: timed out or the comms watchdog fired',
+    13: 'ended: the PC stopped receiving telemetry (no fresh acknowledgement in 100 ms)',
     255: 'refused: unknown request',
 }
 
@@ -93,10 +95,10 @@ ANGLE_LSB_RAD = 1e-4        # int16 -> +-3.2767 rad
 RATE_LSB_RAD_S = 1e-3       # int16 -> +-32.767 rad/s
 
 _TELEMETRY = struct.Struct('<I3h3hBB4H')
-_COMMAND = struct.Struct('<4HB')
+_COMMAND = struct.Struct('<4HBB')
 _HELLO = struct.Struct('<BBBBH')
-_STATUS = struct.Struct('<6BHH3h2h')
-_REQUEST = struct.Struct('<BBH')
+_STATUS = struct.Struct('<BBHBBBHHH3h2h')
+_REQUEST = struct.Struct('<BBHH')
 PAYLOAD_LEN = {TYPE_TELEMETRY: _TELEMETRY.size, TYPE_COMMAND: _COMMAND.size,
                TYPE_HELLO: _HELLO.size, TYPE_STATUS: _STATUS.size,
                TYPE_REQUEST: _REQUEST.size, TYPE_SIM_RESET: 0}
@@ -162,6 +164,7 @@ class Command(NamedTuple):
 
     esc_us: tuple
     arm: bool
+    tel_seq: int = 0        # SEQ of the last telemetry frame the PC received (the ack)
 
 
 class Hello(NamedTuple):
@@ -179,22 +182,24 @@ class Status(NamedTuple):
 
     mode: int               # MODE_*
     status: int             # ST_* bits
-    req_seq: int            # SEQ of the last REQUEST handled
+    req_id: int             # id of the last REQUEST handled (16 bit, the PC's own counter)
     req_code: int
     req_result: int         # RES_* (see RESULTS)
     orientation: int        # IMU mounting 0..7 (docs/stand_setup.md)
     ramp_ms: int            # spin-up ramp: stop -> max pulse ceiling [ms]
     vbat_mv: int            # battery voltage [mV], 0 without battery sense
+    vbat_min_mv: int        # the arming floor the board applies [mV], 0 = off
     gyro_bias: tuple        # gyro bias in use, sensor axes [rad/s]
     trim: tuple             # level trim roll, pitch [rad]
 
 
 class Request(NamedTuple):
-    """PC -> board: one REQ_* code with an 8-bit argument and a 16-bit value."""
+    """PC -> board: one REQ_* code with an 8-bit argument, a 16-bit value and its id."""
 
     code: int
     arg: int = 0
     value: int = 0
+    req_id: int = 0         # echoed by the STATUS answering it; a repeated id is not re-run
 
 
 class Frame(NamedTuple):
@@ -223,7 +228,7 @@ def _u16(value):
 # LEN TYPE prefix is computed once, so only SEQ + payload go through crc_hqx per frame.
 _CRC = struct.Struct('<H')
 _TEL_BODY = struct.Struct('<BI3h3hBB4H')        # SEQ + telemetry payload
-_CMD_BODY = struct.Struct('<B4HB')              # SEQ + command payload
+_CMD_BODY = struct.Struct('<B4HBB')             # SEQ + command payload
 _HEAD = {t: bytes((0xA5, 0x5A, n, t)) for t, n in PAYLOAD_LEN.items()}
 _HEAD_CRC = {t: binascii.crc_hqx(h[2:], 0xFFFF) for t, h in _HEAD.items()}
 _TEL_HEAD, _TEL_CRC0 = _HEAD[TYPE_TELEMETRY], _HEAD_CRC[TYPE_TELEMETRY]
@@ -251,9 +256,9 @@ def telemetry_payload(msg):
 
 
 def command_payload(msg):
-    """Return the 9-byte payload of a Command (pulse widths rounded to whole us)."""
+    """Return the 10-byte payload of a Command (pulse widths rounded to whole us)."""
     widths = [_u16(round(u)) if math.isfinite(u) else 0 for u in msg.esc_us]
-    return _COMMAND.pack(*widths, CMD_ARM if msg.arm else 0)
+    return _COMMAND.pack(*widths, CMD_ARM if msg.arm else 0, msg.tel_seq & 0xFF)
 
 
 def hello_payload(msg):
@@ -263,16 +268,16 @@ def hello_payload(msg):
 
 
 def status_payload(msg):
-    """Return the 20-byte payload of a Status (bias in 1e-4 rad/s, trim in 1e-4 rad)."""
-    return _STATUS.pack(msg.mode & 0xFF, msg.status & 0xFF, msg.req_seq & 0xFF,
+    """Return the 23-byte payload of a Status (bias in 1e-4 rad/s, trim in 1e-4 rad)."""
+    return _STATUS.pack(msg.mode & 0xFF, msg.status & 0xFF, msg.req_id & 0xFFFF,
                         msg.req_code & 0xFF, msg.req_result & 0xFF, msg.orientation & 0xFF,
-                        _u16(msg.ramp_ms), _u16(msg.vbat_mv),
+                        _u16(msg.ramp_ms), _u16(msg.vbat_mv), _u16(msg.vbat_min_mv),
                         *(_q(b, 1e4) for b in msg.gyro_bias), *(_q(t, 1e4) for t in msg.trim))
 
 
 def request_payload(msg):
-    """Return the 4-byte payload of a Request."""
-    return _REQUEST.pack(msg.code & 0xFF, msg.arg & 0xFF, _u16(msg.value))
+    """Return the 6-byte payload of a Request."""
+    return _REQUEST.pack(msg.code & 0xFF, msg.arg & 0xFF, _u16(msg.value), msg.req_id & 0xFFFF)
 
 
 def _encode_telemetry(msg, seq):
@@ -297,11 +302,11 @@ def _encode_telemetry(msg, seq):
 
 def _encode_command(msg, seq):
     """Return a command frame (fast path as _encode_telemetry, fallback command_payload)."""
-    esc, arm = msg
+    esc, arm, ack = msg
     try:
         e1, e2, e3, e4 = esc
         body = _CMD_BODY.pack(seq & 0xFF, round(e1), round(e2), round(e3), round(e4),
-                              CMD_ARM if arm else 0)
+                              CMD_ARM if arm else 0, ack & 0xFF)
     except _PACK_ERRORS:
         body = bytes((seq & 0xFF,)) + command_payload(msg)
     return b''.join((_CMD_HEAD, body, _CRC.pack(_crc_hqx(body, _CMD_CRC0))))
@@ -350,13 +355,13 @@ def decode(frame):
                                       q * RATE_LSB_RAD_S, r * RATE_LSB_RAD_S, flags, cseq,
                                       (e1, e2, e3, e4)))
     if msg_type == TYPE_COMMAND and n == _CMD_LEN:
-        e1, e2, e3, e4, flags = _CMD_UNPACK(payload)
-        return _tuple_new(Command, ((e1, e2, e3, e4), bool(flags & CMD_ARM)))
+        e1, e2, e3, e4, flags, ack = _CMD_UNPACK(payload)
+        return _tuple_new(Command, ((e1, e2, e3, e4), bool(flags & CMD_ARM), ack))
     if msg_type == TYPE_HELLO and n == _HELLO.size:
         return _tuple_new(Hello, _HELLO.unpack(payload))
     if msg_type == TYPE_STATUS and n == _STATUS.size:
         f = _STATUS.unpack(payload)
-        return Status(*f[:8], tuple(v * 1e-4 for v in f[8:11]), tuple(v * 1e-4 for v in f[11:]))
+        return Status(*f[:9], tuple(v * 1e-4 for v in f[9:12]), tuple(v * 1e-4 for v in f[12:]))
     if msg_type == TYPE_REQUEST and n == _REQUEST.size:
         return Request(*_REQUEST.unpack(payload))
     return None

@@ -83,7 +83,7 @@ def command_schedule(t0_s, t1_s, esc_us, arm, seq0=0, period_s=0.02):
 
 def run_firmware(harness, elf, duration_s, schedule=(), mpu_tilt_rad=None, mpu_off_s=None,
                  i2c_stuck_s=None, timeout_s=600, kill_s=None, vbat_mv=None,
-                 mpu_wobble_lsb=None, eeprom_in=None, eeprom_out=None):
+                 mpu_wobble_lsb=None, eeprom_in=None, eeprom_out=None, ack_until_s=None):
     """
     Run `elf` for `duration_s` of simulated time and return a `SimRun`.
 
@@ -92,7 +92,9 @@ def run_firmware(harness, elf, duration_s, schedule=(), mpu_tilt_rad=None, mpu_o
     mpu_off_s: time the sensor stops answering; i2c_stuck_s: (t0, t1) of a stuck I2C bus;
     kill_s: time the kill input D2 is pulled to ground; vbat_mv: the voltage on A0 [mV];
     mpu_wobble_lsb: a +-A LSB square wave on the gyro (a moving stand); eeprom_in/eeprom_out:
-    files of the 1 KB EEPROM loaded before power-up / written at the end.
+    files of the 1 KB EEPROM loaded before power-up / written at the end; every COMMAND of
+    the schedule acknowledges the firmware's last telemetry frame (a PC that receives it),
+    from ack_until_s on the last one before it (a PC that stopped receiving telemetry).
     """
     args = [str(harness), str(elf), f'{duration_s * 1e3:.3f}']
     if mpu_tilt_rad is not None:
@@ -103,6 +105,7 @@ def run_firmware(harness, elf, duration_s, schedule=(), mpu_tilt_rad=None, mpu_o
         args += ['--i2c-stuck-ms', f'{i2c_stuck_s[0] * 1e3:.3f}', f'{i2c_stuck_s[1] * 1e3:.3f}']
     for flag, value in (('--kill-ms', None if kill_s is None else kill_s * 1e3),
                         ('--vbat-mv', vbat_mv), ('--mpu-wobble-lsb', mpu_wobble_lsb),
+                        ('--ack-until-ms', None if ack_until_s is None else ack_until_s * 1e3),
                         ('--eeprom-in', eeprom_in), ('--eeprom-out', eeprom_out)):
         if value is not None:
             args += [flag, str(int(value)) if flag == '--mpu-wobble-lsb' else (

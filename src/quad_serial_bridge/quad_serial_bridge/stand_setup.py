@@ -9,10 +9,12 @@ and in the pure modules link.py and motor_test.py; this module moves requests an
 Services that wait for the board are coroutines: the single-threaded executor keeps serving
 /esc_command and /diagnostics while they wait (the link's timeouts, keepalives and the motor
 test's pulses run in the bridge's tick thread, at LinkSupervisor.next_deadline).
-Parameter changes apply at once: battery_min_v is the link's arming floor at the next check
-and goes to the board with spinup_ramp_s and imu_orientation within 0.1 s; the board refuses a
-new ramp or mounting while armed, so the bridge refuses those two changes then (and the
-mounting during a calibration), with the reason.
+Parameter changes apply at once: battery_min_v is the link's arming floor at the next check;
+it, spinup_ramp_s and imu_orientation go to the board from the tick thread and again until the
+board's STATUS shows them (LinkSupervisor.settings), and arming is refused while it does not;
+the board refuses a new ramp or mounting while armed, so the bridge refuses those two changes
+then (and the mounting during a calibration), with the reason. Requests have their own ids and
+are resent until answered (link.py); an ESC calibration start that gets no answer is aborted.
 """
 from dataclasses import replace
 import time
@@ -66,10 +68,10 @@ class StandSetup:
         self.add_post_set_parameters_callback(self._setup_params_set)
         self.link.configure(replace(self.link.config,
                                     battery_min_v=self.get_parameter('battery_min_v').value))
+        for name in ('spinup_ramp_s', 'imu_orientation'):
+            self.link.settings[name] = self.get_parameter(name).value
         self._group = group
         self._test_sink = None
-        self._settings_due = True           # battery floor
-        self._board_settings_due = True     # ramp and mounting (refused by an armed board)
         self.applied_pub = self.create_publisher(JointState, itf.ESC_APPLIED_TOPIC, 10)
         self.battery_pub = self.create_publisher(BatteryState, itf.BATTERY_TOPIC, 10)
         services = [
@@ -84,7 +86,6 @@ class StandSetup:
         ]
         for srv_type, name, callback in services:
             self.create_service(srv_type, name, callback, callback_group=group)
-        self.create_timer(0.1, self._send_settings_if_due, callback_group=group)
 
     # ---- parameters -----------------------------------------------------------------------
     def _check_setup_params(self, params):
@@ -101,12 +102,6 @@ class StandSetup:
                         'motor_test.motors takes distinct motor numbers 1..4, e.g. [1, 2, 3, 4].'))
         return SetParametersResult(successful=True)
 
-    def _board_armed(self):
-        """Return True while the bridge or the board (its last telemetry) is armed or testing."""
-        link = self.link
-        return bool(link.armed or link.arming or link.test_esc is not None
-                    or (link.last is not None and link.last.armed))
-
     def _board_busy_reason(self, name):
         """Return why the board would refuse a new `name` now ('' when it would take it)."""
         link = self.link
@@ -120,40 +115,14 @@ class StandSetup:
         return ''
 
     def _setup_params_set(self, params):
-        for prm in params:
-            if prm.name == 'battery_min_v':
-                with self.lock:
-                    self.link.configure(replace(self.link.config, battery_min_v=prm.value))
-            if prm.name == 'battery_min_v':
-                self._settings_due = True
-            if prm.name in ('spinup_ramp_s', 'imu_orientation'):
-                self._board_settings_due = True
-
-    def _send_settings_if_due(self):
-        """Send ramp, battery floor and orientation after each HELLO and each change."""
-        if self.link.hellos != getattr(self, '_settings_hellos', None):
-            self._settings_hellos = self.link.hellos
-            self._settings_due = self._board_settings_due = True
-        if self.ser is None or self.link.last is None:
-            return
-        if self._settings_due:
-            self._settings_due = False
-            floor_mv = round(self.get_parameter('battery_min_v').value * 1e3)
-            with self.lock:
-                self._write(self.link.request(P.REQ_BATTERY, 0, floor_mv)[1])
-        # The board refuses a new ramp or mounting while armed: they wait until its telemetry
-        # says disarmed (a change is refused while the bridge is armed; this covers the
-        # milliseconds between ~/arm false and the board's disarm).
-        if not self._board_settings_due or self._board_armed():
-            return
-        self._board_settings_due = False
-        ramp_ms = round(self.get_parameter('spinup_ramp_s').value * 1e3)
-        orientation = self.get_parameter('imu_orientation').value
+        """Hand new settings to the link: its tick sends them until the board shows them."""
         with self.lock:
-            self._write(self.link.request(P.REQ_RAMP_MS, 0, ramp_ms)[1])
-            if orientation >= 0 and (self.link.status is None
-                                     or self.link.status.orientation != orientation):
-                self._write(self.link.request(P.REQ_ORIENTATION, orientation)[1])
+            for prm in params:
+                if prm.name == 'battery_min_v':
+                    self.link.configure(replace(self.link.config, battery_min_v=prm.value))
+                if prm.name in ('spinup_ramp_s', 'imu_orientation'):
+                    self.link.settings[prm.name] = prm.value
+        self._wake.set()
 
     # ---- what the board applied ------------------------------------------------------------
     def _publish_applied(self, t, stamp):
@@ -204,13 +173,15 @@ class StandSetup:
         if self.ser is None:
             return None, 'the serial port is not open'
         with self.lock:
-            seq, frame = self.link.request(code, arg, value)
-            self._write(frame)
+            req_id = self.link.request(code, arg, value)
+        self._wake.set()        # the tick thread sends it (and again until it is answered)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            st = self.link.request_result(seq, final)
+            st = self.link.request_result(req_id, final)
             if st is not None:
                 return st, P.RESULTS.get(st.req_result, f'result {st.req_result}')
+            if self.link.request_failed(req_id):
+                break
             await self._sleep(0.02)
         return None, 'the board did not answer (old firmware? reflash it: docs/stand_setup.md)'
 
@@ -223,11 +194,22 @@ class StandSetup:
             return response
         st, text = await self._ask(P.REQ_ESC_CAL_START, P.PROPS_OFF, final=False)
         response.success = st is not None and st.req_result == P.RES_BUSY
+        if st is None:
+            text = await self._esc_cal_unanswered(text)
         response.message = ('maximum pulse on all four ESC outputs: now connect the ESC '
                             'battery, wait for the ESC tones, then call '
                             '~/esc_calibration/confirm' if response.success else text)
         self.get_logger().warning(f'ESC calibration start: {response.message}')
         return response
+
+    async def _esc_cal_unanswered(self, text):
+        """Leave the board in a known state after an unanswered start: abort, say what it does."""
+        st, _ = await self._ask(P.REQ_ESC_CAL_ABORT)
+        t = self.link.last
+        pins = 'its telemetry shows %s us' % ', '.join(str(u) for u in t.esc_us) if t \
+            else 'no telemetry'
+        done = 'abort confirmed' if st is not None else 'abort not confirmed either'
+        return f'{text}; ESC calibration abort sent ({done}; {pins})'
 
     async def _on_esc_cal_confirm(self, request, response):
         st, text = await self._ask(P.REQ_ESC_CAL_LOW, final=False)
@@ -238,6 +220,10 @@ class StandSetup:
         deadline = time.monotonic() + 6.0       # the board holds the minimum 4 s
         while time.monotonic() < deadline:
             st = self.link.status
+            if self.link.cal_abort_reason:
+                response.success = False
+                response.message = self.link.cal_abort_reason
+                return response
             if st is not None and st.mode == P.MODE_FLIGHT:
                 response.message = ('minimum pulse held 4 s: the ESCs have their throttle '
                                     'range; the board is disarmed')
@@ -312,7 +298,8 @@ class StandSetup:
         finally:
             with self.lock:
                 self.link.end_test()
-            self._wake.set()    # disarmed: the stop keepalive at once
+                self._write(self.link.stop_frame(time.monotonic()))   # before the reply
+            self._wake.set()
             self._test_sink = None
         if isinstance(results, str):
             response.success, response.message = False, results
@@ -331,13 +318,11 @@ class StandSetup:
         for motor in motors:
             await self._settle()                      # the last push may still be moving it
             base = await self._collect(0.3)
-            esc = [self.link.config.esc_stop_us] * 4
-            esc[motor - 1] = pulse
             with self.lock:
-                self.link.set_test(esc)
+                self.link.set_test(motor, pulse)      # the others at esc_stop_us
             spin = await self._collect(duration, stop_at_tilt=True)
             with self.lock:
-                self.link.set_test([self.link.config.esc_stop_us] * 4)
+                self.link.set_test()
             if not self.link.armed:
                 return f'the test stopped at motor {motor}: {self.link.disarm_reason}'
             results.append(M.classify(motor, M.response([t[4:7] for t in base],

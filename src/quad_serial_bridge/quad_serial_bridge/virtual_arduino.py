@@ -30,6 +30,8 @@ Faults, by line on the control FIFO (--control PATH) or at random rates from the
                  (the board restarts: HELLO, disarmed)
   echo 0|1       0: telemetry keeps reporting the cmd_seq it has now (a board that does not
                  echo commands); 1: echo again
+  droprequest K  the next K REQUEST frames are lost on the way in (never handled)
+  mutestatus K   the next K STATUS frames are lost on the way out (the request is handled)
 Opening the port resets an Uno (DTR): with --reset-on-open the virtual board does the same.
 Each time a program opens the port (the pty's slave; this process does not hold it open), the
 board goes through reset: outputs stop, nothing is sent or read for --boot-delay seconds (the
@@ -65,7 +67,7 @@ from . import protocol as P
 from .firmware_logic import applied_at, FirmwareLogic
 from .stand import load_plant_file, StandAdapter
 
-FW_VERSION = (1, 1)
+FW_VERSION = (1, 2)
 STATUS_EVERY = 10           # a STATUS frame every 10th telemetry frame (5 Hz), as the firmware
 
 
@@ -210,6 +212,7 @@ class VirtualArduino:
         self._boot_at = None        # in reset (bootloader) until this monotonic time [s]
         self._frozen_echo = None    # `echo 0`: the cmd_seq telemetry keeps reporting
         self._last_tel_t = None     # when the last telemetry frame went out
+        self._mode = P.MODE_FLIGHT   # the board's mode as last logged
 
     def log(self, event, t=None, **fields):
         """Append one JSON event line (monotonic time t [s], now unless given)."""
@@ -238,7 +241,18 @@ class VirtualArduino:
 
     def _send_status(self, now):
         self.logic.vbat_mv = self.vbat_mv
-        self._send(P.encode(self.logic.status(now), self._next_seq()))
+        frame = P.encode(self.logic.status(now), self._next_seq())
+        if self.faults.pending['mutestatus'] > 0:
+            self.faults.pending['mutestatus'] -= 1
+            return
+        self._send(frame)
+
+    def _log_mode(self, now, cause):
+        """Log a change of the board's mode (ESC calibration) with the pulses it applies."""
+        if self.logic.mode != self._mode:
+            self._mode = self.logic.mode
+            self.log('mode', mode=P.MODE_NAMES[self._mode], cause=cause, result=self.logic.req[2],
+                     esc_us=list(self.logic.applied(now)))
 
     def _read_eeprom(self):
         if self.eeprom and os.path.exists(self.eeprom):
@@ -259,12 +273,17 @@ class VirtualArduino:
         req = P.decode(frame)
         if req is None:
             return
+        if self.faults.pending['droprequest'] > 0:
+            self.faults.pending['droprequest'] -= 1
+            self.log('request_lost', code=req.code, req_id=req.req_id)
+            return
         self.logic.vbat_mv = self.vbat_mv
-        res = self.logic.request(req, frame.seq, now)
+        res = self.logic.request(req, now)
         self._mark(now)
         self._write_eeprom()
-        self.log('request', code=req.code, arg=req.arg, value=req.value, seq=frame.seq,
+        self.log('request', code=req.code, arg=req.arg, value=req.value, req_id=req.req_id,
                  result=res)
+        self._log_mode(now, 'request')
         self._send_status(now)
 
     def motors(self, pins):
@@ -385,6 +404,9 @@ class VirtualArduino:
             self._segments.append((at, self.logic.snapshot()))
             self.log('watchdog_trip', t=at, esc_us=list(self.logic.esc_us), armed=False,
                      last_command_t=self.logic.last_cmd_s, noticed_t=now)
+        elif self.logic.mode != self._mode:
+            self._mark(min(now, deadline))
+        self._log_mode(min(now, deadline), 'comms watchdog')
 
     def _integrate(self, now):
         """Advance the stand one period with the outputs as they were (see --apply)."""
@@ -423,6 +445,7 @@ class VirtualArduino:
             return      # in the bootloader: the firmware does not run
         if self.logic.update(now):
             self._mark(now)
+            self._log_mode(now, 'mode timer')
             self._send_status(now)
         if self.port.master is None or now < self.faults.stall_until:
             return
@@ -435,7 +458,9 @@ class VirtualArduino:
         cmd_seq = self.logic.cmd_seq if self._frozen_echo is None else self._frozen_echo
         msg = P.Telemetry(t_us, roll, pitch, yaw, p, q, r, self.logic.flags(),
                           cmd_seq, self.logic.applied(now))
-        data = self.faults.apply(P.encode(msg, self._next_seq()))
+        seq = self._next_seq()
+        self.logic.telemetry_sent(seq, now)
+        data = self.faults.apply(P.encode(msg, seq))
         if data:
             self._last_tel_t = now
         if self.faults.delay_s > 0.0:
@@ -463,6 +488,8 @@ class VirtualArduino:
         f = self.faults
         if kind == 'garbage':
             self._send(bytes(f.rng.getrandbits(8) for _ in range(int(arg))))
+        elif kind in ('droprequest', 'mutestatus'):
+            f.pending[kind] += int(arg)
         elif kind in ('bitflip', 'drop', 'truncate'):
             f.pending[kind] += int(arg)
             # The last frame that went out whole: a telemetry loss counts from it.

@@ -17,11 +17,11 @@ TYPES = {'telemetry': P.TYPE_TELEMETRY, 'command': P.TYPE_COMMAND, 'hello': P.TY
 RAW_ORDER = {
     'sim_reset': [],
     'telemetry': ['t_us', 'roll', 'pitch', 'yaw', 'p', 'q', 'r', 'flags', 'cmd_seq', 'esc_us'],
-    'command': ['esc_us', 'arm'],
+    'command': ['esc_us', 'arm', 'tel_seq'],
     'hello': ['protocol', 'fw_major', 'fw_minor', 'reset_flags', 'telemetry_hz'],
-    'status': ['mode', 'status', 'req_seq', 'req_code', 'req_result', 'orientation', 'ramp_ms',
-               'vbat_mv', 'gyro_bias', 'trim'],
-    'request': ['code', 'arg', 'value'],
+    'status': ['mode', 'status', 'req_id', 'req_code', 'req_result', 'orientation', 'ramp_ms',
+               'vbat_mv', 'vbat_min_mv', 'gyro_bias', 'trim'],
+    'request': ['code', 'arg', 'value', 'req_id'],
 }
 
 

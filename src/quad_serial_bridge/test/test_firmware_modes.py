@@ -22,9 +22,12 @@ def _cmd(esc, arm):
 
 
 def _keepalive(fw, t0, t1, seq=0):
+    """Send the PC's stop commands every 20 ms, each acknowledging a telemetry frame."""
     t = t0
     while t < t1 - 1e-9:
-        fw.command(_cmd(STOP, False), seq, t)
+        tel = round(t / 0.02) & 0xFF
+        fw.telemetry_sent(tel, t - 0.005)
+        fw.command(P.Command(STOP, False, tel), seq, t)
         fw.update(t)
         t += 0.02
     return t
@@ -63,10 +66,10 @@ def test_the_pins_ramp_up_from_stop_after_each_arming_edge():
 
 def test_the_ramp_time_has_a_floor_and_cannot_change_while_armed():
     fw = FirmwareLogic(0.0)
-    assert fw.request(P.Request(P.REQ_RAMP_MS, value=100), 1, 0.1) == 7
-    assert fw.request(P.Request(P.REQ_RAMP_MS, value=500), 2, 0.1) == P.RES_OK
+    assert fw.request(P.Request(P.REQ_RAMP_MS, value=100, req_id=1), 0.1) == 7
+    assert fw.request(P.Request(P.REQ_RAMP_MS, value=500, req_id=2), 0.1) == P.RES_OK
     _arm(fw, 0.2)
-    assert fw.request(P.Request(P.REQ_RAMP_MS, value=250), 3, 0.3) == 2
+    assert fw.request(P.Request(P.REQ_RAMP_MS, value=250, req_id=3), 0.3) == 2
     assert fw.ramp_ms == 500
 
 
@@ -83,18 +86,18 @@ def test_kill_stops_and_latches_until_boot():
     fresh = FirmwareLogic(0.0)                           # killed before ever arming
     fresh.command(_cmd(STOP, False), 1, 0.1)
     fresh.kill(0.11)
-    assert fresh.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF), 2, 0.12) == 9
+    assert fresh.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF, req_id=2), 0.12) == 9
 
 
 def test_esc_calibration_sequence_max_then_min_then_disarmed():
     fw = FirmwareLogic(0.0)
     _keepalive(fw, 0.1, 0.5)
-    assert fw.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF), 7, 0.5) == P.RES_BUSY
+    assert fw.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF, req_id=7), 0.5) == P.RES_BUSY
     assert fw.applied(0.51) == (2000,) * 4 and fw.flags() & P.FLAG_ESC_CAL
     t = _keepalive(fw, 0.5, 2.0)                         # commands keep it alive, never arm
     fw.command(_cmd(STOP, True), 9, t)
     assert not fw.armed and fw.applied(t) == (2000,) * 4
-    assert fw.request(P.Request(P.REQ_ESC_CAL_LOW), 8, t) == P.RES_BUSY
+    assert fw.request(P.Request(P.REQ_ESC_CAL_LOW, req_id=8), t) == P.RES_BUSY
     assert fw.applied(t + 0.01) == STOP and fw.status(t).mode == P.MODE_ESC_CAL_LOW
     t2 = _keepalive(fw, t, t + 4.1)
     assert fw.status(t2).mode == P.MODE_FLIGHT and fw.req == (8, P.REQ_ESC_CAL_LOW, P.RES_OK)
@@ -113,16 +116,16 @@ def test_esc_calibration_refusals(case, result):
         fw.command(_cmd(STOP, False), 3, t + 0.02)
         t += 0.02
     if case == 'busy':
-        fw.request(P.Request(P.REQ_GYRO_CAL), 1, t)
+        fw.request(P.Request(P.REQ_GYRO_CAL, req_id=1), t)
     arg = 0x5A if case == 'no token' else P.PROPS_OFF
-    assert fw.request(P.Request(P.REQ_ESC_CAL_START, arg), 2, t) == result
+    assert fw.request(P.Request(P.REQ_ESC_CAL_START, arg, req_id=2), t) == result
     assert fw.applied(t) == STOP
 
 
 def test_the_comms_watchdog_ends_the_esc_calibration():
     fw = FirmwareLogic(0.0)
     t = _keepalive(fw, 0.1, 0.5)
-    fw.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF), 1, t)
+    fw.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF, req_id=1), t)
     assert fw.applied(t + COMMS_TIMEOUT_S - 0.03) == (2000,) * 4
     assert fw.applied(t + COMMS_TIMEOUT_S + 0.01) == STOP     # the interrupt's half
     fw.check(t + COMMS_TIMEOUT_S + 0.01)                      # the loop's half
@@ -131,18 +134,18 @@ def test_the_comms_watchdog_ends_the_esc_calibration():
 
 def test_gyro_calibration_refuses_a_moving_stand_and_stores_a_still_one():
     fw = FirmwareLogic(0.0)
-    fw.request(P.Request(P.REQ_GYRO_CAL), 1, 0.0)
+    fw.request(P.Request(P.REQ_GYRO_CAL, req_id=1), 0.0)
     for k in range(51):
         wobble = 0.2 * math.sin(2 * math.pi * k / 50)       # rad/s: a stand swinging at 1 Hz
         if fw.imu_sample((0.0, 0.0, 0.0), (0.01 + wobble, -0.02, 0.005), k * 0.02):
             break
     assert fw.req == (1, P.REQ_GYRO_CAL, 5) and not fw.cal_stored
-    fw.request(P.Request(P.REQ_GYRO_CAL), 2, 2.0)
+    fw.request(P.Request(P.REQ_GYRO_CAL, req_id=2), 2.0)
     for k in range(51):
         if fw.imu_sample((0.1, -0.05, 0.0), (0.01, -0.02, 0.005), 2.0 + k * 0.02):
             break
     assert fw.req == (2, P.REQ_GYRO_CAL, P.RES_OK) and fw.cal_stored
-    fw.request(P.Request(P.REQ_GYRO_CAL), 3, 4.0)           # white noise as the plant's sensor
+    fw.request(P.Request(P.REQ_GYRO_CAL, req_id=3), 4.0)   # white noise as the plant sensor
     rng = __import__('random').Random(1)
     for k in range(51):
         noisy = tuple(v + rng.gauss(0.0, 0.02) for v in (0.01, -0.02, 0.005))
@@ -161,3 +164,31 @@ def test_gyro_calibration_refuses_a_moving_stand_and_stores_a_still_one():
     bad[5] ^= 1
     broken = FirmwareLogic(5.0, record=bytes(bad))
     assert broken.cal_corrupt and not broken.cal_stored and broken.gyro_bias == (0.0,) * 3
+
+
+def test_the_esc_calibration_ends_when_the_pc_acknowledges_no_telemetry():
+    # Issue 23 item 4, as the simavr test: keepalives keep coming, their ack frozen at 1.0 s.
+    fw = FirmwareLogic(0.0)
+    t = _keepalive(fw, 0.1, 0.5)
+    assert fw.request(P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF, req_id=3), t) == P.RES_BUSY
+    t = _keepalive(fw, t, 1.0)
+    seen = fw.last_ack_s
+    while t < 1.3:
+        fw.telemetry_sent(round(t / 0.02) & 0xFF, t - 0.005)
+        fw.command(P.Command(STOP, False, round(0.98 / 0.02) & 0xFF), 0, t)
+        fw.update(t)
+        if t - seen <= 0.1:
+            assert fw.mode == P.MODE_ESC_CAL_HIGH, t
+        t += 0.01
+    assert fw.mode == P.MODE_FLIGHT and fw.req == (3, P.REQ_ESC_CAL_START, P.RES_NO_TELEMETRY)
+    assert fw.applied(t) == STOP
+
+
+def test_a_repeated_request_id_is_answered_again_not_run_again():
+    fw = FirmwareLogic(0.0)
+    t = _keepalive(fw, 0.1, 0.5)
+    start = P.Request(P.REQ_ESC_CAL_START, P.PROPS_OFF, req_id=40)
+    assert fw.request(start, t) == P.RES_BUSY
+    assert fw.request(start, t + 0.01) == P.RES_BUSY          # the same id: same answer
+    assert fw.request(start._replace(req_id=41), t + 0.02) == 8   # a new one runs: busy
+    assert fw.status(t).req_id == 41

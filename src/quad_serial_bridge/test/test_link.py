@@ -11,8 +11,8 @@ def _telemetry(seq, cmd_seq, flags=FLAGS):
 
 
 def _command(frame):
-    """Return (seq, Command) of a command frame written by the supervisor."""
-    (f,) = P.Parser().feed(frame)
+    """Return (seq, Command) of the command frame among the bytes the supervisor wrote."""
+    (f,) = [f for f in P.Parser().feed(frame) if f.type == P.TYPE_COMMAND]
     return f.seq, P.decode(f)
 
 
@@ -22,6 +22,20 @@ class Board:
     def __init__(self, link, echo=True):
         self.link, self.echo = link, echo
         self.cmd_seq, self.seq, self.armed, self.t = 0, 0, False, 0.0
+        self.ramp_ms, self.floor_mv, self.orientation = 1000, 0, 0
+
+    def answer(self, req):
+        """Apply a settings REQUEST and answer it with a STATUS, as the firmware does."""
+        if req.code == P.REQ_RAMP_MS:
+            self.ramp_ms = req.value
+        elif req.code == P.REQ_BATTERY:
+            self.floor_mv = req.value
+        elif req.code == P.REQ_ORIENTATION:
+            self.orientation = req.arg
+        st = P.Status(P.MODE_FLIGHT, 0, req.req_id, req.code, P.RES_OK, self.orientation,
+                      self.ramp_ms, 0, self.floor_mv, (0.0,) * 3, (0.0,) * 2)
+        self.link.receive(P.encode(st, self.seq), self.t + 0.001)
+        self.seq = (self.seq + 1) & 0xFF
 
     def run(self, seconds, esc=None):
         """Advance in 10 ms steps: ticks, /esc_command at 50 Hz (if esc), telemetry at 50 Hz."""
@@ -31,12 +45,14 @@ class Board:
             step = int(round(self.t / 0.01))
             if esc is not None and step % 2 == 0:
                 frames.append(self.link.esc_command(esc, self.t))
-            for frame in frames:
-                if frame is not None:
-                    seq, cmd = _command(frame)
-                    if self.echo:
-                        self.cmd_seq = seq
-                    self.armed = cmd.arm and (self.armed or max(cmd.esc_us) <= 1100)
+            for f in P.Parser().feed(b''.join(x for x in frames if x is not None)):
+                msg = P.decode(f)
+                if isinstance(msg, P.Request):
+                    self.answer(msg)
+                    continue
+                if self.echo:
+                    self.cmd_seq = f.seq
+                self.armed = msg.arm and (self.armed or max(msg.esc_us) <= 1100)
             if step % 2 == 1:
                 flags = FLAGS | (P.FLAG_ARMED if self.armed else 0)
                 self.link.receive(_telemetry(self.seq, self.cmd_seq, flags), self.t + 0.001)
@@ -177,7 +193,7 @@ def test_a_motor_test_sends_its_pulses_at_50_hz_woken_by_next_deadline():
     assert ok, reason
     board.run(0.1)                      # the arming edge, no /esc_command from here on
     assert link.armed and link.test_esc is not None
-    link.set_test((1200.0, 1000.0, 1000.0, 1000.0))
+    link.set_test(1, 1200.0)
     t, end, next_tel = board.t, board.t + 1.0, board.t + 0.011
     sent, wakes = [], 0
     while t < end:
@@ -212,3 +228,72 @@ def test_a_motor_test_sends_its_pulses_at_50_hz_woken_by_next_deadline():
     assert t <= t_rx + 0.1 - STOP_LEAD_S + 0.001     # (a strict ">": one 0.5 ms re-check)
     link.end_test()
     assert link.test_esc is None and not link.armed
+
+
+def test_a_disarm_by_the_tick_writes_the_stop_command_at_once():
+    # Issue 23 item 2: the motor test's own frames reset the keepalive timer, so the stop
+    # command after a telemetry loss waited up to one more keepalive period (20 ms).
+    link, board = _link()
+    assert link.request_arm(board.t, test=True)[0]
+    board.run(0.1)
+    link.set_test(2, 1250.0)
+    t = board.t
+    for _ in range(1000):
+        t = link.next_deadline(t)
+        frame, _ = link.tick(t)
+        if not link.armed:
+            break
+    assert not link.armed and 'telemetry' in link.disarm_reason
+    seq, cmd = _command(frame)
+    assert not cmd.arm and cmd.esc_us == (1000,) * 4
+
+
+def test_the_motor_test_pulses_ignore_esc_min_and_cap_the_test_pulse():
+    # Issue 23 item 1: with esc_min_us 1500 every "stop" pulse was clamped up to 1500 us.
+    link, board = _link(esc_min_us=1500.0)
+    assert link.request_arm(board.t, test=True)[0]
+    board.run(0.1)
+    link.set_test(3, 1250.0)
+    assert link.test_esc == (1000.0, 1000.0, 1250.0, 1000.0)
+    link.set_test(4, 1900.0)
+    assert link.test_esc == (1000.0, 1000.0, 1000.0, 1300.0)   # motor_test's cap
+    link.configure(LinkConfig(esc_min_us=1100.0, esc_max_us=1280.0, esc_stop_us=1050.0))
+    board.run(0.05)                     # the limits in force apply to the next test frame
+    assert link.test_esc == (1050.0, 1050.0, 1050.0, 1280.0)
+
+
+def test_requests_have_their_own_ids_and_are_resent_until_answered():
+    # Issue 23 item 5: replies matched on the newest STATUS and the frames' shared 8-bit SEQ.
+    link, board = _link()
+    first = link.request(P.REQ_STATUS)
+    second = link.request(P.REQ_STATUS)
+    assert first != second and P.REQ_ID_NONE not in (first, second)
+    lost = [0]
+    answer = board.answer
+
+    def lossy(req):                     # the first send of each request is lost
+        lost[0] += 1
+        if lost[0] % 2:
+            return
+        answer(req)
+    board.answer = lossy
+    board.run(0.5)
+    assert link.request_result(first) is not None and link.request_result(second) is not None
+    assert link.request_result(first).req_id == first and link.request_resends >= 2
+    # A request the board never answers is given up, its answer never invented.
+    board.answer = lambda req: None
+    never = link.request(P.REQ_STATUS)
+    board.run(3.5)
+    assert link.request_failed(never) and link.request_result(never) is None
+
+
+def test_arming_waits_for_the_board_to_confirm_its_settings():
+    # Issue 23 item 8: a battery floor the board never confirmed let arming succeed.
+    link, board = _link(battery_min_v=14.0)
+    board.answer = lambda req: None
+    board.floor_mv = 0
+    link.status = link.status._replace(vbat_min_mv=0)
+    board.run(0.5, esc=(1000.0,) * 4)
+    ok, reason = link.request_arm(board.t)
+    assert not ok and 'battery_min_v 14' in reason and 'not confirmed' in reason, reason
+    assert link.unconfirmed() == {'battery_min_v': (14000, 0)}

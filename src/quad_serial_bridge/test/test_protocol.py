@@ -17,7 +17,7 @@ def _message(vector):
         return P.Telemetry(v['t_us'], v['roll'], v['pitch'], v['yaw'], v['p'], v['q'], v['r'],
                            v['flags'], v['cmd_seq'], tuple(v['esc_us']))
     if vector['type'] == 'command':
-        return P.Command(tuple(v['esc_us']), v['arm'])
+        return P.Command(tuple(v['esc_us']), v['arm'], v['tel_seq'])
     if vector['type'] == 'status':
         return P.Status(**{k: tuple(x) if isinstance(x, list) else x for k, x in v.items()})
     if vector['type'] == 'request':
@@ -89,7 +89,7 @@ def test_quantisation_saturates_and_maps_nan_to_zero():
 
 
 def test_wrong_length_for_its_type_decodes_to_none():
-    assert P.decode(P.Frame(P.TYPE_COMMAND, 0, b'\x00' * 8)) is None
+    assert P.decode(P.Frame(P.TYPE_COMMAND, 0, b'\x00' * 9)) is None
     assert P.decode(P.Frame(0x7F, 0, b'')) is None
 
 
@@ -105,8 +105,8 @@ def test_sequence_counter_counts_wrapping_gaps():
 
 
 def test_link_budget_is_under_30_percent_at_50_hz():
-    assert P.frame_len(P.TYPE_TELEMETRY) == 33 and P.frame_len(P.TYPE_COMMAND) == 16
-    assert P.link_utilisation(50.0) == pytest.approx(49 * 10 * 50 / 115200)
+    assert P.frame_len(P.TYPE_TELEMETRY) == 33 and P.frame_len(P.TYPE_COMMAND) == 17
+    assert P.link_utilisation(50.0) == pytest.approx(50 * 10 * 50 / 115200)
     assert P.link_utilisation(50.0) < 0.30
 
 
@@ -129,7 +129,7 @@ def test_fast_encoders_equal_the_checked_payload_path():
     tel = st.builds(P.Telemetry, st.integers(-5, 2**33), floats, floats, floats, floats,
                     floats, floats, st.integers(0, 300), st.integers(0, 300),
                     st.tuples(*[st.integers(-10, 70000)] * 4))
-    cmd = st.builds(P.Command, st.tuples(*[widths] * 4), st.booleans())
+    cmd = st.builds(P.Command, st.tuples(*[widths] * 4), st.booleans(), st.integers(0, 600))
 
     @settings(max_examples=300, deadline=None)
     @given(tel, cmd, st.integers(0, 600))

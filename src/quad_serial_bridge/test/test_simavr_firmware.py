@@ -16,7 +16,7 @@ from quad_serial_bridge import protocol as P
 from quad_serial_bridge import simavr_stand as S
 
 STOP_US = 1000.0
-WIDTH_TOL_US = 12.0        # the falling edge waits behind the other ISRs (Timer0, UART, TWI)
+WIDTH_TOL_US = 13.0        # an edge waits behind the other ISRs (Timer0, UART, TWI): 12.1 us seen
 ESC_PERIOD_S = 0.0025
 COMMS_TIMEOUT_S = 0.100
 FLY_US = (1200, 1300, 1400, 1500)

@@ -43,7 +43,8 @@ def board(tmp_path_factory):
 
 
 def _request(t_s, code, arg=0, value=0, seq=0):
-    return [(t_s, P.encode(P.Request(code, arg, value), seq))]
+    """Return the schedule line of one REQUEST; `seq` is its frame SEQ and its request id."""
+    return [(t_s, P.encode(P.Request(code, arg, value, seq), seq))]
 
 
 def _keepalive(t0, t1, seq0=0):
@@ -59,7 +60,7 @@ def _armed_at(t_arm, t_end, esc_us, seq0=0):
 
 def _result(sim, code, seq, final=True):
     """Return the STATUS frames answering REQUEST (code, seq); the last one when final."""
-    got = [m for _, m in sim.messages(P.Status) if m.req_seq == seq and m.req_code == code]
+    got = [m for _, m in sim.messages(P.Status) if m.req_id == seq and m.req_code == code]
     assert got, f'no STATUS answered request {code} (seq {seq})'
     return got[-1] if final else got
 
@@ -208,7 +209,44 @@ def test_the_comms_watchdog_ends_an_esc_calibration(board):
         high = [t for t, w in sim.pulses[pin] if w > STOP_US + 50]
         assert max(high) <= t_last + 0.100
     final = _result(sim, P.REQ_ESC_CAL_START, 1)
-    assert final.mode == P.MODE_FLIGHT and final.req_result == 12
+    # (the silent PC acknowledges no telemetry either: that rule may end it first, result 13)
+    assert final.mode == P.MODE_FLIGHT and final.req_result in (12, P.RES_NO_TELEMETRY)
+
+
+def test_esc_calibration_ends_when_the_pc_stops_acknowledging_telemetry(board):
+    # Issue 23 item 4: the PC's keepalives still arrive, but from 1.5 s their telemetry ack
+    # stays at the last frame it saw (the PC lost the board's telemetry). The maximum pulse
+    # ends within 100 ms of that frame, result 13; the comms watchdog alone would never end it.
+    sim = board(2.2, _keepalive(0.3, 2.2) + _request(0.6, P.REQ_ESC_CAL_START, P.PROPS_OFF,
+                                                     seq=1), ack_until_s=1.5)
+    t_seen = max(t for t, _ in sim.messages(P.Telemetry, 0.0, 1.5 - 1e-3))
+    assert any(abs(w - MAX_US) <= TOL_US for w in _widths(sim, 1.5, t_seen + 0.09))
+    for pin in range(4):
+        high = [t for t, w in sim.pulses[pin] if w > STOP_US + 50]
+        assert max(high) <= t_seen + 0.100 + PERIOD_S, (pin, max(high) - t_seen)
+    final = _result(sim, P.REQ_ESC_CAL_START, 1)
+    assert final.mode == P.MODE_FLIGHT and final.req_result == P.RES_NO_TELEMETRY
+    last_high = max(t for pin in range(4) for t, w in sim.pulses[pin] if w > STOP_US + 50)
+    print(f'simavr ESC calibration: maximum pulse ended {(last_high - t_seen) * 1e3:.1f} ms '
+          'after the last telemetry frame the PC acknowledged')
+
+
+def test_a_repeated_request_id_is_answered_again_not_run_again(board):
+    # Issue 23 item 5: the bridge resends a request whose answer it did not get, with the same
+    # id: the board answers it again (BUSY, as the first time) instead of running it again
+    # (which would be "not in this mode"); a new id is run.
+    sched = (_keepalive(0.3, 1.6) + _request(0.6, P.REQ_ESC_CAL_START, P.PROPS_OFF, seq=5)
+             + _request(0.8, P.REQ_ESC_CAL_START, P.PROPS_OFF, seq=5)
+             + _request(1.0, P.REQ_ESC_CAL_START, P.PROPS_OFF, seq=7)
+             + _request(1.2, P.REQ_ESC_CAL_ABORT, seq=8))
+    sim = board(1.6, sched)
+    again = [m for t, m in sim.messages(P.Status, sim.arrival[0.8], sim.arrival[1.0])
+             if m.req_id == 5]
+    assert again and all(m.req_result == P.RES_BUSY for m in again)
+    assert _result(sim, P.REQ_ESC_CAL_START, 7).req_result == 8       # RES_WRONG_MODE
+    assert _result(sim, P.REQ_ESC_CAL_ABORT, 8).req_result == P.RES_OK
+    assert all(abs(w - MAX_US) <= TOL_US for w in _widths(sim, 0.7, 1.19))
+    assert all(abs(w - STOP_US) <= TOL_US for w in _widths(sim, sim.arrival[1.2] + PERIOD_S))
 
 
 def test_no_other_path_reaches_the_max_pulse_while_disarmed(board):
@@ -226,11 +264,12 @@ def test_no_other_path_reaches_the_max_pulse_while_disarmed(board):
             sched.append((t, P.encode(P.Command(esc, arm), k & 0xFF)))
         elif kind < 0.8:
             code = rng.choice([0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 200])
-            sched += _request(t, code, rng.randint(0, 255), rng.randint(0, 65535), k & 0xFF)
+            sched += _request(t, code, rng.randint(0, 255), rng.randint(0, 65535), 2 * k + 1)
         else:
             sched.append((t, bytes(rng.getrandbits(8) for _ in range(20))))
         if rng.random() < 0.3:     # an ESC calibration start without the token
-            sched += _request(t + 0.005, P.REQ_ESC_CAL_START, rng.randint(0, 0xA4), 0, k & 0xFF)
+            sched += _request(t + 0.005, P.REQ_ESC_CAL_START, rng.randint(0, 0xA4), 0,
+                              2 * k + 2)
     sim = board(3.4, sched, mpu_tilt_rad=LEVEL)
     widths = _widths(sim)
     assert len(widths) > 4 * 1300 and max(widths) < STOP_US + TOL_US
@@ -331,5 +370,8 @@ def test_battery_sense_reports_the_voltage_and_refuses_arming_below_the_floor(bo
         st = sim.messages(P.Status, 0.6)
         assert st and all(m.status & P.ST_BATTERY for _, m in st)
         assert st[-1][1].vbat_mv == pytest.approx(3800 * 13.3 / 3.3, rel=0.01)
+    # The floor the board applies is in its STATUS (issue 23 item 8: the bridge confirms it).
+    assert ok.messages(P.Status, 0.6)[-1][1].vbat_min_mv == 14000
+    assert low.messages(P.Status, 0.6)[-1][1].vbat_min_mv == 16000
     assert any(m.armed for _, m in ok.messages(P.Telemetry, 0.7))
     assert not any(m.armed for _, m in low.messages(P.Telemetry))

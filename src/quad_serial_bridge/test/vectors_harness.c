@@ -49,6 +49,7 @@ static uint8_t pack(int type, const long *raw, uint8_t *payload)
       c.esc_us[i] = (uint16_t)raw[i];
     }
     c.flags = (uint8_t)raw[4];
+    c.tel_seq = (uint8_t)raw[5];
     qp_pack_command(&c, payload);
     return QP_COMMAND_LEN;
   }
@@ -59,22 +60,23 @@ static uint8_t pack(int type, const long *raw, uint8_t *payload)
     qp_status s;
     s.mode = (uint8_t)raw[0];
     s.status = (uint8_t)raw[1];
-    s.req_seq = (uint8_t)raw[2];
+    s.req_id = (uint16_t)raw[2];
     s.req_code = (uint8_t)raw[3];
     s.req_result = (uint8_t)raw[4];
     s.orientation = (uint8_t)raw[5];
     s.ramp_ms = (uint16_t)raw[6];
     s.vbat_mv = (uint16_t)raw[7];
+    s.vbat_min_mv = (uint16_t)raw[8];
     for (i = 0; i < 3; i++) {
-      s.gyro_bias[i] = (int16_t)raw[8 + i];
+      s.gyro_bias[i] = (int16_t)raw[9 + i];
     }
-    s.trim[0] = (int16_t)raw[11];
-    s.trim[1] = (int16_t)raw[12];
+    s.trim[0] = (int16_t)raw[12];
+    s.trim[1] = (int16_t)raw[13];
     qp_pack_status(&s, payload);
     return QP_STATUS_LEN;
   }
   if (type == QP_TYPE_REQUEST) {
-    qp_request r = {(uint8_t)raw[0], (uint8_t)raw[1], (uint16_t)raw[2]};
+    qp_request r = {(uint8_t)raw[0], (uint8_t)raw[1], (uint16_t)raw[2], (uint16_t)raw[3]};
     qp_pack_request(&r, payload);
     return QP_REQUEST_LEN;
   }
@@ -107,7 +109,7 @@ static int unpack_matches(int type, const qp_parser *p, const long *raw)
     for (i = 0; i < 4; i++) {
       if (c.esc_us[i] != raw[i]) return 0;
     }
-    return c.flags == raw[4];
+    return c.flags == raw[4] && c.tel_seq == raw[5];
   }
   if (type == QP_TYPE_SIM_RESET) {
     return p->len == QP_SIM_RESET_LEN;
@@ -115,18 +117,19 @@ static int unpack_matches(int type, const qp_parser *p, const long *raw)
   if (type == QP_TYPE_STATUS) {
     qp_status s;
     if (!qp_unpack_status(p->payload, p->len, &s)) return 0;
-    if (s.mode != raw[0] || s.status != raw[1] || s.req_seq != raw[2] || s.req_code != raw[3] ||
+    if (s.mode != raw[0] || s.status != raw[1] || s.req_id != raw[2] || s.req_code != raw[3] ||
         s.req_result != raw[4] || s.orientation != raw[5] || s.ramp_ms != raw[6] ||
-        s.vbat_mv != raw[7] || s.trim[0] != raw[11] || s.trim[1] != raw[12]) return 0;
+        s.vbat_mv != raw[7] || s.vbat_min_mv != raw[8] || s.trim[0] != raw[12] ||
+        s.trim[1] != raw[13]) return 0;
     for (i = 0; i < 3; i++) {
-      if (s.gyro_bias[i] != raw[8 + i]) return 0;
+      if (s.gyro_bias[i] != raw[9 + i]) return 0;
     }
     return 1;
   }
   if (type == QP_TYPE_REQUEST) {
     qp_request r;
     if (!qp_unpack_request(p->payload, p->len, &r)) return 0;
-    return r.code == raw[0] && r.arg == raw[1] && r.value == raw[2];
+    return r.code == raw[0] && r.arg == raw[1] && r.value == raw[2] && r.req_id == raw[3];
   }
   {
     qp_hello h;

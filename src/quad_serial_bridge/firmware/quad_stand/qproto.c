@@ -76,6 +76,7 @@ void qp_pack_command(const qp_command *c, uint8_t *p)
     put16(p + 2 * i, c->esc_us[i]);
   }
   p[8] = c->flags;
+  p[9] = c->tel_seq;
 }
 
 void qp_pack_hello(const qp_hello *h, uint8_t *p)
@@ -116,6 +117,7 @@ uint8_t qp_unpack_command(const uint8_t *p, uint8_t len, qp_command *c)
     c->esc_us[i] = get16(p + 2 * i);
   }
   c->flags = p[8];
+  c->tel_seq = p[9];
   return 1;
 }
 
@@ -137,17 +139,18 @@ void qp_pack_status(const qp_status *s, uint8_t *p)
   uint8_t i;
   p[0] = s->mode;
   p[1] = s->status;
-  p[2] = s->req_seq;
-  p[3] = s->req_code;
-  p[4] = s->req_result;
-  p[5] = s->orientation;
-  put16(p + 6, s->ramp_ms);
-  put16(p + 8, s->vbat_mv);
+  put16(p + 2, s->req_id);
+  p[4] = s->req_code;
+  p[5] = s->req_result;
+  p[6] = s->orientation;
+  put16(p + 7, s->ramp_ms);
+  put16(p + 9, s->vbat_mv);
+  put16(p + 11, s->vbat_min_mv);
   for (i = 0; i < 3; i++) {
-    put16(p + 10 + 2 * i, (uint16_t)s->gyro_bias[i]);
+    put16(p + 13 + 2 * i, (uint16_t)s->gyro_bias[i]);
   }
-  put16(p + 16, (uint16_t)s->trim[0]);
-  put16(p + 18, (uint16_t)s->trim[1]);
+  put16(p + 19, (uint16_t)s->trim[0]);
+  put16(p + 21, (uint16_t)s->trim[1]);
 }
 
 uint8_t qp_unpack_status(const uint8_t *p, uint8_t len, qp_status *s)
@@ -158,17 +161,18 @@ uint8_t qp_unpack_status(const uint8_t *p, uint8_t len, qp_status *s)
   }
   s->mode = p[0];
   s->status = p[1];
-  s->req_seq = p[2];
-  s->req_code = p[3];
-  s->req_result = p[4];
-  s->orientation = p[5];
-  s->ramp_ms = get16(p + 6);
-  s->vbat_mv = get16(p + 8);
+  s->req_id = get16(p + 2);
+  s->req_code = p[4];
+  s->req_result = p[5];
+  s->orientation = p[6];
+  s->ramp_ms = get16(p + 7);
+  s->vbat_mv = get16(p + 9);
+  s->vbat_min_mv = get16(p + 11);
   for (i = 0; i < 3; i++) {
-    s->gyro_bias[i] = (int16_t)get16(p + 10 + 2 * i);
+    s->gyro_bias[i] = (int16_t)get16(p + 13 + 2 * i);
   }
-  s->trim[0] = (int16_t)get16(p + 16);
-  s->trim[1] = (int16_t)get16(p + 18);
+  s->trim[0] = (int16_t)get16(p + 19);
+  s->trim[1] = (int16_t)get16(p + 21);
   return 1;
 }
 
@@ -177,6 +181,7 @@ void qp_pack_request(const qp_request *r, uint8_t *p)
   p[0] = r->code;
   p[1] = r->arg;
   put16(p + 2, r->value);
+  put16(p + 4, r->req_id);
 }
 
 uint8_t qp_unpack_request(const uint8_t *p, uint8_t len, qp_request *r)
@@ -187,6 +192,7 @@ uint8_t qp_unpack_request(const uint8_t *p, uint8_t len, qp_request *r)
   r->code = p[0];
   r->arg = p[1];
   r->value = get16(p + 2);
+  r->req_id = get16(p + 4);
   return 1;
 }
 

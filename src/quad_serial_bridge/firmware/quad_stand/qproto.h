@@ -18,7 +18,7 @@ extern "C" {
 #define QP_HEADER_LEN 5
 #define QP_MAX_PAYLOAD 32
 #define QP_MAX_FRAME (QP_HEADER_LEN + QP_MAX_PAYLOAD + 2)
-#define QP_PROTOCOL_VERSION 2   /* 2: STATUS, REQUEST, flags 5-7 */
+#define QP_PROTOCOL_VERSION 3   /* 2: STATUS, REQUEST, flags 5-7; 3: request ids, ack */
 
 #define QP_TYPE_TELEMETRY 0x01
 #define QP_TYPE_COMMAND 0x02
@@ -28,11 +28,11 @@ extern "C" {
 #define QP_TYPE_SIM_RESET 0x10   /* PC -> virtual Arduino only; the firmware ignores it */
 
 #define QP_TELEMETRY_LEN 26
-#define QP_COMMAND_LEN 9
+#define QP_COMMAND_LEN 10
 #define QP_HELLO_LEN 6
 #define QP_SIM_RESET_LEN 0
-#define QP_STATUS_LEN 20
-#define QP_REQUEST_LEN 4
+#define QP_STATUS_LEN 23
+#define QP_REQUEST_LEN 6
 
 #define QP_FLAG_ARMED 0x01
 #define QP_FLAG_IMU_OK 0x02
@@ -86,6 +86,7 @@ extern "C" {
 #define QP_RES_LINK 10           /* no valid command within 100 ms: keep the link alive */
 #define QP_RES_EEPROM 11         /* the EEPROM did not read back what was written */
 #define QP_RES_TIMEOUT 12        /* a mode ended by its own time limit or the comms watchdog */
+#define QP_RES_NO_TELEMETRY 13   /* ESC calibration ended: the PC acknowledged no telemetry */
 #define QP_RES_UNKNOWN 255
 
 /* Angles in 1e-4 rad, rates in 1e-3 rad/s, pulse widths in us. */
@@ -101,6 +102,7 @@ typedef struct {
 typedef struct {
   uint16_t esc_us[4];
   uint8_t flags;
+  uint8_t tel_seq;              /* SEQ of the last telemetry frame the PC received */
 } qp_command;
 
 typedef struct {
@@ -114,12 +116,13 @@ typedef struct {
 typedef struct {
   uint8_t mode;
   uint8_t status;
-  uint8_t req_seq;              /* SEQ of the last REQUEST handled */
+  uint16_t req_id;              /* id of the last REQUEST handled (the PC's 16-bit counter) */
   uint8_t req_code;
   uint8_t req_result;
   uint8_t orientation;
   uint16_t ramp_ms;
   uint16_t vbat_mv;             /* 0: no battery sense */
+  uint16_t vbat_min_mv;         /* the arming floor applied, 0: off */
   int16_t gyro_bias[3];         /* [1e-4 rad/s] */
   int16_t trim[2];              /* level trim roll, pitch [1e-4 rad] */
 } qp_status;
@@ -128,6 +131,7 @@ typedef struct {
   uint8_t code;
   uint8_t arg;
   uint16_t value;
+  uint16_t req_id;              /* echoed in STATUS.req_id; a repeated id is answered, not re-run */
 } qp_request;
 
 typedef struct {

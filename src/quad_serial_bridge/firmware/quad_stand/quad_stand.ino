@@ -27,11 +27,13 @@
 #include "qproto.h"
 
 #define FW_MAJOR 1
-#define FW_MINOR 1
+#define FW_MINOR 2
 #define TELEMETRY_HZ 50
 #define TELEMETRY_PERIOD_US (1000000UL / TELEMETRY_HZ)
 #define IMU_PERIOD_US 5000UL          // 200 Hz estimator
 #define COMMS_TIMEOUT_US 100000UL     // 100 ms without a valid command -> stop, latch
+#define ACK_TIMEOUT_US 100000UL       // ESC calibration: the PC acked no telemetry for 100 ms
+#define TEL_HISTORY 8                 // telemetry frames (SEQ, time) an ack is looked up in
 #define IMU_RETRY_US 500000UL
 #define STATUS_EVERY 10               // a STATUS frame every 10th telemetry frame (5 Hz)
 #define RAMP_DEFAULT_MS 1000U         // spin-up: stop -> max pulse ceiling in 1 s after arming
@@ -412,8 +414,13 @@ static uint8_t armed, arm_ready, link_timeout = 1, wd_tripped, ever_armed;
 static uint32_t last_cmd_us, last_imu_us, last_tx_us, last_imu_try_us, last_vbat_us;
 static uint8_t run_mode = QP_MODE_FLIGHT, n_tel;
 static uint32_t mode_since_ms;
-static uint8_t req_seq, req_code, req_result = QP_RES_OK;
+static uint8_t req_code, req_result = QP_RES_OK;
+static uint16_t req_id;                  // 0 until the first REQUEST (the PC never uses 0)
 static uint16_t ramp_ms = RAMP_DEFAULT_MS, vbat_min_mv, vbat_mv;
+// The COMMAND frame acknowledges the last telemetry frame the PC received (its SEQ): the
+// ESC calibration's maximum pulse holds only while the PC sees the board (ACK_TIMEOUT_US).
+static uint8_t tel_hist_seq[TEL_HISTORY], tel_hist_i;
+static uint32_t tel_hist_us[TEL_HISTORY], last_ack_us;
 
 static void send_frame(uint8_t type, const uint8_t *payload, uint8_t len)
 {
@@ -433,12 +440,13 @@ static void send_status(void)
                         ((armed && ramp_q4 < RAMP_TOP_Q4) ? QP_ST_RAMPING : 0) |
                         (ever_armed ? QP_ST_EVER_ARMED : 0) |
                         (vbat_min_mv ? QP_ST_BATTERY : 0));
-  st.req_seq = req_seq;
+  st.req_id = req_id;
   st.req_code = req_code;
   st.req_result = req_result;
   st.orientation = cal.orientation;
   st.ramp_ms = ramp_ms;
   st.vbat_mv = vbat_min_mv ? vbat_mv : 0;
+  st.vbat_min_mv = vbat_min_mv;
   for (i = 0; i < 3; i++) {
     st.gyro_bias[i] = (int16_t)lroundf(cal.gyro_bias[i] * (GYRO_RAD_S_PER_LSB * 1e4f));
   }
@@ -480,9 +488,21 @@ static void comms_timeout_check(uint32_t now)
   }
 }
 
+static void ack_telemetry(uint8_t seq)
+{
+  // The newest send time of a telemetry frame the PC says it received.
+  uint8_t i;
+  for (i = 0; i < TEL_HISTORY; i++) {
+    if (tel_hist_seq[i] == seq && (int32_t)(tel_hist_us[i] - last_ack_us) > 0) {
+      last_ack_us = tel_hist_us[i];
+    }
+  }
+}
+
 static void handle_command(const qp_command *c, uint8_t seq, uint32_t now)
 {
   uint8_t i, low = 1;
+  ack_telemetry(c->tel_seq);
   // A command that ends a gap of more than COMMS_TIMEOUT_US (e.g. buffered while the loop was
   // stalled) first latches the trip: it must not resume the motors without a new arm edge.
   comms_timeout_check(now);
@@ -541,6 +561,7 @@ static uint8_t request_esc_cal(const qp_request *r, uint32_t now_ms)
     }
     run_mode = QP_MODE_ESC_CAL_HIGH;
     mode_since_ms = now_ms;
+    last_ack_us = micros();    // the PC that asked saw the board just now
     out_mode = OUT_CAL_HIGH;
     return QP_RES_BUSY;
   }
@@ -590,9 +611,13 @@ static uint8_t request_imu(const qp_request *r)
   return QP_RES_BUSY;
 }
 
-static void handle_request(const qp_request *r, uint8_t seq, uint32_t now_ms)
+static void handle_request(const qp_request *r, uint32_t now_ms)
 {
   uint8_t res = QP_RES_OK;
+  if (r->req_id != 0 && r->req_id == req_id) {
+    send_status();             // a resend (its answer was lost): answer again, do not re-run
+    return;
+  }
   if (r->code >= QP_REQ_ESC_CAL_START && r->code <= QP_REQ_ESC_CAL_ABORT) {
     res = request_esc_cal(r, now_ms);
   } else if (r->code >= QP_REQ_GYRO_CAL && r->code <= QP_REQ_CLEAR_CAL) {
@@ -612,7 +637,7 @@ static void handle_request(const qp_request *r, uint8_t seq, uint32_t now_ms)
   } else if (r->code != QP_REQ_STATUS) {
     res = QP_RES_UNKNOWN;
   }
-  req_seq = seq;
+  req_id = r->req_id;
   req_code = r->code;
   req_result = res;
   send_status();
@@ -625,6 +650,9 @@ static void modes_update(uint32_t now_ms)
   }
   if (killed) {
     end_mode(QP_RES_KILLED);
+  }
+  if (run_mode != QP_MODE_FLIGHT && micros() - last_ack_us > ACK_TIMEOUT_US) {
+    end_mode(QP_RES_NO_TELEMETRY);   // the PC is blind: no maximum pulse it cannot watch
   }
   if (run_mode == QP_MODE_ESC_CAL_HIGH && now_ms - mode_since_ms > ESC_CAL_HIGH_MAX_MS) {
     end_mode(QP_RES_TIMEOUT);
@@ -677,6 +705,9 @@ static void send_telemetry(uint32_t now)
   for (i = 0; i < 4; i++) {
     t.esc_us[i] = applied[i] / 2;   // what the pins carry this period
   }
+  tel_hist_seq[tel_hist_i] = tx_seq;  // the SEQ send_frame gives it
+  tel_hist_us[tel_hist_i] = now;
+  tel_hist_i = (uint8_t)((tel_hist_i + 1) % TEL_HISTORY);
   qp_pack_telemetry(&t, payload);
   send_frame(QP_TYPE_TELEMETRY, payload, QP_TELEMETRY_LEN);
 }
@@ -714,7 +745,7 @@ void loop()
         handle_command(&c, parser.seq, micros());
       } else if (parser.type == QP_TYPE_REQUEST &&
                  qp_unpack_request(parser.payload, parser.len, &r)) {
-        handle_request(&r, parser.seq, millis());
+        handle_request(&r, millis());
       }
     }
   }

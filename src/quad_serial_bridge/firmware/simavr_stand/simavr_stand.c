@@ -3,7 +3,8 @@
  *
  *   simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] [--mpu-off-ms T]
  *                [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV]
- *                [--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule
+ *                [--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F]
+ *                [--ack-until-ms T] < schedule
  *
  * schedule (stdin), one line per burst of bytes the PC writes to the board:
  *   <t_us> <hex bytes>      written onto the board's RX line from t_us on, at 115200 baud 8N1
@@ -28,6 +29,10 @@
  * divider's output). --mpu-wobble-lsb adds a square wave of +-A LSB (toggling every 2 ms) to
  * every gyro axis: a stand that moves. --eeprom-in loads the 1 KB EEPROM from a file before
  * power-up, --eeprom-out writes it at the end (as the board keeps it across power cycles).
+ * The telemetry ack (protocol 3): every COMMAND frame of the schedule gets, as it goes onto the
+ * wire, the SEQ of the last telemetry frame the firmware wrote (CRC recomputed), as a PC that
+ * receives the telemetry would send; from --ack-until-ms T on the ack stays at the last frame
+ * written before T (the PC stopped receiving telemetry, its commands still arrive).
  */
 #include <math.h>
 #include <stdio.h>
@@ -75,6 +80,66 @@ static int was_reset;
 static avr_cycle_count_t at_mpu_off, at_stuck0, at_stuck1, at_kill;
 static int mpu_wobble_lsb;
 static double vbat_mv = -1;
+/* The telemetry ack: the SEQ of the firmware's last telemetry frame, frozen from ack_until. */
+static avr_cycle_count_t ack_until = ~(avr_cycle_count_t)0;
+static int out_n, out_type, out_len, out_skip;
+static uint8_t out_seq, ack_seq;
+
+#define TYPE_TELEMETRY 0x01
+#define TYPE_COMMAND 0x02
+#define COMMAND_FRAME_LEN 17
+
+static uint16_t crc16(const uint8_t *data, int n)
+{
+  uint16_t crc = 0xFFFF;
+  int i, b;
+  for (i = 0; i < n; i++) {
+    crc ^= (uint16_t)data[i] << 8;
+    for (b = 0; b < 8; b++) {
+      crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+    }
+  }
+  return crc;
+}
+
+/* Follow the firmware's frames byte by byte (sync, LEN, TYPE, SEQ): note telemetry SEQs. */
+static void track_output(uint8_t byte)
+{
+  if (out_skip > 0) {
+    out_skip--;                      /* payload and CRC of the frame being written */
+  } else if (out_n == 0) {
+    out_n = byte == 0xA5;
+  } else if (out_n == 1) {
+    out_n = byte == 0x5A ? 2 : (byte == 0xA5);
+  } else if (out_n == 2) {
+    out_len = byte;
+    out_n = 3;
+  } else if (out_n == 3) {
+    out_type = byte;
+    out_n = 4;
+  } else {
+    out_seq = byte;
+    if (out_type == TYPE_TELEMETRY && avr->cycle < ack_until) {
+      ack_seq = out_seq;
+    }
+    out_skip = out_len + 2;
+    out_n = 0;
+  }
+}
+
+/* A COMMAND frame about to go onto the wire acknowledges the last telemetry frame. */
+static void ack_command(uint8_t *frame, int n)
+{
+  uint16_t crc;
+  if (n != COMMAND_FRAME_LEN || frame[0] != 0xA5 || frame[1] != 0x5A || frame[3] != TYPE_COMMAND
+      || crc16(frame + 2, n - 4) != (uint16_t)(frame[n - 2] | (frame[n - 1] << 8))) {
+    return;                          /* not a valid command (a test's corrupted one stays so) */
+  }
+  frame[14] = ack_seq;
+  crc = crc16(frame + 2, n - 4);
+  frame[n - 2] = (uint8_t)(crc & 0xFF);
+  frame[n - 1] = (uint8_t)(crc >> 8);
+}
 
 /* ---- simulated MPU6050 ------------------------------------------------------------------ */
 static struct {
@@ -211,6 +276,7 @@ static void uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
   (void)irq;
   (void)param;
   printf("U %llu %02x\n", (unsigned long long)avr->cycle, value & 0xFF);
+  track_output((uint8_t)value);
 }
 
 static avr_cycle_count_t feed_wire(struct avr_t *a, avr_cycle_count_t when, void *param)
@@ -223,6 +289,9 @@ static avr_cycle_count_t feed_wire(struct avr_t *a, avr_cycle_count_t when, void
   if (a->cycle < bursts[i_burst].at) {
     next_byte_cycle = (double)bursts[i_burst].at;
     return bursts[i_burst].at;
+  }
+  if (i_byte == 0) {
+    ack_command(bursts[i_burst].bytes, bursts[i_burst].n);
   }
   avr_raise_irq(uart_in, bursts[i_burst].bytes[i_byte]);
   if (++i_byte == bursts[i_burst].n) {
@@ -338,7 +407,8 @@ static void usage(void)
 {
   fprintf(stderr, "usage: simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] "
                   "[--mpu-off-ms T] [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV] "
-                  "[--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule\n");
+                  "[--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] [--ack-until-ms T] "
+                  "< schedule\n");
   exit(2);
 }
 
@@ -377,6 +447,8 @@ int main(int argc, char **argv)
       eeprom_in = argv[++i];
     } else if (!strcmp(argv[i], "--eeprom-out") && i + 1 < argc) {
       eeprom_out = argv[++i];
+    } else if (!strcmp(argv[i], "--ack-until-ms") && i + 1 < argc) {
+      ack_until = (avr_cycle_count_t)(atof(argv[++i]) * 1000.0 * CYCLES_PER_US);
     } else {
       usage();
     }
