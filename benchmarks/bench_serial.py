@@ -21,6 +21,12 @@ serial_cut_frame_next_loss: the framing's one known loss (docs/serial_protocol.m
 cut one byte early and followed by whole frames, the fraction that cost the next frame (1/256
 expected: the cut frame's CRC high byte is the next sync byte 0xA5); `wrong` counts frames
 accepted with content that was never sent (0 expected).
+motor_test_stop_after_telemetry_loss_ms: the same graph without a controller (the motor test
+needs none): `~/motor_test` spins motor 1 at 1200 us and, 0.2 s into the spin, the board drops
+its telemetry (`drop 25`); the p99 over the losses of the time from the last telemetry frame
+the board sent whole to the board's stop pulse (the bridge's stop command as the board read
+it); a stop by the board's own watchdog counts as a failure. Two busy processes beside it; the
+stand is put back level (`~/reset`, SIM_RESET) between losses.
 The _sched_fifo figures: the same with the bridge on SCHED_FIFO 10 (QUAD_RT_PRIORITY=10; skipped
 where not permitted); the _no_busy figures: normal scheduling without the two busy processes
 (the machine's other load, recorded as load_1min, stays).
@@ -76,7 +82,7 @@ INSTALL = ROOT / 'install'
 class _Graph:
     """virtual_arduino + serial_bridge + the PD controller on a private domain, and a probe."""
 
-    def __init__(self, tmp, domain, rt_priority=0):
+    def __init__(self, tmp, domain, rt_priority=0, controller=True, bridge_params=()):
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         self.env.pop('QUAD_RT_PRIORITY', None)
@@ -91,11 +97,13 @@ class _Graph:
             time.sleep(0.05)
         bridge = INSTALL / 'quad_serial_bridge' / 'lib' / 'quad_serial_bridge' / 'serial_bridge'
         env = dict(self.env, QUAD_RT_PRIORITY=str(rt_priority)) if rt_priority else None
-        self._start(str(bridge), '--ros-args', '-p', f'port:={self.link}', env=env)
-        self._start(sys.executable, str(ROOT / 'test' / 'pd_controller.py'))
+        params = [a for p in bridge_params for a in ('-p', p)]
+        self._start(str(bridge), '--ros-args', '-p', f'port:={self.link}', *params, env=env)
+        if controller:
+            self._start(sys.executable, str(ROOT / 'test' / 'pd_controller.py'))
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from std_srvs.srv import SetBool
+        from std_srvs.srv import SetBool, Trigger
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
         self.node = rclpy.create_node('bench_serial_probe', context=self.context)
@@ -105,6 +113,9 @@ class _Graph:
         self.SetBool, self.diag = SetBool, []
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self.diag.append, 10)
         self.arm_cli = self.node.create_client(SetBool, '/serial_bridge/arm')
+        self.Trigger = Trigger
+        self.test_cli = self.node.create_client(Trigger, '/serial_bridge/motor_test')
+        self.reset_cli = self.node.create_client(Trigger, '/serial_bridge/reset')
 
     def _start(self, *argv, env=None):
         self.procs.append(subprocess.Popen(argv, env=env or self.env, stdout=subprocess.DEVNULL,
@@ -136,6 +147,15 @@ class _Graph:
                 if s.name == 'serial_bridge: link':
                     return {kv.key: kv.value for kv in s.values}
         raise RuntimeError('no /diagnostics from serial_bridge')
+
+    def trigger(self, client):
+        """Call a Trigger service; return its future."""
+        if not client.wait_for_service(timeout_sec=30.0):
+            raise RuntimeError('serial_bridge offers no set-up services: is it built?')
+        return client.call_async(self.Trigger.Request())
+
+    def read_events(self):
+        return [json.loads(x) for x in self.events.read_text().splitlines() if x.strip()]
 
     def fault(self, line):
         t = time.monotonic()
@@ -194,6 +214,69 @@ def bridge_stop_latency(losses, busy=2, rt_priority=0):
                 hog.wait()
             graph.stop()
     return latencies, causes, d
+
+
+def _test_spinning(graph, t0):
+    """Return True once the board got a motor-test command above the stop pulse after t0."""
+    return any(e['t'] > t0 and e['event'] == 'command' and e['arm'] and max(e['esc_us']) > 1000
+               for e in graph.read_events())
+
+
+def motor_test_stop_latency(losses, busy=2):
+    """Return (stop latencies [ms], their causes) of telemetry losses during motor tests."""
+    hogs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        graph = _Graph(tmp, 120 + os.getpid() % 50, controller=False,
+                       bridge_params=('motor_test.motors:=[1]', 'motor_test.duration_s:=3.0'))
+        try:
+            graph.spin(3.0)
+            hogs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+                    for _ in range(busy)]
+            latencies, causes = [], []
+            for k in range(losses):
+                t0 = time.monotonic()
+                future = graph.trigger(graph.test_cli)
+                graph.spin(20.0, lambda: future.done() or _test_spinning(graph, t0))
+                if future.done():
+                    causes.append('refused: ' + future.result().message)
+                    print(f'  loss {k + 1}/{losses}: {causes[-1]}', flush=True)
+                else:
+                    graph.spin(0.2)
+                    t_fault = graph.fault('drop 25')
+                    graph.spin(20.0, future.done)
+                    ms, cause = _stop_latency_ms(graph, t_fault)
+                    causes.append(cause)
+                    if ms is not None:
+                        latencies.append(ms)
+                    print(f'  loss {k + 1}/{losses}: stop '
+                          + (f'{ms:.1f} ms after the last good frame' if ms is not None
+                             else 'not seen') + f' ({cause}); load {os.getloadavg()[0]:.2f}',
+                          flush=True)
+                graph.spin(0.8)
+                reset = graph.trigger(graph.reset_cli)      # the stand back level
+                graph.spin(5.0, reset.done)
+                graph.spin(0.5)
+        finally:
+            for hog in hogs:
+                hog.kill()
+                hog.wait()
+            graph.stop()
+    return latencies, causes
+
+
+def _motor_test_figure(latencies, causes, meter):
+    import numpy as np
+    missed = sum(c == 'watchdog_trip' for c in causes)
+    failed = len(causes) - len(latencies)
+    print(f'  motor test: {len(latencies)} stops measured, {missed} by the board\'s watchdog, '
+          f'{failed} not measured', flush=True)
+    return {'motor_test_stop_after_telemetry_loss_ms': {
+        'value': float(np.percentile(latencies, 99)) if latencies else float('nan'),
+        'unit': 'ms', 'target': '<= 100', 'runs': len(latencies),
+        'max': round(max(latencies), 2) if latencies else None,
+        'median': round(float(np.median(latencies)), 2) if latencies else None,
+        'stopped_by_board_watchdog': missed, 'not_measured': failed,
+        'load_1min': round(os.getloadavg()[0], 2), 'steal_pct': meter.rounded()}}
 
 
 def _rt_refused(priority):
@@ -275,6 +358,11 @@ def main():
         print(f'  {meter.label()}; tick late p99 {d["tick_late_ms_p99"]} ms, max '
               f'{d["tick_late_ms_max"]} ms; gc pause max {d["gc_pause_ms_max"]} ms; write max '
               f'{d["write_ms_max"]} ms; resends {d["command_resends"]}')
+    losses = 8 if args.quick else 30
+    print(f'motor test stop after telemetry loss, 2 busy processes, {losses} losses:')
+    with StealMeter() as meter:
+        latencies, causes = motor_test_stop_latency(losses)
+    figures.update(_motor_test_figure(latencies, causes, meter))
     for name, f in figures.items():
         print(f"{name:44s} {f['value']:10.4f} {f['unit']:9s} target {f['target']}")
     print(f'(codec blocks min {min(times):.2f} / max {max(times):.2f} us; reference median '

@@ -16,7 +16,10 @@
 // maximum pulse; armed, a spin-up ramp limits the pulses from the stop pulse upwards over
 // ramp_ms; a kill input (D2 pulled to ground) latches the stop pulse until the next reset,
 // sampled in the same interrupt; ESC throttle-range calibration, gyro and level calibration
-// (EEPROM, version + CRC) and the battery sense are driven by REQUEST frames.
+// (EEPROM, version + CRC) and the battery sense are driven by REQUEST frames, each with its
+// own 16-bit id (a repeated id is answered again, not run again). The ESC calibration's
+// maximum pulse holds only while the PC's commands acknowledge (tel_seq) a telemetry frame
+// sent in the last 100 ms: a PC that lost the telemetry cannot keep it at full pulse.
 #include <Arduino.h>
 #include <Wire.h>
 #include <avr/eeprom.h>
