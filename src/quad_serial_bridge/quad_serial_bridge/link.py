@@ -282,6 +282,7 @@ class LinkSupervisor:
         if not self.connected:
             return None, reason
         if self._cal_blind(now_s):
+            self._keepalive_s = now_s   # (the next look in one keepalive period)
             return None, reason     # ESC calibration, telemetry lost: aborted, no keepalive
         due = ARMING_REPEAT_S if self.arming else KEEPALIVE_S
         if now_s - self._keepalive_s < due:
@@ -311,7 +312,7 @@ class LinkSupervisor:
             return min(self._keepalive_s + ARMING_REPEAT_S, now_s + ARMING_REPEAT_S)
         if not self.armed:
             due = self._keepalive_s + KEEPALIVE_S
-            if self.esc_cal and self.last_rx_s is not None:
+            if self.esc_cal and not self._cal_abort and self.last_rx_s is not None:
                 due = min(due, self.last_rx_s + lead)     # the calibration's telemetry check
             return max(due, now_s + 0.001)
         if self.test_esc is not None:
@@ -518,8 +519,11 @@ class LinkSupervisor:
             self._cal_abort = True
             self.cal_abort_reason = ('telemetry older than %.0f ms: ESC calibration aborted'
                                      % (self.config.telemetry_timeout_s * 1e3))
-            self._queue = collections.deque(r for r in self._queue
-                                            if r.code != P.REQ_ESC_CAL_LOW)
+            # Nothing that would (re)start or continue it goes out after the abort.
+            for r in [r for r in self._queue
+                      if r.code in (P.REQ_ESC_CAL_START, P.REQ_ESC_CAL_LOW)]:
+                self._queue.remove(r)
+                self.unanswered.add(r.req_id)
             self._queue.appendleft(self._new_request(P.REQ_ESC_CAL_ABORT))
         return True
 

@@ -215,7 +215,7 @@ class StandSetup:
         st, text = await self._ask(P.REQ_ESC_CAL_LOW, final=False)
         response.success = st is not None and st.req_result == P.RES_BUSY
         if not response.success:
-            response.message = text
+            response.message = text if st is not None else await self._esc_cal_unanswered(text)
             return response
         deadline = time.monotonic() + 6.0       # the board holds the minimum 4 s
         while time.monotonic() < deadline:

@@ -23,6 +23,7 @@ class Board:
         self.link, self.echo = link, echo
         self.cmd_seq, self.seq, self.armed, self.t = 0, 0, False, 0.0
         self.ramp_ms, self.floor_mv, self.orientation = 1000, 0, 0
+        self.mode, self.requests = P.MODE_FLIGHT, []
 
     def answer(self, req):
         """Apply a settings REQUEST and answer it with a STATUS, as the firmware does."""
@@ -32,7 +33,13 @@ class Board:
             self.floor_mv = req.value
         elif req.code == P.REQ_ORIENTATION:
             self.orientation = req.arg
-        st = P.Status(P.MODE_FLIGHT, 0, req.req_id, req.code, P.RES_OK, self.orientation,
+        self.requests.append((self.t, req))
+        result = P.RES_OK
+        if req.code == P.REQ_ESC_CAL_START:
+            self.mode, result = P.MODE_ESC_CAL_HIGH, P.RES_BUSY
+        elif req.code == P.REQ_ESC_CAL_ABORT:
+            self.mode = P.MODE_FLIGHT
+        st = P.Status(self.mode, 0, req.req_id, req.code, result, self.orientation,
                       self.ramp_ms, 0, self.floor_mv, (0.0,) * 3, (0.0,) * 2)
         self.link.receive(P.encode(st, self.seq), self.t + 0.001)
         self.seq = (self.seq + 1) & 0xFF
@@ -53,8 +60,9 @@ class Board:
                 if self.echo:
                     self.cmd_seq = f.seq
                 self.armed = msg.arm and (self.armed or max(msg.esc_us) <= 1100)
-            if step % 2 == 1:
-                flags = FLAGS | (P.FLAG_ARMED if self.armed else 0)
+            if step % 2 == 1 and not getattr(self, 'mute', False):
+                flags = FLAGS | (P.FLAG_ARMED if self.armed else 0) | (
+                    P.FLAG_ESC_CAL if self.mode != P.MODE_FLIGHT else 0)
                 self.link.receive(_telemetry(self.seq, self.cmd_seq, flags), self.t + 0.001)
                 self.seq = (self.seq + 1) & 0xFF
 
@@ -297,3 +305,27 @@ def test_arming_waits_for_the_board_to_confirm_its_settings():
     ok, reason = link.request_arm(board.t)
     assert not ok and 'battery_min_v 14' in reason and 'not confirmed' in reason, reason
     assert link.unconfirmed() == {'battery_min_v': (14000, 0)}
+
+
+def test_telemetry_loss_aborts_an_esc_calibration_and_stops_the_keepalives():
+    # Issue 23 item 4: the stop keepalives used to hold the board at 2000 us whatever the
+    # telemetry did (the firmware allowed 30 s).
+    link, board = _link()
+    start = link.request(P.REQ_ESC_CAL_START, P.PROPS_OFF)
+    board.run(0.2)
+    assert link.request_result(start, final=False).req_result == P.RES_BUSY and link.esc_cal
+    board.mute = True                   # telemetry lost; the board still reads commands
+    t_last = link.last_rx_s
+    sent = []
+    t = board.t
+    while t < t_last + 0.3:
+        t = link.next_deadline(t)
+        frame, _ = link.tick(t)
+        sent += [(t, f.type, P.decode(f)) for f in P.Parser().feed(frame or b'')]
+    aborts = [t for t, kind, m in sent if kind == P.TYPE_REQUEST
+              and m.code == P.REQ_ESC_CAL_ABORT]
+    assert aborts and aborts[0] <= t_last + 0.1 - STOP_LEAD_S + 0.001, (aborts, t_last)
+    assert not [t for t, kind, _ in sent if kind == P.TYPE_COMMAND and t > aborts[0]]
+    assert 'telemetry' in link.cal_abort_reason
+    assert not [t for t, kind, m in sent if kind == P.TYPE_REQUEST
+                and m.code == P.REQ_ESC_CAL_START]
