@@ -244,6 +244,9 @@ def motor_test_stop_latency(losses, busy=2):
                     graph.spin(0.2)
                     t_fault = graph.fault('drop 25')
                     graph.spin(20.0, future.done)
+                    graph.spin(3.0, lambda: any(     # a loaded board reads the FIFO late
+                        e['event'] == 'fault' and e['t'] >= t_fault - 0.5
+                        for e in graph.read_events()))
                     ms, cause = _stop_latency_ms(graph, t_fault)
                     causes.append(cause)
                     if ms is not None:

@@ -35,7 +35,8 @@ Safety rules (docs/serial_protocol.md, "Safety"):
   it again), and gives up after REQUEST_GIVE_UP_S. Every STATUS answering a request is kept
   for it (`request_result(id)`), so a later STATUS of another request cannot hide it.
 - ESC calibration: while the board is in (or was asked to enter) an ESC calibration, telemetry
-  older than telemetry_timeout_s - STOP_LEAD_S aborts it: the ESC_CAL_ABORT request goes out
+  older than telemetry_timeout_s - SETUP_STOP_LEAD_S aborts it (the motor test, too, stops
+  SETUP_STOP_LEAD_S early): the ESC_CAL_ABORT request goes out
   first and the keepalives stop (the firmware's own rules end it within 100 ms of the last
   telemetry frame this bridge acknowledged, and its comms watchdog 100 ms after the last
   keepalive); every command frame acknowledges the last telemetry frame received (`tel_seq`).
@@ -56,6 +57,10 @@ ARMING_REPEAT_S = 0.01   # arming: the arming edge repeated until the firmware c
 # much earlier, for the telemetry frame's wire time (2.9 ms), the stop command's (1.4 ms) and
 # its own wake-up and write (~10 ms on a loaded machine, see bench_serial).
 STOP_LEAD_S = 0.015
+# The set-up procedures (motor test, ESC calibration) act 10 ms earlier still: nothing flies on
+# them, so a stop for a telemetry hiccup costs a rerun, and the margin covers the scheduler's
+# late wake-ups of a loaded PC (issue 23: 2 of 29 test stops over 100 ms at load 14 with 15 ms).
+SETUP_STOP_LEAD_S = 0.025
 REQUEST_RESEND_S = 0.1   # a request not answered in this time goes out again (same id)
 REQUEST_GIVE_UP_S = 3.0  # ... until this long after it was first sent
 SETTING_RESEND_S = 0.3   # a setting the board's STATUS does not show yet is sent again
@@ -293,7 +298,7 @@ class LinkSupervisor:
     def _stale_reason(self, now_s):
         """Return why the link is not fit to fly now (None if it is), STOP_LEAD_S early."""
         c = self.config
-        if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s - STOP_LEAD_S:
+        if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s - self._lead():
             return 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
         if self.test_esc is None and (
                 self.last_esc is None
@@ -301,13 +306,17 @@ class LinkSupervisor:
             return '/esc_command older than %.0f ms' % (c.command_timeout_s * 1e3)
         return self._echo_problem(now_s)
 
+    def _lead(self):
+        """Return how long [s] before a telemetry timeout the bridge acts (set-up: earlier)."""
+        return SETUP_STOP_LEAD_S if self.test_esc is not None or self.esc_cal else STOP_LEAD_S
+
     def next_deadline(self, now_s):
         """Return the monotonic time [s] by which `tick` must run again."""
         return min(self._command_deadline(now_s), self._request_deadline(now_s))
 
     def _command_deadline(self, now_s):
         c = self.config
-        lead = c.telemetry_timeout_s - STOP_LEAD_S
+        lead = c.telemetry_timeout_s - self._lead()
         if self.arming:
             return min(self._keepalive_s + ARMING_REPEAT_S, now_s + ARMING_REPEAT_S)
         if not self.armed:
@@ -512,7 +521,7 @@ class LinkSupervisor:
         """Return True while an ESC calibration must not be kept alive (telemetry lost)."""
         if not self.esc_cal:
             return False
-        lead = self.config.telemetry_timeout_s - STOP_LEAD_S
+        lead = self.config.telemetry_timeout_s - SETUP_STOP_LEAD_S
         if self.last_rx_s is not None and now_s - self.last_rx_s <= lead:
             return False
         if not self._cal_abort:
@@ -558,7 +567,7 @@ class LinkSupervisor:
         if self.echo_rx_s is None:
             return ('the board has not echoed any command yet (telemetry cmd_seq): no round '
                     'trip measured')
-        if now_s - self.echo_rx_s > self.config.telemetry_timeout_s - STOP_LEAD_S:
+        if now_s - self.echo_rx_s > self.config.telemetry_timeout_s - self._lead():
             return 'the board echoed no command in the last %.0f ms (telemetry cmd_seq)' % (
                 self.config.telemetry_timeout_s * 1e3)
         if self.echo_s > limit:
