@@ -41,6 +41,7 @@ from std_srvs.srv import SetBool, Trigger
 from quad_attitude_control import interface as itf
 from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
+from .command_check import by_name, PULSE_MAX_US, PULSE_MIN_US
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
 from .stand_setup import StandSetup
@@ -53,11 +54,14 @@ FLOAT_PARAMS = {
                           'The stop pulse at most this long after the last /esc_command.'),
     'reconnect_period_s': (0.5, 0.05, 10.0, 's', 'Retry period of a missing serial port.'),
     'arm_timeout_s': (0.5, 0.05, 5.0, 's', 'How long ~/arm waits for the firmware to confirm.'),
-    'esc_min_us': (1000.0, 800.0, 2200.0, 'us', 'Lowest pulse width sent.'),
-    'esc_max_us': (2000.0, 800.0, 2200.0, 'us', 'Highest pulse width sent.'),
-    'esc_stop_us': (1000.0, 800.0, 1100.0, 'us',
+    'esc_min_us': (1000.0, PULSE_MIN_US, PULSE_MAX_US, 'us', 'Lowest pulse width sent.'),
+    'esc_max_us': (2000.0, PULSE_MIN_US, PULSE_MAX_US, 'us', 'Highest pulse width sent.'),
+    'esc_stop_us': (1000.0, PULSE_MIN_US, 1100.0, 'us',
                     'The stop pulse width (<= esc_min_us; the firmware arms at <= 1100 us).'),
     'arm_max_tilt_rad': (0.5236, 0.0, 1.0, 'rad', 'Arming needs |roll|, |pitch| below this.'),
+    'battery_land_grace_s': (5.0, 0.0, 60.0, 's',
+                             'Armed, a battery below battery_min_v lands the stand (ramp-down, '
+                             'then disarm) after this long; the warning comes at once.'),
 }
 SWITCH_INTERVAL_S = 0.0005            # the interpreter's thread switch interval (default 5 ms)
 FRAME_TIME_S = 33 * 10 / 115200.0   # a telemetry frame on the wire; subtracted from the stamp
@@ -78,7 +82,7 @@ def _link_config(p, battery_min_v=0.0):
     """Return the LinkConfig of the float parameters `p` (battery_min_v: stand_setup's)."""
     return LinkConfig(p['telemetry_timeout_s'], p['command_timeout_s'], p['esc_min_us'],
                       p['esc_max_us'], p['esc_stop_us'], p['arm_max_tilt_rad'],
-                      battery_min_v)
+                      battery_min_v, p['battery_land_grace_s'])
 
 
 class SerialBridge(NamedParameterErrors, StandSetup, Node):
@@ -195,6 +199,7 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
                                               'Call ~/arm to re-arm.')
                 for msg in telemetry:
                     self._publish_attitude(msg)
+                self._log_notices()
 
     def _lose_port(self, why):
         with self.lock:
@@ -232,20 +237,46 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         self.pub.publish(msg)
         self._publish_applied(t, msg.header.stamp)
 
+    def _log_notices(self):
+        """Log what the link supervisor has to say (battery in flight) and publish it now."""
+        with self.lock:
+            notices = self.link.take_notices()
+        for level, text in notices:
+            (self.get_logger().error if level == 'error' else self.get_logger().warning)(text)
+        if notices:
+            self._publish_diagnostics()
+
     def _on_esc(self, msg):
-        if len(msg.effort) != 4:
-            self.get_logger().warning('/esc_command needs 4 efforts (esc1..esc4) [us]; ignored.',
-                                      throttle_duration_sec=5.0)
-            return
+        """Fly one /esc_command, taken by joint name; a bad one stops the motors (a fault)."""
         now_ns = self.get_clock().now().nanoseconds
         stamp_ns = itf.stamp_to_ns(msg.header.stamp)
         if stamp_ns:
             self.graph_latency_ms.append((now_ns - stamp_ns) * 1e-6)
             del self.graph_latency_ms[:-500]
+        esc, problem = by_name(msg.name, msg.effort)
         with self.lock:
-            ok = self._write(self.link.esc_command(tuple(msg.effort), time.monotonic()))
-        if not ok and self.link.armed:
+            was_armed = self.link.armed or self.link.arming
+            now = time.monotonic()
+            frame = self.link.command_fault(problem, now) if problem else \
+                self.link.esc_command(esc, now)
+            ok = self._write(frame)
+            fault = self.link.esc_refused
+        if fault:
+            self._report_fault(was_armed)
+        elif not ok and self.link.armed:
             self._lose_port('write failed')
+
+    def _report_fault(self, was_armed):
+        """Log an /esc_command fault (at once when it stopped the motors) and publish it."""
+        reason = self.link.esc_fault
+        if was_armed:
+            self.get_logger().error(f'/esc_command fault: {reason}. All motors stopped, '
+                                    'disarmed: fix the controller, then call ~/arm.')
+            self._publish_diagnostics()
+        else:
+            self.get_logger().error(f'/esc_command refused: {reason} (disarmed: arming is '
+                                    'refused until a valid command follows).',
+                                    throttle_duration_sec=2.0)
 
     def _tick_loop(self):
         """Run `_tick` at the supervisor's deadlines (timeouts, keepalive, resend, arming)."""
@@ -270,8 +301,11 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         if reason and was_armed:
             self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
                                       'Call ~/arm to re-arm.')
+        self._log_notices()
 
-    def _on_arm(self, request, response):
+    async def _on_arm(self, request, response):
+        # A coroutine (issue 23 item 6): while it waits for the firmware's confirmation the
+        # executor goes on serving /esc_command, so the command stays fresh.
         with self.lock:
             if not request.data:
                 self.link.disarm()
@@ -282,18 +316,23 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
             # The tick thread sends the arming edge (and its 10 ms repeats); the serial thread
             # sees the firmware confirm it.
             self._wake.set()
-            deadline = time.monotonic() + self.arm_timeout_s
-            while time.monotonic() < deadline and self.link.arming:
-                time.sleep(0.005)
-            ok = self.link.armed
-            reason = 'armed' if ok else f'the firmware did not arm: {self.link.disarm_reason}' \
-                if not self.link.arming else 'the firmware did not confirm the arming in time'
-            with self.lock:
-                if not ok:
-                    self.link.disarm('arming not confirmed')
+            ok, reason = await self._arming_result(time.monotonic() + self.arm_timeout_s)
         response.success, response.message = ok, reason
         self.get_logger().info(f"~/arm {request.data}: {'ok' if ok else 'refused'} ({reason})")
         return response
+
+    async def _arming_result(self, deadline):
+        """Wait (without blocking the executor) for the arming; return (ok, sentence)."""
+        while self.link.arming and time.monotonic() < deadline:
+            await self._sleep(0.005)
+        with self.lock:
+            if self.link.armed:
+                return True, 'armed'
+            if self.link.arming:
+                self.link.disarm('arming not confirmed')
+                return False, ('the firmware did not confirm the arming within %.2f s '
+                               '(arm_timeout_s)' % self.arm_timeout_s)
+            return False, f'arming stopped: {self.link.disarm_reason}'
 
     def _on_reset(self, request, response):
         """Send SIM_RESET: a virtual Arduino resets its stand, a real board ignores it."""
@@ -330,6 +369,13 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         if values.get('kill_latched') == 'True':
             status.level = DiagnosticStatus.ERROR
             status.message += ', kill input latched'
+        if values['esc_command_fault'] != 'none':
+            status.level = DiagnosticStatus.ERROR
+            status.message += f", /esc_command fault: {values['esc_command_fault']}"
+        if values['battery_failsafe'] not in ('off', 'ok'):
+            status.level = max(status.level, DiagnosticStatus.WARN)
+            status.message += (f", battery below battery_min_v in flight "
+                               f"({values['battery_failsafe']})")
         elif battery_low and status.level == DiagnosticStatus.OK:
             status.level = DiagnosticStatus.WARN
             status.message += f", battery low ({values.get('battery_v')} V)"

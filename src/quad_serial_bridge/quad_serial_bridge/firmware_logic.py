@@ -57,6 +57,8 @@ class FirmwareLogic:
         self.cmd_seq = 0
         self.last_cmd_s = now_s - COMMS_TIMEOUT_S
         self.esc_us = (ESC_STOP_US,) * 4
+        self.arm_delay_s = 0.0      # virtual board only: a slow board arms this long after
+        self._edge_s = None         # the accepted edge (the real firmware arms at once)
 
     def _stop(self):
         self.armed = False
@@ -76,6 +78,7 @@ class FirmwareLogic:
         if not cmd.arm:
             self._stop()
             self.arm_ready = True
+            self._edge_s = None
             return
         if not self.armed:
             low = all(u <= ESC_ARM_MAX_US for u in cmd.esc_us)
@@ -84,11 +87,21 @@ class FirmwareLogic:
                     and not self.cal_running and not battery_low):
                 self.arm_ready = False
                 return
+            if self._arm_held(now_s):
+                return
             self.armed = True
             self.ever_armed = True
             self.armed_at_s = now_s
             self.wd_tripped = False
         self.esc_us = tuple(min(max(int(u), ESC_MIN_US), ESC_MAX_US) for u in cmd.esc_us)
+
+    def _arm_held(self, now_s):
+        """Return True while a slow board (arm_delay_s) still holds an accepted arming edge."""
+        if self.arm_delay_s <= 0.0:
+            return False
+        if self._edge_s is None:
+            self._edge_s = now_s
+        return now_s - self._edge_s < self.arm_delay_s
 
     def deadline_s(self):
         """Return the time at which the comms watchdog fires if no command arrives."""

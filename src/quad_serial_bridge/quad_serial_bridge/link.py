@@ -26,11 +26,23 @@ Safety rules (docs/serial_protocol.md, "Safety"):
   (`request_arm(test=True)`) arms without the controller and sends its own pulses
   (`set_test`) every KEEPALIVE_S instead of /esc_command, under the same telemetry and echo
   checks (no /esc_command timeout); `next_deadline` includes its sends.
+- /esc_command (issue 23): `esc_command` takes the pulses in esc1..esc4 order (the node maps
+  them by joint name, command_check.by_name); a non-finite value or one outside
+  [800, 2200] us (command_check) is a fault, like a message the node refuses (`command_fault`):
+  armed, the bridge disarms (latched) and writes the stop frame at once; disarmed or arming,
+  the fault is counted and arming is refused until a valid command follows. The fault stays
+  in the diagnostics until the next confirmed arming.
+- battery in flight (issue 23): armed, the first STATUS below battery_min_v starts the grace
+  period battery_land_grace_s (a notice for the log at once); after it the pulses are capped by
+  a ceiling that falls from the highest commanded pulse at LAND_RATE_US_S, and when it reaches
+  esc_min_us the bridge disarms ('battery low: landed'). A started countdown is latched until
+  disarm (a battery that sags under load and recovers when the motors slow is still low).
 """
 from dataclasses import dataclass
 import math
 import statistics
 
+from . import command_check as CC
 from . import protocol as P
 
 KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
@@ -40,6 +52,7 @@ ARMING_REPEAT_S = 0.01   # arming: the arming edge repeated until the firmware c
 # much earlier, for the telemetry frame's wire time (2.9 ms), the stop command's (1.4 ms) and
 # its own wake-up and write (~10 ms on a loaded machine, see bench_serial).
 STOP_LEAD_S = 0.015
+LAND_RATE_US_S = 500.0   # battery landing: the pulse ceiling falls this fast [us/s]
 
 
 @dataclass
@@ -53,6 +66,7 @@ class LinkConfig:
     esc_stop_us: float = 1000.0
     arm_max_tilt_rad: float = 0.5236
     battery_min_v: float = 0.0      # 0: no battery floor
+    battery_land_grace_s: float = 5.0   # armed below the floor: land after this long
 
 
 def _p99(values):
@@ -97,6 +111,13 @@ class LinkSupervisor:
         self.status_rx_s = None
         self._requests = {}         # request seq -> code, waiting for their STATUS answer
         self.test_esc = None        # motor test: the pulses to send (None: no test)
+        self.esc_faults = 0         # /esc_command messages refused (names, count, values)
+        self.esc_fault = None       # why the last one was refused; cleared by the next arming
+        self.esc_refused = False    # the newest /esc_command was refused
+        self.battery_low_s = None   # armed: when a STATUS first read below battery_min_v
+        self.landing_s = None       # when the battery landing (ramp-down) began
+        self._land_from_us = 0.0    # the ceiling's start: the highest commanded pulse [us]
+        self.notices = []           # (level, sentence) for the node's log, taken by the node
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -142,6 +163,7 @@ class LinkSupervisor:
             elif isinstance(msg, P.Status):
                 self.rx_seq.update(frame.seq)
                 self.status, self.status_rx_s = msg, now_s
+                self._battery_check(now_s)
             else:
                 self.unknown_frames += 1
         return out
@@ -169,6 +191,7 @@ class LinkSupervisor:
         if self.arming and msg.armed:
             self.arming = False
             self.armed = True
+            self.esc_fault = None
         elif self.armed and not msg.armed:
             reason = 'firmware watchdog tripped' if msg.flags & P.FLAG_WD_TRIPPED else \
                 'hardware kill input latched' if msg.flags & P.FLAG_KILLED else \
@@ -177,16 +200,96 @@ class LinkSupervisor:
 
     # ---- commands --------------------------------------------------------------------------
     def esc_command(self, esc_us, now_s):
-        """Record an /esc_command [us]; return the frame to write now (or None if disarmed)."""
+        """
+        Record an /esc_command (esc1..esc4 [us]); return the frame to write now (or None).
+
+        A non-finite value or one outside [PULSE_MIN_US, PULSE_MAX_US] is a fault
+        (`command_fault`: armed, the stop frame is returned); a valid one is capped to
+        [esc_min_us, esc_max_us].
+        """
+        problem = CC.value_problem(esc_us, CC.PULSE_MIN_US, CC.PULSE_MAX_US)
+        if problem:
+            return self.command_fault(problem, now_s)
+        self.esc_refused = False
         self.last_esc = (now_s, tuple(esc_us))
         if not self.armed or self.test_esc is not None:
             return None
-        return self._command(self._clamp(esc_us), True, now_s)
+        return self._command(self._flight(esc_us, now_s), True, now_s)
+
+    def command_fault(self, reason, now_s):
+        """
+        Count an /esc_command that cannot be flown; return the stop frame to write (or None).
+
+        Armed (not in a motor test) or arming: disarmed at once, latched, with the reason.
+        """
+        self.esc_faults += 1
+        self.esc_fault = reason
+        self.esc_refused = True
+        if self.test_esc is not None or not (self.armed or self.arming):
+            return None
+        self._disarm('/esc_command fault: ' + reason)
+        return self.stop_frame(now_s)
+
+    def _flight(self, esc_us, now_s):
+        """Return the pulses [us] to send armed: clamped, under the landing ceiling."""
+        esc = self._clamp(esc_us)
+        if self.landing_s is None:
+            return esc
+        ceiling = max(self._land_ceiling(now_s), self.config.esc_min_us)
+        return tuple(min(u, ceiling) for u in esc)
+
+    def _land_ceiling(self, now_s):
+        return self._land_from_us - LAND_RATE_US_S * max(now_s - self.landing_s, 0.0)
+
+    # ---- battery in flight -----------------------------------------------------------------
+    def _battery_check(self, now_s):
+        """Armed: start the landing countdown at the first STATUS below battery_min_v."""
+        c, st = self.config, self.status
+        if (not self.armed or self.test_esc is not None or c.battery_min_v <= 0.0
+                or self.battery_low_s is not None or not st.status & P.ST_BATTERY
+                or not st.vbat_mv or st.vbat_mv * 1e-3 >= c.battery_min_v):
+            return
+        self.battery_low_s = now_s
+        text = ('battery %.2f V is below battery_min_v %.2f V in flight: the stand lands '
+                '(ramp-down, then disarm) in %.1f s')
+        self.notices.append(('warning', text % (st.vbat_mv * 1e-3, c.battery_min_v,
+                                                c.battery_land_grace_s)))
+
+    def _landing(self, now_s):
+        """Run the battery landing; return the disarm reason once landed (else None)."""
+        c = self.config
+        if self.landing_s is None:
+            start = self.battery_low_s + c.battery_land_grace_s
+            if now_s < start:
+                return None
+            self.landing_s = start
+            self._land_from_us = max(self._clamp(self.last_esc[1])) if self.last_esc \
+                else c.esc_min_us
+            self.notices.append(('error', 'battery below battery_min_v %.2f V for %.1f s: '
+                                 'landing, the pulses ramp down to %.0f us' % (
+                                     c.battery_min_v, c.battery_land_grace_s, c.esc_min_us)))
+        if self._land_ceiling(now_s) > c.esc_min_us:
+            return None
+        return 'battery below battery_min_v %.2f V: landed' % c.battery_min_v
+
+    def _land_deadline(self):
+        c = self.config
+        if self.landing_s is None:
+            return self.battery_low_s + c.battery_land_grace_s
+        return self.landing_s + max(self._land_from_us - c.esc_min_us, 0.0) / LAND_RATE_US_S
+
+    def take_notices(self):
+        """Return and forget the (level, sentence) notices for the log."""
+        out, self.notices = self.notices, []
+        return out
 
     def tick(self, now_s):
         """Run the timeouts; return (frame to write or None, disarm reason or None)."""
         c = self.config
         reason = self._stale_reason(now_s) if self.armed or self.arming else None
+        if not reason and self.armed and self.battery_low_s is not None \
+                and self.test_esc is None:
+            reason = self._landing(now_s)
         if reason:
             self._disarm(reason)
         if self.armed and self.test_esc is not None:
@@ -199,7 +302,7 @@ class LinkSupervisor:
             # Commands go out as /esc_command arrives; a late one is covered by a resend.
             if self._tx_s is not None and now_s - self._tx_s >= RESEND_S:
                 self.resends += 1
-                return self._command(self._clamp(self.last_esc[1]), True, now_s), None
+                return self._command(self._flight(self.last_esc[1], now_s), True, now_s), None
             return None, reason
         if not self.connected:
             return None, reason
@@ -235,6 +338,8 @@ class LinkSupervisor:
             times = [self._tx_s + RESEND_S if self._tx_s is not None else now_s]
             times.append(self.last_esc[0] + c.command_timeout_s - STOP_LEAD_S
                          if self.last_esc is not None else now_s)
+            if self.battery_low_s is not None:
+                times.append(self._land_deadline())
         times.append(self.last_rx_s + lead if self.last_rx_s is not None else now_s)
         times.append(self.echo_rx_s + lead if self.echo_rx_s is not None else now_s)
         return max(min(times), now_s + 0.0005)
@@ -282,6 +387,9 @@ class LinkSupervisor:
         elif self.last_esc is None or now_s - self.last_esc[0] > c.command_timeout_s:
             return False, 'no /esc_command in the last %.0f ms: start the controller first' % (
                 c.command_timeout_s * 1e3)
+        elif self.esc_refused:
+            return False, ('the last /esc_command was refused (%s): fix the controller, then '
+                           're-arm' % self.esc_fault)
         if self.armed:
             return True, 'already armed'
         self.arming = True
@@ -352,6 +460,7 @@ class LinkSupervisor:
             self.disarm_reason = reason
         self.armed = False
         self.arming = False
+        self.battery_low_s = self.landing_s = None
 
     def sim_reset(self):
         """Return the SIM_RESET frame (resets a virtual Arduino's stand; firmware ignores it)."""
@@ -417,8 +526,20 @@ class LinkSupervisor:
                                                   self.hello.protocol) if self.hello else '?'),
             'imu_ok': str(bool(t and t.imu_ok)),
             'firmware_watchdog_tripped': str(bool(t and t.flags & P.FLAG_WD_TRIPPED)),
+            'esc_command_faults': str(self.esc_faults),
+            'esc_command_fault': self.esc_fault or 'none',
+            'battery_failsafe': self._battery_state(now_s),
             **self._setup_counters(t),
         }
+
+    def _battery_state(self, now_s):
+        if self.config.battery_min_v <= 0.0:
+            return 'off'
+        if self.battery_low_s is None:
+            return 'ok'
+        if self.landing_s is None:
+            return 'low: landing in %.1f s' % max(self._land_deadline() - now_s, 0.0)
+        return 'landing'
 
     def _setup_counters(self, t):
         st = self.status

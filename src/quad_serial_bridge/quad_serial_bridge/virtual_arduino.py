@@ -37,6 +37,10 @@ bootloader), then it boots: HELLO, disarmed, telemetry. Without it (the default)
 sends HELLO once at start and a program that opens the port later never sees it (pyserial
 drops what arrived before the open), as with a board whose DTR reset is cut.
   kill           pull the kill input to ground (latched until the board restarts)
+  vbat MV        the battery voltage the board measures from now on [mV] (a battery that
+                 sags in flight)
+  arm_delay S    a slow board: an accepted arming edge arms only S seconds later (the arming
+                 frames keep coming; telemetry says disarmed until then); 0 restores
 Wiring faults (the motor test must find them): --swap-motors A,B connects ESC output A to
 motor B and B to A; --reverse-motor N makes motor N spin the wrong way (thrust and reaction
 torque of the opposite sign). --eeprom FILE keeps the calibration record (16 bytes, as the
@@ -210,6 +214,7 @@ class VirtualArduino:
         self._boot_at = None        # in reset (bootloader) until this monotonic time [s]
         self._frozen_echo = None    # `echo 0`: the cmd_seq telemetry keeps reporting
         self._last_tel_t = None     # when the last telemetry frame went out
+        self.arm_delay_s = 0.0      # `arm_delay S`: a board that arms S seconds after the edge
 
     def log(self, event, t=None, **fields):
         """Append one JSON event line (monotonic time t [s], now unless given)."""
@@ -359,6 +364,7 @@ class VirtualArduino:
             cmd = P.decode(frame)
             if isinstance(cmd, P.Command):
                 before = (self.logic.esc_us, self.logic.armed)
+                self.logic.arm_delay_s = self.arm_delay_s
                 self.logic.command(cmd, frame.seq, now)
                 self.log('command', esc_us=list(cmd.esc_us), arm=cmd.arm, seq=frame.seq)
                 if (self.logic.esc_us, self.logic.armed) != before:
@@ -474,6 +480,10 @@ class VirtualArduino:
             f.delay_s = arg
         elif kind == 'stall':
             f.stall_until = now + arg
+        elif kind == 'vbat':
+            self.vbat_mv = int(arg)
+        elif kind == 'arm_delay':
+            self.arm_delay_s = arg
         elif kind == 'kill':
             self.logic.kill(now)
             self._mark(now)

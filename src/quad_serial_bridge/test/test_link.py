@@ -158,7 +158,8 @@ def test_every_limit_applies_at_once():
     board.run(0.2, esc=(1400.0,) * 4)
     assert link.armed
     link.configure(LinkConfig(esc_min_us=1100.0, esc_stop_us=1000.0))
-    seq, cmd = _command(link.esc_command((1050.0, 1400.0, 1500.0, 3000.0), board.t + 0.001))
+    # (3000 us is no pulse at all: a fault since issue 23, test_command_safety_rules.py)
+    seq, cmd = _command(link.esc_command((1050.0, 1400.0, 1500.0, 2100.0), board.t + 0.001))
     assert cmd.esc_us == (1100, 1400, 1500, 2000)
     link.configure(LinkConfig(command_timeout_s=0.05))
     link.tick(board.t + 0.001 + 0.05 - STOP_LEAD_S + 0.001)
