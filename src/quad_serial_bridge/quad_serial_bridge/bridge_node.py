@@ -242,7 +242,11 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         with self.lock:
             notices = self.link.take_notices()
         for level, text in notices:
-            (self.get_logger().error if level == 'error' else self.get_logger().warning)(text)
+            # (one call site per severity: rclpy refuses to change it between calls)
+            if level == 'error':
+                self.get_logger().error(text)
+            else:
+                self.get_logger().warning(text)
         if notices:
             self._publish_diagnostics()
 
