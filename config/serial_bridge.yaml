@@ -14,3 +14,4 @@ serial_bridge:
     esc_max_us: 2000.0
     esc_stop_us: 1000.0         # [us] the stop pulse: <= esc_min_us, <= 1100 (firmware arming)
     arm_max_tilt_rad: 0.5236    # [rad] arming needs |roll| and |pitch| below this (30 deg)
+    battery_land_grace_s: 5.0   # [s] 0-60: armed below battery_min_v, land after this long

@@ -201,7 +201,7 @@ class LinkSupervisor:
     # ---- commands --------------------------------------------------------------------------
     def esc_command(self, esc_us, now_s):
         """
-        Record an /esc_command (esc1..esc4 [us]); return the frame to write now (or None).
+        Record one /esc_command, pulses of esc1..esc4 [us]; return the frame to write or None.
 
         A non-finite value or one outside [PULSE_MIN_US, PULSE_MAX_US] is a fault
         (`command_fault`: armed, the stop frame is returned); a valid one is capped to
