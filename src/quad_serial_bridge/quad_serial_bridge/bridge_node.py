@@ -2,8 +2,10 @@
 serial_bridge: the real stand (or the virtual Arduino) on the ROS graph, failing safe.
 
 Publishes /attitude (sensor_msgs/Imu, sensor-data QoS) from the firmware's telemetry exactly
-like plant_sim, forwards /esc_command (sensor_msgs/JointState, effort = pulse widths [us]) to
-the board, offers ~/arm (std_srvs/SetBool) and ~/reset (std_srvs/Trigger: sends a SIM_RESET
+like plant_sim, forwards /esc_command (sensor_msgs/JointState, effort = pulse widths [us],
+taken by joint name esc1..esc4; a bad one is a fault that stops every motor, command_check.py)
+to the board, offers ~/arm (std_srvs/SetBool; it waits for the firmware's confirmation as a
+coroutine, so /esc_command keeps flowing) and ~/reset (std_srvs/Trigger: sends a SIM_RESET
 frame, which puts a virtual Arduino's stand back at its initial state and which the firmware
 ignores) and publishes /diagnostics at 1 Hz. The safety rules live in quad_serial_bridge.link
 (pure); this module only moves bytes and messages.

@@ -165,9 +165,10 @@ def test_the_grace_period_comes_from_the_config():
 def test_a_slow_virtual_board_arms_only_after_its_delay():
     logic = FirmwareLogic(0.0)
     logic.arm_delay_s = 0.3
-    logic.command(P.Command((1000,) * 4, False), 1, 0.00)
-    t = 0.01
-    while not logic.armed and t < 1.0:
+    logic.command(P.Command((1000,) * 4, False), 1, 0.0)
+    edges = [0.01 * k for k in range(1, 100)]      # the bridge repeats the edge every 10 ms
+    for t in edges:
         logic.command(P.Command((1000,) * 4, True), 2, t)
-        t += 0.01
-    assert logic.armed and 0.3 <= t - 0.01 - 0.01 <= 0.32
+        if logic.armed:
+            break
+    assert logic.armed and t - edges[0] == pytest.approx(0.3, abs=0.011)
