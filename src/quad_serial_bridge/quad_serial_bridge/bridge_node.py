@@ -43,7 +43,7 @@ from std_srvs.srv import SetBool, Trigger
 from quad_attitude_control import interface as itf
 from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
-from .command_check import by_name, PULSE_MAX_US, PULSE_MIN_US
+from .command_check import by_name
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
 from .stand_setup import StandSetup
@@ -56,9 +56,9 @@ FLOAT_PARAMS = {
                           'The stop pulse at most this long after the last /esc_command.'),
     'reconnect_period_s': (0.5, 0.05, 10.0, 's', 'Retry period of a missing serial port.'),
     'arm_timeout_s': (0.5, 0.05, 5.0, 's', 'How long ~/arm waits for the firmware to confirm.'),
-    'esc_min_us': (1000.0, PULSE_MIN_US, PULSE_MAX_US, 'us', 'Lowest pulse width sent.'),
-    'esc_max_us': (2000.0, PULSE_MIN_US, PULSE_MAX_US, 'us', 'Highest pulse width sent.'),
-    'esc_stop_us': (1000.0, PULSE_MIN_US, 1100.0, 'us',
+    'esc_min_us': (1000.0, 800.0, 2200.0, 'us', 'Lowest pulse width sent.'),
+    'esc_max_us': (2000.0, 800.0, 2200.0, 'us', 'Highest pulse width sent.'),
+    'esc_stop_us': (1000.0, 800.0, 1100.0, 'us',
                     'The stop pulse width (<= esc_min_us; the firmware arms at <= 1100 us).'),
     'arm_max_tilt_rad': (0.5236, 0.0, 1.0, 'rad', 'Arming needs |roll|, |pitch| below this.'),
     'battery_land_grace_s': (5.0, 0.0, 60.0, 's',
@@ -201,7 +201,6 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
                                               'Call ~/arm to re-arm.')
                 for msg in telemetry:
                     self._publish_attitude(msg)
-                self._log_notices()
 
     def _lose_port(self, why):
         with self.lock:

@@ -3,9 +3,9 @@ What the bridge accepts as an /esc_command (pure, no rclpy).
 
 A command is the four pulse widths [us] of esc1..esc4, taken by joint name (the order of the
 names in the message does not matter), each finite and within [PULSE_MIN_US, PULSE_MAX_US],
-the widest range the bridge's pulse limits can be set to (esc_min_us, esc_max_us,
-esc_stop_us). Anything else cannot be a pulse for any ESC set-up (NaN, 1e30, 65536.7, a
-throttle fraction of 0..1, rad/s) and is a fault (docs/serial_protocol.md, "Safety"): the
+the RC pulse range of any ESC (and the widest the bridge's esc_*_us limits were ever allowed).
+Anything else cannot be a pulse for any ESC set-up (NaN, 1e30, 65536.7, a throttle fraction of
+0..1, rad/s) and is a fault (docs/serial_protocol.md, "Safety"): the
 bridge stops every motor, it does not guess. PX4 and Betaflight treat an actuator input they
 cannot trust the same way (failsafe). A valid pulse is then capped to [esc_min_us,
 esc_max_us]: those are the user's envelope, which may be tightened in flight (issue 15), and
@@ -15,7 +15,7 @@ import math
 
 from quad_attitude_control.interface import ESC_NAMES
 
-PULSE_MIN_US = 800.0    # the range of the esc_*_us parameters [us]
+PULSE_MIN_US = 800.0    # the RC pulse range of any ESC [us]
 PULSE_MAX_US = 2200.0
 
 

@@ -95,14 +95,6 @@ class FirmwareLogic:
             self.wd_tripped = False
         self.esc_us = tuple(min(max(int(u), ESC_MIN_US), ESC_MAX_US) for u in cmd.esc_us)
 
-    def _arm_held(self, now_s):
-        """Return True while a slow board (arm_delay_s) still holds an accepted arming edge."""
-        if self.arm_delay_s <= 0.0:
-            return False
-        if self._edge_s is None:
-            self._edge_s = now_s
-        return now_s - self._edge_s < self.arm_delay_s
-
     def deadline_s(self):
         """Return the time at which the comms watchdog fires if no command arrives."""
         return self.last_cmd_s + COMMS_TIMEOUT_S
@@ -119,6 +111,14 @@ class FirmwareLogic:
             self._stop()
             return True
         return False
+
+    def _arm_held(self, now_s):
+        """Return True while a slow board (arm_delay_s) still holds an accepted arming edge."""
+        if self.arm_delay_s <= 0.0:
+            return False
+        if self._edge_s is None:
+            self._edge_s = now_s
+        return now_s - self._edge_s < self.arm_delay_s
 
     def flags(self):
         """Return the telemetry status flags."""

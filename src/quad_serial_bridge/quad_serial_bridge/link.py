@@ -5,6 +5,17 @@ The node feeds it received bytes, /esc_command arrivals, arm requests and the ti
 what to publish and which command frame to write. All times are time.monotonic() seconds.
 
 Safety rules (docs/serial_protocol.md, "Safety"):
+- /esc_command (issue 23): `esc_command` takes the pulses in esc1..esc4 order (the node maps
+  them by joint name, command_check.by_name); a non-finite value or one outside
+  [800, 2200] us (command_check) is a fault, like a message the node refuses (`command_fault`):
+  armed, the bridge disarms (latched) and writes the stop frame at once; disarmed or arming,
+  the fault is counted and arming is refused until a valid command follows. The fault stays
+  in the diagnostics until the next confirmed arming.
+- battery in flight (issue 23): armed, the first STATUS below battery_min_v starts the grace
+  period battery_land_grace_s (a notice for the log at once); after it the pulses are capped by
+  a ceiling that falls from the highest commanded pulse at LAND_RATE_US_S, and when it reaches
+  esc_min_us the bridge disarms ('battery low: landed'). A started countdown is latched until
+  disarm (a battery that sags under load and recovers when the motors slow is still low).
 - disarmed, every command sent is the stop pulse with the arm flag 0 (which also primes the
   firmware's arming edge);
 - arming is refused with a reason unless the link is up, telemetry is fresh, the board has
@@ -26,17 +37,6 @@ Safety rules (docs/serial_protocol.md, "Safety"):
   (`request_arm(test=True)`) arms without the controller and sends its own pulses
   (`set_test`) every KEEPALIVE_S instead of /esc_command, under the same telemetry and echo
   checks (no /esc_command timeout); `next_deadline` includes its sends.
-- /esc_command (issue 23): `esc_command` takes the pulses in esc1..esc4 order (the node maps
-  them by joint name, command_check.by_name); a non-finite value or one outside
-  [800, 2200] us (command_check) is a fault, like a message the node refuses (`command_fault`):
-  armed, the bridge disarms (latched) and writes the stop frame at once; disarmed or arming,
-  the fault is counted and arming is refused until a valid command follows. The fault stays
-  in the diagnostics until the next confirmed arming.
-- battery in flight (issue 23): armed, the first STATUS below battery_min_v starts the grace
-  period battery_land_grace_s (a notice for the log at once); after it the pulses are capped by
-  a ceiling that falls from the highest commanded pulse at LAND_RATE_US_S, and when it reaches
-  esc_min_us the bridge disarms ('battery low: landed'). A started countdown is latched until
-  disarm (a battery that sags under load and recovers when the motors slow is still low).
 """
 from dataclasses import dataclass
 import math
@@ -46,13 +46,13 @@ from . import command_check as CC
 from . import protocol as P
 
 KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
+LAND_RATE_US_S = 500.0   # battery landing: the pulse ceiling falls this fast [us/s]
 RESEND_S = 0.022     # armed: the last command again when no /esc_command came for this long
 ARMING_REPEAT_S = 0.01   # arming: the arming edge repeated until the firmware confirms it
 # A timeout bounds the board's stop pulse after the last good frame: the bridge disarms this
 # much earlier, for the telemetry frame's wire time (2.9 ms), the stop command's (1.4 ms) and
 # its own wake-up and write (~10 ms on a loaded machine, see bench_serial).
 STOP_LEAD_S = 0.015
-LAND_RATE_US_S = 500.0   # battery landing: the pulse ceiling falls this fast [us/s]
 
 
 @dataclass
@@ -97,6 +97,14 @@ class LinkSupervisor:
         self.reconnects = 0
         self.opens = 0
         self.hellos = 0
+        self.esc_faults = 0         # /esc_command messages refused (names, count, values)
+        self.esc_fault = None       # why the last one was refused; cleared by the next arming
+        self.esc_refused = False    # the newest /esc_command was refused
+        self.battery_low_s = None   # armed: when a STATUS first read below battery_min_v
+        self.landing_s = None       # when the battery landing (ramp-down) began
+        self._land_from_us = 0.0    # the ceiling's start: the highest commanded pulse [us]
+        self._land_cap_us = 0.0     # landing: the ceiling at the last check [us]
+        self.notices = []           # (level, sentence) for the node's log, taken by the node
         self._sent = {}             # command seq -> send time, for the round-trip latency
         self.latencies_ms = []
         self._keepalive_s = -1.0
@@ -111,13 +119,6 @@ class LinkSupervisor:
         self.status_rx_s = None
         self._requests = {}         # request seq -> code, waiting for their STATUS answer
         self.test_esc = None        # motor test: the pulses to send (None: no test)
-        self.esc_faults = 0         # /esc_command messages refused (names, count, values)
-        self.esc_fault = None       # why the last one was refused; cleared by the next arming
-        self.esc_refused = False    # the newest /esc_command was refused
-        self.battery_low_s = None   # armed: when a STATUS first read below battery_min_v
-        self.landing_s = None       # when the battery landing (ramp-down) began
-        self._land_from_us = 0.0    # the ceiling's start: the highest commanded pulse [us]
-        self.notices = []           # (level, sentence) for the node's log, taken by the node
 
     # ---- port ----------------------------------------------------------------------------
     def port_opened(self, now_s):
@@ -163,7 +164,6 @@ class LinkSupervisor:
             elif isinstance(msg, P.Status):
                 self.rx_seq.update(frame.seq)
                 self.status, self.status_rx_s = msg, now_s
-                self._battery_check(now_s)
             else:
                 self.unknown_frames += 1
         return out
@@ -214,7 +214,7 @@ class LinkSupervisor:
         self.last_esc = (now_s, tuple(esc_us))
         if not self.armed or self.test_esc is not None:
             return None
-        return self._command(self._flight(esc_us, now_s), True, now_s)
+        return self._command(self._clamp(esc_us), True, now_s)
 
     def command_fault(self, reason, now_s):
         """
@@ -230,26 +230,25 @@ class LinkSupervisor:
         self._disarm('/esc_command fault: ' + reason)
         return self.stop_frame(now_s)
 
-    def _flight(self, esc_us, now_s):
-        """Return the pulses [us] to send armed: clamped, under the landing ceiling."""
-        esc = self._clamp(esc_us)
-        if self.landing_s is None:
-            return esc
-        ceiling = max(self._land_ceiling(now_s), self.config.esc_min_us)
-        return tuple(min(u, ceiling) for u in esc)
-
     def _land_ceiling(self, now_s):
         return self._land_from_us - LAND_RATE_US_S * max(now_s - self.landing_s, 0.0)
 
     # ---- battery in flight -----------------------------------------------------------------
-    def _battery_check(self, now_s):
-        """Armed: start the landing countdown at the first STATUS below battery_min_v."""
+    def _battery_rule(self, now_s):
+        """Armed, not testing: the battery landing; return the disarm reason once landed."""
+        if not self.armed or self.test_esc is not None:
+            return None
+        self._battery_check()
+        return self._landing(now_s) if self.battery_low_s is not None else None
+
+    def _battery_check(self):
+        """Start the landing countdown at the first STATUS below battery_min_v."""
         c, st = self.config, self.status
-        if (not self.armed or self.test_esc is not None or c.battery_min_v <= 0.0
-                or self.battery_low_s is not None or not st.status & P.ST_BATTERY
-                or not st.vbat_mv or st.vbat_mv * 1e-3 >= c.battery_min_v):
+        if (st is None or c.battery_min_v <= 0.0 or self.battery_low_s is not None
+                or not st.status & P.ST_BATTERY or not st.vbat_mv
+                or st.vbat_mv * 1e-3 >= c.battery_min_v):
             return
-        self.battery_low_s = now_s
+        self.battery_low_s = self.status_rx_s
         text = ('battery %.2f V is below battery_min_v %.2f V in flight: the stand lands '
                 '(ramp-down, then disarm) in %.1f s')
         self.notices.append(('warning', text % (st.vbat_mv * 1e-3, c.battery_min_v,
@@ -262,13 +261,14 @@ class LinkSupervisor:
             start = self.battery_low_s + c.battery_land_grace_s
             if now_s < start:
                 return None
-            self.landing_s = start
             self._land_from_us = max(self._clamp(self.last_esc[1])) if self.last_esc \
-                else c.esc_min_us
+                else c.esc_min_us       # (before landing_s: _clamp without the ceiling)
+            self.landing_s = start
             self.notices.append(('error', 'battery below battery_min_v %.2f V for %.1f s: '
                                  'landing, the pulses ramp down to %.0f us' % (
                                      c.battery_min_v, c.battery_land_grace_s, c.esc_min_us)))
-        if self._land_ceiling(now_s) > c.esc_min_us:
+        self._land_cap_us = self._land_ceiling(now_s)
+        if self._land_cap_us > c.esc_min_us:
             return None
         return 'battery below battery_min_v %.2f V: landed' % c.battery_min_v
 
@@ -277,6 +277,15 @@ class LinkSupervisor:
         if self.landing_s is None:
             return self.battery_low_s + c.battery_land_grace_s
         return self.landing_s + max(self._land_from_us - c.esc_min_us, 0.0) / LAND_RATE_US_S
+
+    def _battery_state(self, now_s):
+        if self.config.battery_min_v <= 0.0:
+            return 'off'
+        if self.battery_low_s is None:
+            return 'ok'
+        if self.landing_s is None:
+            return 'low: landing in %.1f s' % max(self._land_deadline() - now_s, 0.0)
+        return 'landing'
 
     def take_notices(self):
         """Return and forget the (level, sentence) notices for the log."""
@@ -287,9 +296,6 @@ class LinkSupervisor:
         """Run the timeouts; return (frame to write or None, disarm reason or None)."""
         c = self.config
         reason = self._stale_reason(now_s) if self.armed or self.arming else None
-        if not reason and self.armed and self.battery_low_s is not None \
-                and self.test_esc is None:
-            reason = self._landing(now_s)
         if reason:
             self._disarm(reason)
         if self.armed and self.test_esc is not None:
@@ -302,7 +308,7 @@ class LinkSupervisor:
             # Commands go out as /esc_command arrives; a late one is covered by a resend.
             if self._tx_s is not None and now_s - self._tx_s >= RESEND_S:
                 self.resends += 1
-                return self._command(self._flight(self.last_esc[1], now_s), True, now_s), None
+                return self._command(self._clamp(self.last_esc[1]), True, now_s), None
             return None, reason
         if not self.connected:
             return None, reason
@@ -315,6 +321,9 @@ class LinkSupervisor:
     def _stale_reason(self, now_s):
         """Return why the link is not fit to fly now (None if it is), STOP_LEAD_S early."""
         c = self.config
+        landed = self._battery_rule(now_s)
+        if landed:
+            return landed
         if self.last_rx_s is None or now_s - self.last_rx_s > c.telemetry_timeout_s - STOP_LEAD_S:
             return 'telemetry older than %.0f ms' % (c.telemetry_timeout_s * 1e3)
         if self.test_esc is None and (
@@ -471,7 +480,9 @@ class LinkSupervisor:
 
     def _clamp(self, esc_us):
         c = self.config
-        return tuple(min(max(u, c.esc_min_us), c.esc_max_us) if math.isfinite(u)
+        high = c.esc_max_us if self.landing_s is None else \
+            max(min(self._land_cap_us, c.esc_max_us), c.esc_min_us)   # battery landing
+        return tuple(min(max(u, c.esc_min_us), high) if math.isfinite(u)
                      else c.esc_stop_us for u in esc_us)
 
     def _command(self, esc_us, arm, now_s):
@@ -531,15 +542,6 @@ class LinkSupervisor:
             'battery_failsafe': self._battery_state(now_s),
             **self._setup_counters(t),
         }
-
-    def _battery_state(self, now_s):
-        if self.config.battery_min_v <= 0.0:
-            return 'off'
-        if self.battery_low_s is None:
-            return 'ok'
-        if self.landing_s is None:
-            return 'low: landing in %.1f s' % max(self._land_deadline() - now_s, 0.0)
-        return 'landing'
 
     def _setup_counters(self, t):
         st = self.status

@@ -190,6 +190,7 @@ class VirtualArduino:
                 self.motor_of_pin[b - 1], self.motor_of_pin[a - 1]
         self.eeprom = eeprom
         self.vbat_mv = int(vbat_mv)
+        self.arm_delay_s = 0.0      # `arm_delay S`: a board that arms S seconds after the edge
         self._n_tel = 0
         self.port, self.stand, self.faults = port, stand, faults
         self.apply = apply
@@ -214,7 +215,6 @@ class VirtualArduino:
         self._boot_at = None        # in reset (bootloader) until this monotonic time [s]
         self._frozen_echo = None    # `echo 0`: the cmd_seq telemetry keeps reporting
         self._last_tel_t = None     # when the last telemetry frame went out
-        self.arm_delay_s = 0.0      # `arm_delay S`: a board that arms S seconds after the edge
 
     def log(self, event, t=None, **fields):
         """Append one JSON event line (monotonic time t [s], now unless given)."""

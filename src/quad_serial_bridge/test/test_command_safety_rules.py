@@ -6,7 +6,7 @@ import pytest
 from quad_serial_bridge import command_check as CC
 from quad_serial_bridge import protocol as P
 from quad_serial_bridge.firmware_logic import FirmwareLogic
-from quad_serial_bridge.link import LAND_RATE_US_S, LinkConfig, LinkSupervisor
+from quad_serial_bridge.link import LAND_RATE_US_S, LinkConfig, LinkSupervisor, RESEND_S
 from test_link import _command, _link, _telemetry, FLAGS
 
 
@@ -102,10 +102,14 @@ def test_a_low_battery_in_flight_warns_at_once_then_ramps_down_and_disarms():
     grace = 1.0
     link, board = _armed(battery_min_v=14.0, battery_land_grace_s=grace)
     link.receive(_status(200, 15000), board.t)
+    link.tick(board.t)
     assert not link.take_notices() and link.counters(board.t)['battery_failsafe'] == 'ok'
-    # WHEN a STATUS reads 13.5 V, THEN a warning at once, and the countdown in diagnostics.
+    # WHEN a STATUS reads 13.5 V, THEN a warning at the next check (the tick thread's, at
+    # most RESEND_S later while armed), and the countdown in diagnostics.
     t_low = board.t + 0.001
     link.receive(_status(201, 13500), t_low)
+    assert link.next_deadline(t_low) <= t_low + RESEND_S
+    link.tick(t_low + 0.002)
     (level, text), = link.take_notices()
     assert level == 'warning' and '13.50 V is below battery_min_v 14.00 V' in text, text
     assert link.counters(t_low)['battery_failsafe'].startswith('low: landing in 1.0')
@@ -152,6 +156,7 @@ def test_a_low_battery_in_flight_warns_at_once_then_ramps_down_and_disarms():
 def test_no_battery_floor_no_landing():
     link, board = _armed(battery_min_v=0.0)
     link.receive(_status(201, 9000), board.t)
+    link.tick(board.t + 0.001)
     assert link.battery_low_s is None and not link.take_notices()
     assert link.counters(board.t)['battery_failsafe'] == 'off'
 
