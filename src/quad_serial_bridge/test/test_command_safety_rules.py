@@ -93,9 +93,10 @@ def test_a_valid_pulse_above_the_cap_is_capped_not_a_fault():
 
 # ---- battery in flight -----------------------------------------------------------------------
 def _status(seq, vbat_mv):
-    st = P.Status(P.MODE_FLIGHT, P.ST_BATTERY, 0, 0, P.RES_OK, 0, 1000, vbat_mv,
-                  (0.0, 0.0, 0.0), (0.0, 0.0))
-    return P.encode(st, seq)
+    fields = dict.fromkeys(P.Status._fields, 0)
+    fields.update(mode=P.MODE_FLIGHT, status=P.ST_BATTERY, req_result=P.RES_OK, ramp_ms=1000,
+                  vbat_mv=vbat_mv, gyro_bias=(0.0, 0.0, 0.0), trim=(0.0, 0.0))
+    return P.encode(P.Status(**fields), seq)
 
 
 def test_a_low_battery_in_flight_warns_at_once_then_ramps_down_and_disarms():
@@ -128,9 +129,9 @@ def test_a_low_battery_in_flight_warns_at_once_then_ramps_down_and_disarms():
             link.receive(_telemetry(board.seq, board.cmd_seq, FLAGS | P.FLAG_ARMED), t)
             board.seq = (board.seq + 1) & 0xFF
         for f in frames:
-            if f is not None:
-                seq, cmd = _command(f)
-                sent.append((t, cmd, seq))
+            for frame in P.Parser().feed(f or b''):
+                if frame.type == P.TYPE_COMMAND:        # (not a REQUEST the tick sends)
+                    sent.append((t, P.decode(frame), frame.seq))
     before = [c for tt, c, _ in sent if tt < t_low + grace]
     after = [(tt, c) for tt, c, _ in sent if tt >= t_low + grace]
     assert before and all(c.esc_us == (1400, 1300, 1600, 1000) for c in before)
