@@ -8,14 +8,15 @@ Safety rules (docs/serial_protocol.md, "Safety"):
 - /esc_command (issue 23): `esc_command` takes the pulses in esc1..esc4 order (the node maps
   them by joint name, command_check.by_name); a non-finite value or one outside
   [800, 2200] us (command_check) is a fault, like a message the node refuses (`command_fault`):
-  armed, the bridge disarms (latched) and writes the stop frame at once; disarmed or arming,
-  the fault is counted and arming is refused until a valid command follows. The fault stays
-  in the diagnostics until the next confirmed arming.
+  armed or arming, the bridge disarms (latched) and writes the stop frame at once; disarmed,
+  the fault is counted; arming is refused while the newest command is a refused one. The
+  fault stays in the diagnostics until the next confirmed arming.
 - battery in flight (issue 23): armed, the first STATUS below battery_min_v starts the grace
-  period battery_land_grace_s (a notice for the log at once); after it the pulses are capped by
-  a ceiling that falls from the highest commanded pulse at LAND_RATE_US_S, and when it reaches
-  esc_min_us the bridge disarms ('battery low: landed'). A started countdown is latched until
-  disarm (a battery that sags under load and recovers when the motors slow is still low).
+  period battery_land_grace_s (seen by the next tick; a notice for the log); after it the
+  pulses are capped (`_clamp`) by a ceiling that falls from the highest commanded pulse at
+  LAND_RATE_US_S, and when it reaches esc_min_us the bridge disarms ('... landed'). A started
+  countdown is latched until disarm (a pack that sags under load and recovers when the motors
+  slow is still low).
 - disarmed, every command sent is the stop pulse with the arm flag 0 (which also primes the
   firmware's arming edge);
 - arming is refused with a reason unless the link is up, telemetry is fresh, the board has
