@@ -374,6 +374,9 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         if values.get('kill_latched') == 'True':
             status.level = DiagnosticStatus.ERROR
             status.message += ', kill input latched'
+        elif battery_low and status.level == DiagnosticStatus.OK:
+            status.level = DiagnosticStatus.WARN
+            status.message += f", battery low ({values.get('battery_v')} V)"
         if values['esc_command_fault'] != 'none':
             status.level = DiagnosticStatus.ERROR
             status.message += f", /esc_command fault: {values['esc_command_fault']}"
@@ -381,9 +384,6 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
             status.level = max(status.level, DiagnosticStatus.WARN)
             status.message += (f", battery below battery_min_v in flight "
                                f"({values['battery_failsafe']})")
-        elif battery_low and status.level == DiagnosticStatus.OK:
-            status.level = DiagnosticStatus.WARN
-            status.message += f", battery low ({values.get('battery_v')} V)"
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self.get_clock().now().to_msg()
