@@ -10,8 +10,8 @@ serial_bridge:
     command_timeout_s: 0.1      # [s] 0.05-2: stop pulse at most this long after the last command
     reconnect_period_s: 0.5     # [s] retry period while the port is missing
     arm_timeout_s: 0.5          # [s] ~/arm waits this long for the firmware to confirm
-    esc_min_us: 1000.0          # [us] pulse width limits of what is sent
-    esc_max_us: 2000.0
-    esc_stop_us: 1000.0         # [us] the stop pulse: <= esc_min_us, <= 1100 (firmware arming)
+    esc_min_us: 1000.0          # [us] pulse width limits of what is sent: 1000-2000, what
+    esc_max_us: 2000.0          #      the board can output
+    esc_stop_us: 1000.0         # [us] the stop pulse: 1000-1100 (firmware arming), <= esc_min_us
     arm_max_tilt_rad: 0.5236    # [rad] arming needs |roll| and |pitch| below this (30 deg)
     battery_land_grace_s: 5.0   # [s] 0-60: armed below battery_min_v, land after this long
