@@ -87,18 +87,21 @@ def read_imu(data):
 
 
 # The layout of the last JointState read: (length, bytes from the frame_id to the effort count,
-# offset of the effort values, their count). A stream from one publisher keeps its layout, so
-# the next message is read with one comparison; any difference falls back to the full walk.
-_effort_layout = (0, b'', 0, 0)
+# offset of the effort values, their count, the names). A stream from one publisher keeps its
+# layout, so the next message is read with one comparison (the names are in the compared
+# bytes: the same tuple object comes back); any difference falls back to the full walk.
+_effort_layout = (0, b'', 0, 0, ())
 
 
 def _effort_at(data):
     at = _align(_skip_header(data), 4)
-    (names,) = _U32.unpack_from(data, at)
+    (count,) = _U32.unpack_from(data, at)
     at += 4
-    for _ in range(names):
+    names = []
+    for _ in range(count):
         at = _align(at, 4)
         (n,) = _U32.unpack_from(data, at)
+        names.append(bytes(data[at + 4:at + 3 + n]).decode('utf-8', 'replace'))   # no NUL
         at += 4 + n
     for _ in range(2):                    # position, velocity: skip
         at = _align(at, 4)
@@ -108,7 +111,25 @@ def _effort_at(data):
             at = _align(at, 8) + 8 * n
     at = _align(at, 4)
     (n,) = _U32.unpack_from(data, at)
-    return at, n
+    return at, n, tuple(names)
+
+
+def read_joint_state(data):
+    """
+    Return ((sec, nanosec), names tuple, effort tuple) from sensor_msgs/JointState CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    Messages with the same layout (names included) return the same names tuple object.
+    """
+    global _effort_layout
+    if data[:2] != _LE_CDR:
+        return None
+    length, prefix, values_at, n, names = _effort_layout
+    if len(data) != length or data[12:12 + len(prefix)] != prefix:
+        count_at, n, names = _effort_at(data)
+        values_at = _align(count_at + 4, 8) if n else count_at + 4
+        _effort_layout = (len(data), bytes(data[12:count_at + 4]), values_at, n, names)
+    return _STAMP.unpack_from(data, 4), names, struct.unpack_from(f'<{n}d', data, values_at)
 
 
 def read_joint_state_effort(data):
@@ -117,12 +138,5 @@ def read_joint_state_effort(data):
 
     None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
     """
-    global _effort_layout
-    if data[:2] != _LE_CDR:
-        return None
-    length, prefix, values_at, n = _effort_layout
-    if len(data) != length or data[12:12 + len(prefix)] != prefix:
-        count_at, n = _effort_at(data)
-        values_at = _align(count_at + 4, 8) if n else count_at + 4
-        _effort_layout = (len(data), bytes(data[12:count_at + 4]), values_at, n)
-    return _STAMP.unpack_from(data, 4), struct.unpack_from(f'<{n}d', data, values_at)
+    out = read_joint_state(data)
+    return None if out is None else (out[0], out[2])

@@ -40,6 +40,7 @@ def test_read_joint_state_effort_returns_what_rclpy_serialized(
     stamp, effort = wire.read_joint_state_effort(serialize_message(m))
     assert stamp == (sec, nsec)
     assert effort == tuple(eff)
+    assert wire.read_joint_state(serialize_message(m)) == (stamp, tuple(joint_names), effort)
 
 
 def test_readers_refuse_other_encapsulations():
@@ -88,3 +89,8 @@ def test_alternating_layouts_are_each_read_right():
     for _ in range(3):
         assert wire.read_joint_state_effort(data_a)[1] == (1.0, 2.0, 3.0, 4.0)
         assert wire.read_joint_state_effort(data_b)[1] == (5.0, 6.0, 7.0, 8.0)
+    # Names of the same byte length in another order are another layout too.
+    c = JointState(name=['esc4', 'esc3', 'esc2', 'esc1'], effort=[1.0, 2.0, 3.0, 4.0])
+    for _ in range(2):
+        assert wire.read_joint_state(data_a)[1] == ('esc1', 'esc2', 'esc3', 'esc4')
+        assert wire.read_joint_state(serialize_message(c))[1] == ('esc4', 'esc3', 'esc2', 'esc1')

@@ -13,7 +13,11 @@ The serial port is read in its own thread, so a port that vanishes or spews garb
 blocks the executor; a missing port is logged once and retried every reconnect_period_s.
 The timeouts, keepalives and resends run in a third thread that sleeps until the supervisor's
 next deadline (LinkSupervisor.next_deadline), not on an executor timer: a busy executor (a
-burst of messages, a garbage collection, a slow log) cannot delay the stop pulse.
+burst of messages, a garbage collection, a slow log) cannot delay the stop pulse. An exception
+in the tick or serial thread does not end it: it stops the motors (stop frame, disarmed,
+latched), is logged, counted and reported (/diagnostics ERROR, `internal_fault`), and the
+thread goes on. QUAD_BRIDGE_FAULT_FILE=PATH (tests only, unset by default): when the file PATH
+holds 'tick' or 'serial', that thread raises once and the file is removed.
 Parameter changes are checked (ranges, esc_stop_us <= esc_min_us < esc_max_us) and take
 effect at once: the next frame obeys new limits; port and baud are fixed at start.
 The "before propellers spin" services (ESC and IMU calibration, motor test), the esc_applied
@@ -25,6 +29,7 @@ import statistics
 import sys
 import threading
 import time
+import traceback
 
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
@@ -41,9 +46,9 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
+from quad_attitude_control.command_check import by_name
 from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
-from .command_check import by_name
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
 from .stand_setup import StandSetup
@@ -67,6 +72,7 @@ FLOAT_PARAMS = {
 }
 SWITCH_INTERVAL_S = 0.0005            # the interpreter's thread switch interval (default 5 ms)
 FRAME_TIME_S = 33 * 10 / 115200.0   # a telemetry frame on the wire; subtracted from the stamp
+FAULT_PAUSE_S = 0.01   # after an exception in the tick or serial thread
 
 
 def _limits_problem(p):
@@ -130,6 +136,9 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         self.create_timer(1.0, self._publish_diagnostics, callback_group=group)
         self._init_setup(group)     # ESC / IMU calibration, motor test, esc_applied, battery
         self._running = True
+        # Tests only (off when unset): a file whose text is 'tick' or 'serial' raises an
+        # exception once in that thread (test/test_thread_faults.py).
+        self._fault_file = os.environ.get('QUAD_BRIDGE_FAULT_FILE') or None
         self._wake = threading.Event()
         self._thread = threading.Thread(target=self._serial_loop, daemon=True)
         self._thread.start()
@@ -164,43 +173,51 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
 
     # ---- serial port thread ---------------------------------------------------------------
     def _serial_loop(self):
-        missing_logged = False
+        self._missing_logged = False
         while self._running:
-            if self.ser is None:
-                try:
-                    ser = serial.Serial(self.port_name, self.baud, timeout=0.01)
-                    ser.reset_input_buffer()
-                except (serial.SerialException, OSError, ValueError):
-                    if not missing_logged:
-                        self.get_logger().error(
-                            f"Serial port '{self.port_name}' is missing: connect the stand or "
-                            f"start virtual_arduino (retrying every {self.reconnect_period_s} s).")
-                        missing_logged = True
-                    time.sleep(self.reconnect_period_s)
-                    continue
-                with self.lock:
-                    self.ser = ser
-                    self.link.port_opened(time.monotonic())
-                missing_logged = False
-                self.get_logger().info(f"Serial port '{self.port_name}' open; disarmed.")
             try:
-                data = self.ser.read(max(1, self.ser.in_waiting))
-            except (serial.SerialException, OSError, TypeError):
-                self._lose_port('read failed')
-                continue
-            if data:
-                now = time.monotonic()
-                with self.lock:
-                    was_armed = self.link.armed
-                    telemetry = self.link.receive(data, now)
-                    reason = self.link.disarm_reason if was_armed and not self.link.armed \
-                        else None
-                if reason:
-                    # The firmware's own watchdog (or a HELLO) disarmed: say so, as _tick does.
-                    self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
-                                              'Call ~/arm to re-arm.')
-                for msg in telemetry:
-                    self._publish_attitude(msg)
+                self._serial_step()
+            except Exception as exc:    # noqa: B902 -- nothing may end the reader (see _tick_loop)
+                self._thread_fault('serial', exc)
+
+    def _serial_step(self):
+        """Open the port if needed, read what came and feed it to the link supervisor."""
+        if self.ser is None:
+            try:
+                ser = serial.Serial(self.port_name, self.baud, timeout=0.01)
+                ser.reset_input_buffer()
+            except (serial.SerialException, OSError, ValueError):
+                if not self._missing_logged:
+                    self.get_logger().error(
+                        f"Serial port '{self.port_name}' is missing: connect the stand or "
+                        f"start virtual_arduino (retrying every {self.reconnect_period_s} s).")
+                    self._missing_logged = True
+                time.sleep(self.reconnect_period_s)
+                return
+            with self.lock:
+                self.ser = ser
+                self.link.port_opened(time.monotonic())
+            self._missing_logged = False
+            self.get_logger().info(f"Serial port '{self.port_name}' open; disarmed.")
+        try:
+            data = self.ser.read(max(1, self.ser.in_waiting))
+        except (serial.SerialException, OSError, TypeError):
+            self._lose_port('read failed')
+            return
+        if data:
+            self._injected_fault('serial')
+            now = time.monotonic()
+            with self.lock:
+                was_armed = self.link.armed
+                telemetry = self.link.receive(data, now)
+                reason = self.link.disarm_reason if was_armed and not self.link.armed \
+                    else None
+            if reason:
+                # The firmware's own watchdog (or a HELLO) disarmed: say so, as _tick does.
+                self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
+                                          'Call ~/arm to re-arm.')
+            for msg in telemetry:
+                self._publish_attitude(msg)
 
     def _lose_port(self, why):
         with self.lock:
@@ -286,20 +303,29 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
     def _tick_loop(self):
         """Run `_tick` at the supervisor's deadlines (timeouts, keepalive, resend, arming)."""
         while self._running:
-            with self.lock:
-                deadline = self.link.next_deadline(time.monotonic())
-            delay = deadline - time.monotonic()
-            if delay > 0.0:
-                self._wake.wait(delay)
-                self._wake.clear()
-            late = time.monotonic() - deadline
-            if late > 0.0:
-                self.tick_late.add(late * 1e3)
-            if self._running:
-                self._tick()
+            try:
+                self._tick_when_due()
+            except Exception as exc:    # noqa: B902 -- any exception: the thread must go on
+                # This thread is the bridge's stop pulse: were it to end, nothing but the
+                # board's own watchdog would stop the motors (a logging call once ended it).
+                self._thread_fault('tick', exc)
+
+    def _tick_when_due(self):
+        with self.lock:
+            deadline = self.link.next_deadline(time.monotonic())
+        delay = deadline - time.monotonic()
+        if delay > 0.0:
+            self._wake.wait(delay)
+            self._wake.clear()
+        late = time.monotonic() - deadline
+        if late > 0.0:
+            self.tick_late.add(late * 1e3)
+        if self._running:
+            self._tick()
 
     def _tick(self):
         with self.lock:
+            self._injected_fault('tick')
             was_armed = self.link.armed
             frame, reason = self.link.tick(time.monotonic())
             self._write(frame)
@@ -307,6 +333,33 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
             self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
                                       'Call ~/arm to re-arm.')
         self._log_notices()
+
+    def _thread_fault(self, where, exc):
+        """Stop every motor (latched) after an exception in the tick or serial thread; say so."""
+        reason = f'{where} thread: {type(exc).__name__}: {exc}'
+        with self.lock:
+            self._write(self.link.thread_fault(reason, time.monotonic()))
+        self._wake.set()
+        try:        # (the log or the publisher may be what failed: the stop frame went first)
+            self.get_logger().error(
+                f'Internal fault in the {reason}. All motors stopped, disarmed; the bridge goes '
+                f'on (call ~/arm to re-arm).\n{traceback.format_exc()}',
+                throttle_duration_sec=1.0)
+            self._publish_diagnostics()
+        except Exception:   # noqa: B902 -- counted and in /diagnostics; the thread goes on
+            pass
+        time.sleep(FAULT_PAUSE_S)   # a fault that repeats: stop frames at ~100 Hz, not a spin
+
+    def _injected_fault(self, where):
+        """Raise in thread `where` once the QUAD_BRIDGE_FAULT_FILE file names it (tests only)."""
+        path = self._fault_file
+        if path is None or not os.path.exists(path):
+            return
+        with open(path) as f:
+            if f.read().strip() != where:
+                return
+        os.remove(path)
+        raise RuntimeError(f'fault injected through QUAD_BRIDGE_FAULT_FILE ({where})')
 
     async def _on_arm(self, request, response):
         # A coroutine (issue 23 item 6): while it waits for the firmware's confirmation the
@@ -380,6 +433,9 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         if values['esc_command_fault'] != 'none':
             status.level = DiagnosticStatus.ERROR
             status.message += f", /esc_command fault: {values['esc_command_fault']}"
+        if values['internal_fault'] != 'none':
+            status.level = DiagnosticStatus.ERROR
+            status.message += f", internal fault: {values['internal_fault']}"
         if values['battery_failsafe'] not in ('off', 'ok'):
             status.level = max(status.level, DiagnosticStatus.WARN)
             status.message += (f", battery below battery_min_v in flight "

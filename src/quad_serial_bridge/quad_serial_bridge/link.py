@@ -31,6 +31,9 @@ Safety rules (docs/serial_protocol.md, "Safety"):
 - armed, a command goes out per /esc_command and, if none came for RESEND_S, the last one is
   sent again (the board holds it anyway), so the board's watchdog sees 50 Hz while the
   controller is late; the command timeout still counts from the last /esc_command.
+- an exception in the node's tick or serial thread (`thread_fault`, issue 23) disarms at once
+  (latched, also a motor test) and writes the stop frame; the thread goes on; counted and in
+  the diagnostics (`internal_fault`) until the next confirmed arming.
 - `configure` takes new limits at once: the next frame obeys them.
 - before propellers spin: arming is also refused while the kill input is latched, during an
   ESC or IMU calibration and below the battery floor; REQUEST frames go out with `request()`
@@ -43,7 +46,8 @@ from dataclasses import dataclass
 import math
 import statistics
 
-from . import command_check as CC
+from quad_attitude_control import command_check as CC
+
 from . import protocol as P
 
 KEEPALIVE_S = 0.02   # disarmed: the stop command at 50 Hz, as the link budget assumes
@@ -101,6 +105,8 @@ class LinkSupervisor:
         self.esc_faults = 0         # /esc_command messages refused (names, count, values)
         self.esc_fault = None       # why the last one was refused; cleared by the next arming
         self.esc_refused = False    # the newest /esc_command was refused
+        self.thread_faults = 0      # exceptions caught in the node's tick / serial threads
+        self.thread_fault_reason = None     # the last one; cleared by the next arming
         self.battery_low_s = None   # armed: when a STATUS first read below battery_min_v
         self.landing_s = None       # when the battery landing (ramp-down) began
         self._land_from_us = 0.0    # the ceiling's start: the highest commanded pulse [us]
@@ -192,7 +198,7 @@ class LinkSupervisor:
         if self.arming and msg.armed:
             self.arming = False
             self.armed = True
-            self.esc_fault = None
+            self.esc_fault = self.thread_fault_reason = None
         elif self.armed and not msg.armed:
             reason = 'firmware watchdog tripped' if msg.flags & P.FLAG_WD_TRIPPED else \
                 'hardware kill input latched' if msg.flags & P.FLAG_KILLED else \
@@ -229,6 +235,18 @@ class LinkSupervisor:
         if self.test_esc is not None or not (self.armed or self.arming):
             return None
         self._disarm('/esc_command fault: ' + reason)
+        return self.stop_frame(now_s)
+
+    def thread_fault(self, reason, now_s):
+        """
+        Count an exception in the node's tick or serial thread; return the stop frame (or None).
+
+        Whatever the state (armed, arming, a motor test): disarmed at once, latched, with the
+        reason; the thread goes on (keepalives, timeouts) and re-arming is an explicit ~/arm.
+        """
+        self.thread_faults += 1
+        self.thread_fault_reason = reason
+        self._disarm('internal fault: ' + reason)
         return self.stop_frame(now_s)
 
     def _land_ceiling(self, now_s):
@@ -540,6 +558,8 @@ class LinkSupervisor:
             'firmware_watchdog_tripped': str(bool(t and t.flags & P.FLAG_WD_TRIPPED)),
             'esc_command_faults': str(self.esc_faults),
             'esc_command_fault': self.esc_fault or 'none',
+            'internal_faults': str(self.thread_faults),
+            'internal_fault': self.thread_fault_reason or 'none',
             'battery_failsafe': self._battery_state(now_s),
             **self._setup_counters(t),
         }

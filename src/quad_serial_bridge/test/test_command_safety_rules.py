@@ -1,9 +1,9 @@
 """The command path's rules without ROS (issue 23 items 6, 7, 11): command_check and link.py."""
 import math
 
+from quad_attitude_control import command_check as CC
 import pytest
 
-from quad_serial_bridge import command_check as CC
 from quad_serial_bridge import protocol as P
 from quad_serial_bridge.firmware_logic import FirmwareLogic
 from quad_serial_bridge.link import LAND_RATE_US_S, LinkConfig, LinkSupervisor, RESEND_S
