@@ -32,6 +32,12 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
   its client reads; ~/pause false goes on from that sample (and does not pause again).
 - A command whose stamp is not that of the sample waiting for its answer is ignored (counted
   as stale_commands in /diagnostics).
+/esc_command is taken by joint name esc1..esc4 exactly as serial_bridge takes it
+(quad_attitude_control.command_check): unknown, duplicate or missing names, or a value that is
+not finite or outside 800-2200 us, is a fault: the simulated motors take the stop pulse
+(esc.min_us) for that and every later command until ~/reset (latched, as the bridge disarms),
+the fault is logged and /diagnostics goes ERROR at once (esc_command_fault, counted in
+esc_command_faults). In lockstep a faulty answer to the waiting sample still steps the stand.
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
 /diagnostics (WARN) after lockstep_timeout_s; it never blocks.
 """
@@ -39,7 +45,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
-from quad_attitude_control import interface, wire
+from quad_attitude_control import command_check, interface, wire
 from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import Periodic, spin_until_shutdown
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -173,6 +179,9 @@ class PlantSim(NamedParameterErrors, Node):
         self.stalls = 0
         self.stale = 0
         self.steps = 0
+        self.esc_faults = 0                      # /esc_command messages that are no command
+        self.esc_fault = None                    # why the first of them (latched until ~/reset)
+        self._names, self._order, self._names_problem = None, None, None
         imu = Imu()
         imu.header.frame_id = interface.FRAME_ID
         imu.linear_acceleration_covariance[0] = -1.0
@@ -268,6 +277,7 @@ class PlantSim(NamedParameterErrors, Node):
         self._sample = None
         self.cmd[:] = self.esc_min
         self.pending.clear()
+        self.esc_fault = None               # a latched /esc_command fault ends here
         response.success, response.message = True, 'stand back at its initial state'
         if self.mode == 'lockstep':
             self.k += 1                     # a fresh stamp: answers to the old sample are stale
@@ -292,15 +302,13 @@ class PlantSim(NamedParameterErrors, Node):
 
     # --- commands ---------------------------------------------------------------------------
     def _on_command(self, data):
-        command = wire.read_joint_state_effort(data)
+        command = wire.read_joint_state(data)
         if command is None:                 # not little-endian CDR: let rclpy decode it
             m = deserialize_message(data, JointState)
-            command = (m.header.stamp.sec, m.header.stamp.nanosec), tuple(m.effort)
-        (sec, nanosec), effort = command
-        if len(effort) != 4:
-            self.stale += 1
-            return
-        esc = np.array(effort, dtype=np.float64)
+            command = ((m.header.stamp.sec, m.header.stamp.nanosec), tuple(m.name),
+                       tuple(m.effort))
+        (sec, nanosec), names, effort = command
+        esc = np.array(self._by_name(names, effort), dtype=np.float64)
         stamp = sec * 1_000_000_000 + nanosec
         if self.mode == 'lockstep':
             if stamp != self._sim_stamp_ns() or not self._outstanding:
@@ -327,6 +335,33 @@ class PlantSim(NamedParameterErrors, Node):
             return
         offset = (now - self._last_tick) / (self.stand.h * 1e9)
         self.pending.append((int(round(offset)), esc))
+
+    def _by_name(self, names, effort):
+        """Return the pulses of esc1..esc4 [us]; a fault (latched): the stop pulse."""
+        if names != self._names:            # a stream keeps its names: checked once
+            self._names = names
+            self._order, self._names_problem = command_check.name_order(names)
+        order = self._order
+        if order is None or len(effort) != 4:
+            problem = self._names_problem or (
+                'needs 4 names esc1..esc4 and 4 efforts [us], got %d names and %d efforts'
+                % (len(names), len(effort)))
+        else:
+            effort = (effort[order[0]], effort[order[1]], effort[order[2]], effort[order[3]])
+            problem = command_check.value_problem(effort, command_check.PULSE_MIN_US,
+                                                  command_check.PULSE_MAX_US)
+        if problem:
+            self._command_fault(problem)
+        return (self.esc_min,) * 4 if self.esc_fault else effort
+
+    def _command_fault(self, problem):
+        self.esc_faults += 1
+        if self.esc_fault:
+            return
+        self.esc_fault = problem
+        self.get_logger().error(f'/esc_command fault: {problem}. The simulated motors are at '
+                                'the stop pulse until ~/reset: fix the controller.')
+        self._publish_diagnostics()
 
     # --- realtime ---------------------------------------------------------------------------
     def _on_tick(self):
@@ -407,12 +442,18 @@ class PlantSim(NamedParameterErrors, Node):
         status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
         status.message = ('stalled: waiting for /esc_command' if stalled else
                           'paused' if self.paused else f'running ({self.mode})')
+        if self.esc_fault:
+            status.level = DiagnosticStatus.ERROR
+            status.message += (f', /esc_command fault: {self.esc_fault} (motors at the stop '
+                               'pulse until ~/reset)')
         window = int(round(5.0 * self.stand.rate_hz))         # the figures cover the last 5 s
         del self.latencies_ns[:-window], self.periods_ns[:-window]
         lat = np.array(self.latencies_ns) / 1e6
         per = np.array(self.periods_ns) / 1e6
         values = {'mode': self.mode, 'steps': self.steps, 'stalls': self.stalls,
-                  'stale_commands': self.stale, 'sim_time_s': f'{self.stand.time:.3f}'}
+                  'stale_commands': self.stale, 'sim_time_s': f'{self.stand.time:.3f}',
+                  'esc_command_faults': self.esc_faults,
+                  'esc_command_fault': self.esc_fault or 'none'}
         if self.periodic is not None:       # deadlines passed by more than a period
             values['missed_ticks'] = self.periodic.missed
         if lat.size:
