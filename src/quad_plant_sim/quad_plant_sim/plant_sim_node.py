@@ -347,9 +347,13 @@ class PlantSim(NamedParameterErrors, Node):
                 'needs 4 names esc1..esc4 and 4 efforts [us], got %d names and %d efforts'
                 % (len(names), len(effort)))
         else:
-            effort = (effort[order[0]], effort[order[1]], effort[order[2]], effort[order[3]])
-            problem = command_check.value_problem(effort, command_check.PULSE_MIN_US,
-                                                  command_check.PULSE_MAX_US)
+            e1, e2, e3, e4 = effort = (effort[order[0]], effort[order[1]], effort[order[2]],
+                                       effort[order[3]])
+            lo, hi = command_check.PULSE_MIN_US, command_check.PULSE_MAX_US
+            # (one chained comparison per value, False for NaN: the reason only on a fault)
+            problem = None if (lo <= e1 <= hi and lo <= e2 <= hi and lo <= e3 <= hi
+                               and lo <= e4 <= hi) else command_check.value_problem(
+                                   effort, lo, hi)
         if problem:
             self._command_fault(problem)
         return (self.esc_min,) * 4 if self.esc_fault else effort
