@@ -2,8 +2,10 @@
 controller: the /attitude_controller node, the control law (law.AttitudeLaw) on the graph.
 
 Subscribes /attitude (sensor_msgs/Imu) and /attitude_setpoint (geometry_msgs/Vector3Stamped,
-applied at its stamp, zero stamp = now); publishes /esc_command (sensor_msgs/JointState, effort
-= pulse widths [us], stamped with the /attitude stamp it answers), /controller/state
+applied at its stamp, zero stamp = now; refused when not finite, roll/pitch clamped to
+setpoint_max_tilt_rad, a bounded queue: setpoints.py); publishes /esc_command
+(sensor_msgs/JointState, effort = pulse widths [us], stamped with the /attitude stamp it
+answers), /controller/state
 (JointState name/position = law signals) and /diagnostics. One law step per attitude sample, so
 it runs in lockstep simulated time as in real time. Parameters come from params.py; `variant`
 switches bumplessly in flight and loads the new variant's gains from the first
@@ -11,8 +13,10 @@ switches bumplessly in flight and loads the new variant's gains from the first
 config/controller presets), within the same parameter request, so a per-gain value given in that
 request or set afterwards wins; a variant with no gains file is refused. At start the gains of
 the starting variant are loaded the same way, under the values given on the command line.
-A steady-clock watchdog publishes the stop command when no attitude arrived for watchdog_s
-(0.1 s); so does any non-finite input. The mixer's supply voltage is the stand's measured
+A watchdog thread publishes the stop command watchdog.STOP_LEAD_S (15 ms) before watchdog_s
+(0.1 s) has passed since the last attitude arrived, and every watchdog_s while none comes, so
+the stop leaves within watchdog_s of the last sample (watchdog.py); any non-finite input gives
+the stop command too. The mixer's supply voltage is the stand's measured
 battery (/battery, from serial_bridge with the battery sense on) while a fresh, plausible reading
 exists, else battery_v (supply.py; `battery_source: fixed` ignores the topic); /diagnostics says
 which (supply_v, supply_source) and warns when a measurement went stale or is implausible.
@@ -21,12 +25,14 @@ Per sample the node reads /attitude as CDR bytes and publishes both answers from
 templates (wire.py): rclpy's message conversions were most of a lockstep step.
 """
 import math
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterValueException
@@ -40,12 +46,17 @@ from std_srvs.srv import Trigger
 from . import gain_sources as gs
 from . import interface as itf
 from . import params as prm
+from . import setpoints as spt
 from . import supply
 from . import wire
 from .law import AttitudeLaw
 from .param_names import NamedParameterErrors
 from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
+from .watchdog import STOP_LEAD_S, Watchdog
+
+# At most one warning about refused, clamped or dropped setpoints per this long [s].
+SETPOINT_WARN_S = 5.0
 
 # /controller/state: the law's signals, then the ESC command of the same sample [us].
 STATE_NAMES = list(SIGNAL_NAMES) + list(itf.ESC_NAMES)
@@ -61,12 +72,14 @@ def descriptor(spec):
     if spec.kind == 'double':
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
                                                      to_value=float(spec.hi))]
+    elif spec.kind == 'int':
+        d.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     return d
 
 
 def typed(name, value):
     """Return a parameter file value as the type `name` is declared with (1 -> 1.0 ...)."""
-    kind = (prm.SPECS.get(name) or gs.SPECS[name]).kind
+    kind = (prm.SPECS.get(name) or gs.SPECS.get(name) or spt.SPECS[name]).kind
     if kind == 'double':
         return float(value)
     if kind == 'double_array':
@@ -99,37 +112,14 @@ def _answer_templates():
                          lambda m, v: setattr(m, 'position', list(v)))}, serialize_message))
 
 
-class SetpointSchedule:
-    """Setpoints applied by stamp: the newest one whose stamp is not after the sample time."""
-
-    def __init__(self):
-        """Start at zero attitude."""
-        self.current = np.zeros(3)
-        self._queue = []
-
-    def add(self, stamp_ns, value):
-        """Queue a setpoint [rad] taking effect at stamp_ns (0 = immediately)."""
-        if stamp_ns == 0:
-            self._queue.clear()
-            self.current = np.asarray(value, dtype=float)
-            return
-        self._queue.append((stamp_ns, np.asarray(value, dtype=float)))
-        self._queue.sort(key=lambda item: item[0])
-
-    def at(self, t_ns):
-        """Return the setpoint in effect at t_ns, consuming the due entries."""
-        while self._queue and self._queue[0][0] <= t_ns:
-            self.current = self._queue.pop(0)[1]
-        return self.current
-
-
 class AttitudeController(NamedParameterErrors, Node):
     """Runs one of the five variants per axis on /attitude, answering with /esc_command."""
 
     def __init__(self):
         """Declare parameters, create the law, topics, the reset service and the watchdog."""
         super().__init__('attitude_controller')
-        for spec in [*prm.SPECS.values(), *gs.SPECS.values(), *supply.SPECS.values()]:
+        for spec in [*prm.SPECS.values(), *gs.SPECS.values(), *supply.SPECS.values(),
+                     *spt.SPECS.values()]:
             self.declare_parameter(spec.name, spec.default, descriptor(spec))
         self._switch = None
         self._load_start_gains()
@@ -139,8 +129,9 @@ class AttitudeController(NamedParameterErrors, Node):
             raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
         self.law = AttitudeLaw(values['variant'], values)
         self._compile_law()
-        for name in supply.SPECS:
-            reason = supply.check(name, self.get_parameter(name).value)
+        for name, check in [*((n, supply.check) for n in supply.SPECS),
+                            *((n, spt.check) for n in spt.SPECS)]:
+            reason = check(name, self.get_parameter(name).value)
             if reason:
                 raise SystemExit(f'attitude_controller: bad parameter file: {reason}')
         self.supply = supply.SupplyVoltage()
@@ -150,7 +141,8 @@ class AttitudeController(NamedParameterErrors, Node):
         self.add_pre_set_parameters_callback(self._add_variant_gains)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
-        self.setpoints = SetpointSchedule()
+        self.setpoints = spt.SetpointSchedule(*(self.get_parameter(n).value for n in spt.SPECS))
+        self._setpoint_warned = None
         reliable = ReliabilityPolicy.RELIABLE
         self.esc_pub = self.create_publisher(
             JointState, itf.ESC_TOPIC, QoSProfile(depth=itf.ESC_QOS_DEPTH, reliability=reliable))
@@ -172,19 +164,26 @@ class AttitudeController(NamedParameterErrors, Node):
                                  QoSProfile(depth=10, reliability=reliable))
         self.create_service(Trigger, '~/reset', self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(0.01, self._watchdog, clock=steady)
         # /diagnostics once a second right after an answer went out (not from a timer that
         # could hold up an /attitude callback), or from this timer when no sample arrives.
         self.create_timer(1.0, self._diagnostics_if_due, clock=steady)
         self.create_timer(0.5, self._apply_supply, clock=steady)     # a reading going stale
         self._last_diag = time.monotonic()
+        self._last_rx = None
+        self._stale = False
+        # One answer or one stop at a time: the watchdog's thread publishes the stop.
+        self._lock = threading.Lock()
+        self._diag_lock = threading.Lock()
+        self._watchdog = Watchdog(self._watchdog_s, self._on_attitude_lost)
+        # Under simulated time the simulator owns time: a slow lockstep step is plant_sim's
+        # stall to report, not a dead stand, and the law must not be reset mid-episode.
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         if self._sim_time:
             self.get_logger().info('use_sim_time: the attitude watchdog is off (the simulator '
                                    'reports stalls)')
-        self._last_rx = None
-        self._last_stop = 0.0
-        self._stale = False
+        else:
+            self._watchdog.start()
+        self._sp_seen = (0, 0, 0)
         self._nonfinite = False
         self._periods = []
         self._computes = []
@@ -269,8 +268,9 @@ class AttitudeController(NamedParameterErrors, Node):
                     'changes; set gains_search_path to choose where gains come from.')
             if p.name in gs.SPECS:
                 continue
-            if p.name in supply.SPECS:
-                reason = supply.check(p.name, p.value)
+            if p.name in supply.SPECS or p.name in spt.SPECS:
+                check = supply.check if p.name in supply.SPECS else spt.check
+                reason = check(p.name, p.value)
                 if reason:
                     return SetParametersResult(successful=False, reason=reason)
                 continue
@@ -286,9 +286,13 @@ class AttitudeController(NamedParameterErrors, Node):
     def _apply(self, parameters):
         names = {p.name for p in parameters}
         values = {name: self._value(name) for name in prm.SPECS}
-        if names - {'variant'} - set(gs.SPECS) - set(supply.SPECS):
-            self.law.configure(values)          # back to battery_v: the supply is set again
+        if names & set(spt.SPECS):
+            self.setpoints.configure(*(self.get_parameter(n).value for n in spt.SPECS))
+        if names - {'variant'} - set(gs.SPECS) - set(supply.SPECS) - set(spt.SPECS):
+            with self._lock:
+                self.law.configure(values)      # back to battery_v: the supply is set again
             self._watchdog_s = values['watchdog_s']
+            self._watchdog.configure(self._watchdog_s)
         self._configure_supply(values['battery_v'])
         if values['variant'] != self.law.variant:
             old = self.law.variant
@@ -327,9 +331,35 @@ class AttitudeController(NamedParameterErrors, Node):
 
     def _on_setpoint(self, msg):
         v = msg.vector
-        self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
+        what = self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
+        if what != 'ok':
+            self._warn_setpoint(what, (v.x, v.y, v.z))
+
+    def _warn_setpoint(self, what, value):
+        """Say why a setpoint was not taken as sent, at most once per SETPOINT_WARN_S."""
+        now = time.monotonic()
+        if self._setpoint_warned is not None and now - self._setpoint_warned < SETPOINT_WARN_S:
+            return
+        self._setpoint_warned = now
+        s = self.setpoints
+        why = {'clamped': f'roll/pitch clamped to +-{math.degrees(s.max_tilt_rad):.1f} deg '
+                          '(setpoint_max_tilt_rad)',
+               'dropped': f'dropped: {s.queue_max} future setpoints are queued '
+                          '(setpoint_queue_max; the latest-stamped go first)'}.get(
+                              what, f'{what}: the last setpoint stays in effect')
+        self.get_logger().warn(
+            f'/attitude_setpoint ({", ".join(f"{c:.6g}" for c in value)}) rad {why}; so far '
+            f'{s.refused} refused, {s.clamped} clamped, {s.dropped} dropped (at most one '
+            f'warning per {SETPOINT_WARN_S:g} s; counts in /diagnostics)')
 
     def _on_attitude(self, data):
+        with self._lock:
+            self._step(data)
+        if self._last_rx - self._last_diag >= 1.0:
+            self._diagnostics()
+
+    def _step(self, data):
+        """Answer one /attitude sample (CDR bytes): step the law, publish the answers."""
         t0 = time.perf_counter()
         sample = wire.read_imu(data)
         if sample is None:                  # not little-endian CDR: let rclpy decode it
@@ -343,6 +373,7 @@ class AttitudeController(NamedParameterErrors, Node):
             self.get_logger().info('attitude back after the watchdog stop; memories cleared')
         self._stale = False
         self._last_rx = time.monotonic()
+        self._watchdog.feed()
         y = itf.quaternion_to_euler(*q) if all(
             math.isfinite(c) for c in q) else (math.nan,) * 3
         stamp_ns = stamp[0] * 1_000_000_000 + stamp[1]
@@ -365,34 +396,34 @@ class AttitudeController(NamedParameterErrors, Node):
         self._last_stamp = stamp_ns
         self._count += 1
         self._computes.append(time.perf_counter() - t0)
-        if self._last_rx - self._last_diag >= 1.0:
-            self._diagnostics()
 
     def _publish_esc(self, stamp, esc):
         """Publish /esc_command: `esc` [us] (4 floats) answering the sample (sec, nanosec)."""
         self.esc_pub.publish(self._esc_wire.fill(stamp=stamp, effort=esc))
 
-    def _watchdog(self):
-        # Under simulated time the simulator owns time: a slow lockstep step is plant_sim's
-        # stall to report, not a dead stand, and the law must not be reset mid-episode.
-        if self._sim_time:
-            return
-        limit = self._watchdog_s
-        now = time.monotonic()
-        if self._last_rx is None or now - self._last_rx < limit:
-            return
-        if not self._stale or now - self._last_stop >= limit:
-            if not self._stale:
-                self.get_logger().warn(f'no /attitude for {limit:g} s: stop command')
-            self._stale = True
-            self._last_stop = now
+    def _on_attitude_lost(self, since_s):
+        """Watchdog thread: no /attitude for since_s [s]: publish the stop command."""
+        with self._lock:
+            if not self._watchdog.expired():        # a sample came in meanwhile
+                return
+            first, self._stale = not self._stale, True
             # Stamp zero: the stop answers no sample (a lockstep plant never takes it for one).
             self._publish_esc((0, 0), tuple(float(e) for e in self.law.stop_command()))
+        if first:
+            self.get_logger().warn(f'no /attitude for {since_s * 1e3:.0f} ms: stop command '
+                                   f'(watchdog_s {self._watchdog_s:g} s, sent '
+                                   f'{STOP_LEAD_S * 1e3:g} ms early)')
             self._diagnostics()
 
+    def destroy_node(self):
+        """Stop the watchdog's thread, then destroy the node."""
+        self._watchdog.close()
+        super().destroy_node()
+
     def _on_reset(self, request, response):
-        self.law.reset()
-        self._last_stamp = self._last_esc = None
+        with self._lock:
+            self.law.reset()
+            self._last_stamp = self._last_esc = None
         response.success = True
         response.message = 'controller memories cleared'
         return response
@@ -402,16 +433,28 @@ class AttitudeController(NamedParameterErrors, Node):
             self._diagnostics()
 
     def _diagnostics(self):
+        with self._diag_lock:       # from the executor or the watchdog's thread
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self):
         self._last_diag = time.monotonic()
         status = DiagnosticStatus(name='attitude_controller', hardware_id='controller')
         periods = np.array(self._periods[-200:]) if self._periods else np.zeros(1)
         computes = np.array(self._computes[-200:]) if self._computes else np.zeros(1)
         failsafe = self._stale or self._nonfinite
         volts, why, warn = self._supply_why
+        sp = self.setpoints
+        counts = (sp.refused, sp.clamped, sp.dropped)
+        notes = [f'supply {why}'] if warn else []
+        if counts != self._sp_seen:     # since the last /diagnostics
+            notes.append('setpoints ' + ', '.join(
+                f'{n - o} {k}' for k, n, o in zip(('refused', 'clamped', 'dropped'), counts,
+                                                  self._sp_seen) if n != o))
+        self._sp_seen = counts
         status.level = (DiagnosticStatus.ERROR if failsafe else
-                        DiagnosticStatus.WARN if warn else DiagnosticStatus.OK)
+                        DiagnosticStatus.WARN if notes else DiagnosticStatus.OK)
         status.message = ('stop command: ' + ('no attitude' if self._stale else 'non-finite')
-                          if failsafe else 'running' + (f'; supply {why}' if warn else ''))
+                          if failsafe else '; '.join(['running', *notes]))
         status.values = [KeyValue(key=k, value=v) for k, v in (
             ('variant', self.law.variant),
             ('gains_file', self.get_parameter('gains_file').value),
@@ -419,6 +462,11 @@ class AttitudeController(NamedParameterErrors, Node):
             ('supply_v', f'{self.law.supply_voltage():.3f}'),
             ('supply_source', why),
             ('samples', str(self._count)),
+            ('watchdog_stops', str(self._watchdog.expiries)),
+            ('setpoints_queued', str(len(sp))),
+            ('setpoints_refused', str(sp.refused)),
+            ('setpoints_clamped', str(sp.clamped)),
+            ('setpoints_dropped', str(sp.dropped)),
             ('loop_period_mean_s', f'{periods.mean():.6f}'),
             ('loop_period_max_s', f'{periods.max():.6f}'),
             ('compute_median_us', f'{np.median(computes) * 1e6:.1f}'),
