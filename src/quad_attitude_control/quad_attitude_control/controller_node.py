@@ -159,7 +159,7 @@ class AttitudeController(NamedParameterErrors, Node):
         self._esc_wire, self._state_wire = _answer_templates()
         self.create_subscription(
             Vector3Stamped, itf.SETPOINT_TOPIC, self._on_setpoint,
-            QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable))
+            QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable), raw=True)
         self.create_subscription(BatteryState, itf.BATTERY_TOPIC, self._on_battery,
                                  QoSProfile(depth=10, reliability=reliable))
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -329,11 +329,16 @@ class AttitudeController(NamedParameterErrors, Node):
             self._supply_kind = kind
         self._supply_why = (volts, why, warn)
 
-    def _on_setpoint(self, msg):
-        v = msg.vector
-        what = self.setpoints.add(itf.stamp_to_ns(msg.header.stamp), (v.x, v.y, v.z))
+    def _on_setpoint(self, data):
+        setpoint = wire.read_vector3_stamped(data)
+        if setpoint is None:                # not little-endian CDR: let rclpy decode it
+            m = deserialize_message(data, Vector3Stamped)
+            setpoint = ((m.header.stamp.sec, m.header.stamp.nanosec),
+                        (m.vector.x, m.vector.y, m.vector.z))
+        (sec, nanosec), value = setpoint
+        what = self.setpoints.add(sec * 1_000_000_000 + nanosec, value)
         if what != 'ok':
-            self._warn_setpoint(what, (v.x, v.y, v.z))
+            self._warn_setpoint(what, value)
 
     def _warn_setpoint(self, what, value):
         """Say why a setpoint was not taken as sent, at most once per SETPOINT_WARN_S."""

@@ -79,13 +79,14 @@ class SetpointSchedule:
 
         `value` is (roll, pitch, yaw) [rad]; see the module docstring.
         """
-        roll, pitch, yaw = (float(c) for c in value)
-        if not all(math.isfinite(c) for c in (roll, pitch, yaw)):
+        roll, pitch, yaw = value
+        roll, pitch, yaw = float(roll), float(pitch), float(yaw)
+        if not (math.isfinite(roll) and math.isfinite(pitch) and math.isfinite(yaw)):
             return None, 'refused (not finite)'
         lim = self.max_tilt_rad
-        clamped = (min(max(roll, -lim), lim), min(max(pitch, -lim), lim))
-        what = 'ok' if clamped == (roll, pitch) else 'clamped'
-        return (*clamped, wrap(yaw)), what
+        if -lim <= roll <= lim and -lim <= pitch <= lim:
+            return (roll, pitch, wrap(yaw)), 'ok'
+        return (min(max(roll, -lim), lim), min(max(pitch, -lim), lim), wrap(yaw)), 'clamped'
 
     def add(self, stamp_ns, value):
         """

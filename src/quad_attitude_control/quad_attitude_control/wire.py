@@ -5,7 +5,9 @@ rclpy converts every message between Python and C on publish and take; for senso
 and JointState that conversion is most of a lockstep step (measured: deserializing an Imu
 ~40 us, a 4-name JointState ~20 us, publishing a JointState ~12 us, against ~4 us to publish
 bytes). The nodes therefore publish bytes from `SerializedTemplate` and subscribe with
-`raw=True`, reading the few fields they use with `read_imu` / `read_joint_state_effort`.
+`raw=True`, reading the few fields they use with `read_imu` / `read_joint_state_effort` /
+`read_vector3_stamped` (the controller's setpoints: rclpy took ~57 us per Vector3Stamped on the
+loaded VM, so a flood of setpoints held up the answers to /attitude).
 
 The readers follow the XCDR1 little-endian layout that rmw_fastrtps writes for these types
 (4-byte encapsulation header, then each field aligned to its size, counted from the end of
@@ -20,6 +22,7 @@ _BASE = 4                                 # alignment counts from the end of the
 _STAMP = struct.Struct('<iI')
 _U32 = struct.Struct('<I')
 _QUAT_RATES = struct.Struct('<4d72x3d')   # orientation, covariance[9] skipped, rates
+_VEC3 = struct.Struct('<3d')
 
 
 class SerializedTemplate:
@@ -84,6 +87,17 @@ def read_imu(data):
     stamp = _STAMP.unpack_from(data, 4)
     v = _QUAT_RATES.unpack_from(data, _align(_skip_header(data), 8))
     return stamp, v[:4], v[4:]
+
+
+def read_vector3_stamped(data):
+    """
+    Return ((sec, nanosec), (x, y, z)) from geometry_msgs/Vector3Stamped CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    """
+    if data[:2] != _LE_CDR:
+        return None
+    return _STAMP.unpack_from(data, 4), _VEC3.unpack_from(data, _align(_skip_header(data), 8))
 
 
 # The layout of the last JointState read: (length, bytes from the frame_id to the effort count,

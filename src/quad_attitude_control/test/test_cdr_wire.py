@@ -4,6 +4,7 @@ import math
 from hypothesis import given, settings, strategies as st
 from quad_attitude_control import wire
 from rclpy.serialization import deserialize_message, serialize_message
+from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import Imu, JointState
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -42,12 +43,28 @@ def test_read_joint_state_effort_returns_what_rclpy_serialized(
     assert effort == tuple(eff)
 
 
+@settings(max_examples=200, deadline=None)
+@given(frame=names, sec=st.integers(-2 ** 31, 2 ** 31 - 1), nsec=st.integers(0, 2 ** 32 - 1),
+       v=st.tuples(st.floats(width=64), finite, finite))
+def test_read_vector3_stamped_returns_what_rclpy_serialized(frame, sec, nsec, v):
+    m = Vector3Stamped()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    m.vector.x, m.vector.y, m.vector.z = v
+    stamp, got = wire.read_vector3_stamped(serialize_message(m))
+    assert stamp == (sec, nsec)
+    assert got[1:] == v[1:] and (got[0] == v[0] or math.isnan(got[0]) and math.isnan(v[0]))
+
+
 def test_readers_refuse_other_encapsulations():
     data = bytearray(serialize_message(Imu()))
     data[1] = 0                      # CDR big-endian
     assert wire.read_imu(bytes(data)) is None
     assert wire.read_joint_state_effort(bytes(data)) is None
     assert wire.read_stamp(bytes(data)) is None
+    data = bytearray(serialize_message(Vector3Stamped()))
+    data[1] = 0
+    assert wire.read_vector3_stamped(bytes(data)) is None
 
 
 def _set_effort(m, v):
