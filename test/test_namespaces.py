@@ -72,3 +72,67 @@ def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
         assert values == ['pid', 0.12], values
     assert not node.get_publishers_info_by_topic('/attitude') and not root
     assert not node.get_publishers_info_by_topic('/esc_command')
+
+
+def _clock_nodes(node, topic):
+    return (_names(node.get_publishers_info_by_topic(topic)),
+            _names(node.get_subscriptions_info_by_topic(topic)))
+
+
+def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_process):
+    """
+    Issue 23 item 9: `--mode lockstep --namespace stand1` beside `--namespace stand2`.
+
+    Each plant publishes its simulated time on /<ns>/clock and only its own graph's nodes read
+    it (nothing on /clock): with one shared /clock, stand2's setpoint_player read stand1's time
+    as often as its own and stamped stand2's schedule hundreds of simulated seconds ahead.
+    stand1 runs alone first, so its time is far ahead of stand2's when stand2's player starts;
+    the player's start (its log: "from t = X s", X = its clock + 10 s) must lie in stand2's own
+    time, and stand2 must fly the scenario's step on its own timeline.
+    """
+    import re
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import Imu
+
+    node = rclpy_node
+    att = {'stand1': [], 'stand2': []}
+    for ns in att:
+        node.create_subscription(
+            Imu, f'/{ns}/attitude',
+            lambda m, ns=ns: att[ns].append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                                             m.orientation.x)),
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    graphs = {}
+
+    def start(ns):
+        graphs[ns] = start_process(
+            executable('quad_plant_sim', 'sim_graph'), '--mode', 'lockstep', '--variant', 'pid',
+            '--params-file', str(ROOT / 'config' / 'controller' / 'pid.yaml'),
+            '--namespace', ns)
+
+    start('stand1')
+    assert spin_until(node, lambda: att['stand1'] and att['stand1'][-1][0] > 150.0,
+                      timeout=120.0), (att['stand1'][-1:], graphs['stand1'].log()[-2000:])
+    start('stand2')
+    played = re.compile(r"playing scenario 'pulse' \(30 s\) from t = ([0-9.]+) s")
+    assert spin_until(node, lambda: played.search(graphs['stand2'].log()), timeout=90.0), \
+        graphs['stand2'].log()[-3000:]
+    stand1_then = att['stand1'][-1][0]
+    spin_until(node, lambda: False, 0.5)
+    stand2_after = att['stand2'][-1][0] if att['stand2'] else 0.0
+    t_start = float(played.search(graphs['stand2'].log()).group(1))
+
+    for ns, other in (('stand1', 'stand2'), ('stand2', 'stand1')):
+        pubs, subs = _clock_nodes(node, f'/{ns}/clock')
+        assert pubs == {f'/{ns}/plant_sim'}, pubs
+        assert {f'/{ns}/attitude_controller', f'/{ns}/setpoint_player'} <= subs, subs
+        assert not any(n.startswith(f'/{other}/') for n in subs), subs
+    pubs, subs = _clock_nodes(node, '/clock')
+    assert not pubs and not subs, (pubs, subs)
+    # X - 10 s is the player's clock when it started: a time stand2 had reached by then (the
+    # probe's newest stand2 sample half a second later is at or past it), not stand1's.
+    assert t_start - 10.0 <= stand2_after, (t_start, stand2_after, stand1_then)
+    # The pulse steps roll to 15 deg 2 s after the start: stand2 flies it on its own timeline.
+    assert spin_until(node, lambda: att['stand2'][-1][0] > t_start + 6.0, timeout=120.0)
+    rolled = [2.0 * x for t, x in att['stand2'] if t_start + 2.0 < t < t_start + 6.0]
+    assert rolled and max(rolled) > 0.17, (t_start, max(rolled, default=None))   # > 10 deg

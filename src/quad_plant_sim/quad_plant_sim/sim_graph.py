@@ -10,8 +10,9 @@ A `--params-file`'s variant wins unless `--variant` is given. `--no-player` star
 the controller only, the graph `gwo_tuner -p evaluator:=graph` flies its candidates through.
 
 `--namespace stand2` puts the three nodes and all their topics and services under /stand2
-(`-r __ns:=/stand2`; the parameter files are rewritten so their node keys match), so two
-stands' graphs run side by side on one ROS domain.
+(`-r __ns:=/stand2`; the parameter files are rewritten so their node keys match) and gives the
+graph its own simulated time on /stand2/clock (`-r /clock:=/stand2/clock` on every node), so
+two stands' graphs, real time or lockstep, run side by side on one ROS domain.
 
 `--rt-priority N` runs plant_sim and the controller on SCHED_FIFO priority N (QUAD_RT_PRIORITY,
 see quad_attitude_control.spinning): on a loaded machine it keeps the real-time loop's jitter and
@@ -46,9 +47,17 @@ def _executable(package, name):
 
 
 def namespace_args(namespace):
-    """Return the ROS arguments that put a node under `namespace` ([] for the root)."""
+    """
+    Return the ROS arguments that put a node under `namespace` ([] for the root).
+
+    Besides the namespace, /clock is remapped to /<namespace>/clock: /clock is absolute (rclpy's
+    time source reads it by that name), so two lockstep graphs under two namespaces shared it
+    and a node with use_sim_time took whichever plant's time came last (stand2's setpoints
+    were stamped in stand1's time). Remapped on every node of the graph (plant_sim publishes it,
+    the controller and the player read it), each graph has its own simulated time.
+    """
     ns = namespace.strip('/')
-    return ['-r', f'__ns:=/{ns}'] if ns else []
+    return ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock'] if ns else []
 
 
 def namespaced_params_file(path, namespace, out_dir=None):
