@@ -1,7 +1,15 @@
 """
-The controller's own stop after its attitude source dies: kill -9 of plant_sim, repeated.
+The controller's timing seen from outside: answer latency, and its stop after attitude loss.
 
-Used by test/test_controller_safety.py and benchmarks/bench_controller_safety.py. A trial: the
+Used by test/test_controller_safety.py and benchmarks/bench_controller_safety.py.
+
+`answer_latencies`: the probe feeds /attitude at 50 Hz; the latency of each answer runs from
+the probe's publish (system clock, just before it) to the controller's publish of the answer
+(the DDS source timestamp of that /esc_command), so the probe's own reading delay on a loaded
+machine is not in it; a sample never answered is counted apart. `longest_silence_ms`: the
+longest time /esc_command stayed silent while a sample waited (a stall).
+
+`AttitudeLossTrials`: the controller's own stop after its attitude source dies. A trial: the
 real-time plant_sim (a process of its own) feeds the running controller until it answers
 steadily, then it is killed with SIGKILL (no goodbye on the wire); the latency is the time from
 the last /attitude sample to the controller's stop command (the first /esc_command stamped zero,
@@ -16,6 +24,7 @@ The plant is started again for the next trial; the controller stays up (it clear
 when attitude comes back).
 """
 import os
+import time
 
 import numpy as np
 
@@ -64,6 +73,54 @@ class AttitudeLossTrials:
             return None
         last = max(self.answered[-1], max(self.attitude[-50:], default=0))
         return (self.stops[stops] - last) * 1e-6
+
+
+def answer_latencies(probe, seconds):
+    """
+    Feed /attitude at 50 Hz for `seconds`; return ({stamp: answer latency [ms]}, sent, answers).
+
+    sent: {stamp: the probe's publish time [ns]}; answers: {stamp: the answer's source timestamp
+    [ns]}, both on the system clock.
+
+    `probe` is test_controller_node.Probe (its node spun by its executor_for_test).
+    """
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    answers = {}
+    probe.node.create_subscription(
+        JointState, 'esc_command',
+        lambda m, info: answers.setdefault(_ns(m.header.stamp), info['source_timestamp']),
+        QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+    spin = probe.node.executor_for_test.spin_once
+    sent = {}
+    end = time.monotonic() + seconds
+    nxt = time.monotonic()
+    while time.monotonic() < end:
+        t = time.time_ns()
+        sent[probe.send_attitude()] = t
+        nxt += 0.02
+        while time.monotonic() < nxt:
+            spin(timeout_sec=max(0.0, nxt - time.monotonic()))
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        spin(timeout_sec=0.01)
+    return {s: (answers[s] - t) * 1e-6 for s, t in sent.items() if s in answers}, sent, answers
+
+
+def longest_silence_ms(sent, answers):
+    """
+    Return the longest time [ms] the controller had a sample to answer and published nothing.
+
+    For consecutive answers (to samples i < j, in stamp order): from the later of answer i and
+    the send of sample i + 1 (something new to answer) to answer j. Steady answering gives the
+    latency; a lost sample adds a period; a controller stalled for 223 ms gives ~223 ms. The
+    probe's own pauses (nothing sent) do not count.
+    """
+    stamps = sorted(sent)
+    nxt = {a: b for a, b in zip(stamps, stamps[1:])}
+    done = [s for s in stamps if s in answers]
+    gaps = [answers[j] - max(answers[i], sent[nxt[i]]) for i, j in zip(done, done[1:])]
+    return max(gaps, default=0) * 1e-6
 
 
 def _ns(stamp):
