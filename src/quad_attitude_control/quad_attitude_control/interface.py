@@ -17,13 +17,16 @@ Topics (QoS in brackets):
   equal to the Euler rates in the stand model of Eq. (15); linear_acceleration_covariance[0] = -1
   (not provided); header.stamp = sample time t_k.
 - /attitude_setpoint: geometry_msgs/msg/Vector3Stamped [reliable, keep last 100]. vector.x, .y,
-  .z = roll, pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now).
+  .z = roll, pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now). The
+  controller refuses non-finite ones and clamps roll/pitch to its envelope (setpoints.py).
 - /esc_command: sensor_msgs/msg/JointState [reliable, keep last 1]. name = esc1..esc4 (motor
   order of Eqs. 3-6), effort = pulse widths [us]; header.stamp = the /attitude stamp it answers.
 - /controller/state: sensor_msgs/msg/JointState [reliable, keep last 20000]. name = signal names
   (e.g. roll.kp) then esc1..esc4 [us], position = values; header.stamp = the /attitude stamp.
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
-- /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time.
+- /clock: rosgraph_msgs/msg/Clock [reliable, keep last 1], lockstep simulated time. A
+  namespaced graph remaps it on all its nodes (-r /clock:=/stand2/clock,
+  quad_plant_sim.sim_graph.namespace_args), so two lockstep graphs keep their own time.
 - /esc_applied: sensor_msgs/msg/JointState [reliable, keep last 10], serial_bridge only: what
   the board applied in each telemetry frame. name = esc1..esc4 then the flags armed, imu_ok,
   link_timeout, wd_tripped, hw_reset, killed, esc_cal, imu_cal; effort = the pulse widths [us]
