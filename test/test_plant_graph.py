@@ -216,3 +216,16 @@ def test_lockstep_reports_stall_when_controller_stops(start_node, rclpy_node):
     assert plant.alive()
     stalled = [d for d in rec.diag if d['message'].startswith('stalled')][-1]
     assert int(stalled['stalls']) >= 1 and stalled['level'] == 1
+
+
+def test_lockstep_warns_when_another_node_publishes_its_clock(start_node, rclpy_node):
+    """Two lockstep plants on one /clock (one namespace): each says so on /diagnostics."""
+    rec = Recorder(rclpy_node)
+    _plant(start_node, 'lockstep')
+    assert spin_until(rclpy_node, lambda: len(rec.diag) >= 2, timeout=30.0)
+    assert not any('/clock' in d['message'] for d in rec.diag), rec.diag[-1]
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+               '-p', 'mode:=lockstep', '-r', '__node:=plant_sim_b')
+    assert spin_until(rclpy_node, lambda: any('another node publishes /clock' in d['message']
+                                              for d in rec.diag), timeout=30.0), rec.diag[-1:]
+    assert [d['level'] for d in rec.diag if '/clock' in d['message']][0] == 1

@@ -33,7 +33,9 @@ Lockstep episode semantics (what GraphSession.run_episode relies on):
 - A command whose stamp is not that of the sample waiting for its answer is ignored (counted
   as stale_commands in /diagnostics).
 Without an answer it republishes the sample every lockstep_retry_s and reports a stall on
-/diagnostics (WARN) after lockstep_timeout_s; it never blocks.
+/diagnostics (WARN) after lockstep_timeout_s; it never blocks. Another publisher on its /clock
+(a second lockstep graph in the same namespace, a bag played with --clock) is a WARN on
+/diagnostics and one logged warning: sim-time nodes would mix the two times.
 """
 import time
 
@@ -183,6 +185,7 @@ class PlantSim(NamedParameterErrors, Node):
         self._clock_wire = SerializedTemplate(Clock(), {
             'clock': ('iI', (123456789, 987654321), _set_clock)})
         self.periodic = None                     # realtime ticks, fired by the spin loop
+        self._clock_warned = False
         self._ticks = 0
         if self.mode == 'realtime':
             self._last_tick = None
@@ -401,12 +404,26 @@ class PlantSim(NamedParameterErrors, Node):
                 self._stalled = False
                 self._publish_diagnostics()
 
+    def _shared_clock(self):
+        """Return why this lockstep plant's clock is not its own ('' if it is), logged once."""
+        topic = self.pub_clock.topic_name
+        if self.mode != 'lockstep' or self.count_publishers(topic) <= 1:
+            return ''
+        why = (f'another node publishes {topic}: sim-time nodes take whichever time came '
+               'last; give each lockstep graph its own namespace (sim_graph --namespace, which '
+               'remaps /clock into it)')
+        if not self._clock_warned:
+            self._clock_warned = True
+            self.get_logger().warn(why)
+        return why
+
     def _publish_diagnostics(self):
         status = DiagnosticStatus(name='plant_sim', hardware_id='simulated stand')
         stalled = self.mode == 'lockstep' and self._stalled
-        status.level = DiagnosticStatus.WARN if stalled else DiagnosticStatus.OK
-        status.message = ('stalled: waiting for /esc_command' if stalled else
-                          'paused' if self.paused else f'running ({self.mode})')
+        shared = self._shared_clock()
+        status.level = DiagnosticStatus.WARN if stalled or shared else DiagnosticStatus.OK
+        status.message = ('stalled: waiting for /esc_command' if stalled else shared if shared
+                          else 'paused' if self.paused else f'running ({self.mode})')
         window = int(round(5.0 * self.stand.rate_hz))         # the figures cover the last 5 s
         del self.latencies_ns[:-window], self.periods_ns[:-window]
         lat = np.array(self.latencies_ns) / 1e6
