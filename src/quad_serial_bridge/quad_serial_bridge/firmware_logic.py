@@ -57,6 +57,8 @@ class FirmwareLogic:
         self.cmd_seq = 0
         self.last_cmd_s = now_s - COMMS_TIMEOUT_S
         self.esc_us = (ESC_STOP_US,) * 4
+        self.arm_delay_s = 0.0      # virtual board only: a slow board arms this long after
+        self._edge_s = None         # the accepted edge (the real firmware arms at once)
 
     def _stop(self):
         self.armed = False
@@ -76,6 +78,7 @@ class FirmwareLogic:
         if not cmd.arm:
             self._stop()
             self.arm_ready = True
+            self._edge_s = None
             return
         if not self.armed:
             low = all(u <= ESC_ARM_MAX_US for u in cmd.esc_us)
@@ -83,6 +86,8 @@ class FirmwareLogic:
             if not (self.arm_ready and self.imu_ok and low and not self.killed
                     and not self.cal_running and not battery_low):
                 self.arm_ready = False
+                return
+            if self._arm_held(now_s):
                 return
             self.armed = True
             self.ever_armed = True
@@ -106,6 +111,14 @@ class FirmwareLogic:
             self._stop()
             return True
         return False
+
+    def _arm_held(self, now_s):
+        """Return True while a slow board (arm_delay_s) still holds an accepted arming edge."""
+        if self.arm_delay_s <= 0.0:
+            return False
+        if self._edge_s is None:
+            self._edge_s = now_s
+        return now_s - self._edge_s < self.arm_delay_s
 
     def flags(self):
         """Return the telemetry status flags."""
