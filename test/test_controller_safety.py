@@ -21,9 +21,10 @@ from controller_timing import (answer_latencies, AttitudeLossTrials, load, longe
                                percentiles)
 
 # The longest /esc_command silence while a sample waits, during the flood. Measured on the
-# 2-core VM at load 11-14 (2026-12-20): before the fix 321 and 605 ms; after it 87 and 165 ms;
-# the same with a setpoint callback that does nothing 56 and 287 ms, and with no flood at all
-# 11 and 125 ms: at that load the machine, not the controller, sets what is left.
+# 2-core VM at load 9-15 (2026-12-20): before the fix 321 and 605 ms; after it 65-315 ms over 8
+# runs (median ~110; 2 of 8 above this bound); the same with a setpoint callback that does
+# nothing 56 and 287 ms, and with no flood at all 11 and 125 ms: what is left is the flood's
+# delivery (DDS) on the loaded machine, not the controller's setpoint handling.
 STALL_BOUND_MS = 200.0
 FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 
@@ -104,9 +105,10 @@ def test_20000_far_future_setpoints_do_not_stall_the_answers(probe, start_proces
           f'{len(sent) - len(late)} of {len(sent)} samples unanswered; queued '
           f'{values.get("setpoints_queued")}, dropped {values.get("setpoints_dropped")}; '
           f'load {load()}')
-    # The flood reached the controller (most of it: reliable, keep last 100 on both ends).
+    # The flood filled the queue to its bound and the rest was dropped (counted). How much of
+    # it arrives depends on the load: reliable, keep last 100 at both ends (1 400-14 000 seen).
     assert int(values['setpoints_queued']) == 1000, values
-    assert int(values['setpoints_dropped']) >= 1000, values
+    assert int(values['setpoints_dropped']) >= 1, values
     assert silence <= STALL_BOUND_MS, (silence, load())
 
 
