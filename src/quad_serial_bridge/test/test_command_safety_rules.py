@@ -49,6 +49,24 @@ def _armed(**config):
     return link, board
 
 
+def test_a_thread_fault_writes_the_stop_frame_and_disarms_latched_until_the_next_arming():
+    # The node calls thread_fault when its tick or serial thread caught an exception.
+    link, board = _armed()
+    frame = link.thread_fault('tick thread: RuntimeError: boom', board.t + 0.001)
+    _, cmd = _command(frame)
+    assert not cmd.arm and cmd.esc_us == (1000,) * 4
+    assert not link.armed
+    assert link.disarm_reason == 'internal fault: tick thread: RuntimeError: boom'
+    board.run(0.1, esc=(1400.0,) * 4)
+    assert not link.armed                       # latched: good commands do not re-arm
+    d = link.counters(board.t)
+    assert d['internal_faults'] == '1' and d['internal_fault'].startswith('tick thread')
+    assert link.request_arm(board.t)[0]
+    board.run(0.1, esc=(1400.0,) * 4)
+    d = link.counters(board.t)
+    assert link.armed and d['internal_fault'] == 'none' and d['internal_faults'] == '1'
+
+
 @pytest.mark.parametrize('bad', [math.nan, 1e30, 65536.7])
 def test_armed_a_bad_value_writes_the_stop_frame_at_once_and_disarms(bad):
     # GIVEN an armed link, WHEN one effort is not a pulse, THEN the frame written now is the
