@@ -21,6 +21,8 @@ Topics (QoS in brackets):
   controller refuses non-finite ones and clamps roll/pitch to its envelope (setpoints.py).
 - /esc_command: sensor_msgs/msg/JointState [reliable, keep last 1]. name = esc1..esc4 (motor
   order of Eqs. 3-6), effort = pulse widths [us]; header.stamp = the /attitude stamp it answers.
+  plant_sim and serial_bridge take it by name, and treat bad names or a value that is no pulse
+  as a fault that stops the motors (command_check.py).
 - /controller/state: sensor_msgs/msg/JointState [reliable, keep last 20000]. name = signal names
   (e.g. roll.kp) then esc1..esc4 [us], position = values; header.stamp = the /attitude stamp.
 - /diagnostics: diagnostic_msgs/msg/DiagnosticArray [reliable, keep last 10].
