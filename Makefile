@@ -8,7 +8,7 @@ setup:
 build: setup
 
 demo: setup
-	@source scripts/env.sh && python -m quad_tuning.demo
+	@source scripts/env.sh && python -m quad_experiments.demo
 
 test: setup
 	@bash scripts/run_tests.sh
@@ -17,7 +17,7 @@ bench: setup
 	@source scripts/env.sh && python benchmarks/run_all.py
 
 robustness: setup
-	@source scripts/env.sh && python -m quad_tuning.robustness
+	@source scripts/env.sh && python -m quad_experiments.robustness
 
 clean:
 	rm -rf build install log results

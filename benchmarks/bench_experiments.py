@@ -26,7 +26,7 @@ def main():
     args = parse_args(__doc__.strip().splitlines()[0])
     from quad_attitude_control import packing
     from quad_tuning import batch_eval
-    from quad_tuning.experiments import compare, floor, seed_study
+    from quad_experiments import compare, floor, seed_study
     repeats = 1 if args.quick else 3
     quiet = open(os.devnull, 'w')
     figs = {}

@@ -3,7 +3,7 @@ Identification where the truth is known (issue 18 §3): time of one 60 s flight,
 
 `python benchmarks/bench_identify.py --out F.json [--quick]` draws stands from seeds 21..30
 (held out: the method was developed on seeds 1-10, the tests use 2 and 3; --quick: 21..23)
-(quad_tuning.identify.flight.random_stand: inertia +-30 %, motor constant +-20 %, friction
+(quad_identification.flight.random_stand: inertia +-30 %, motor constant +-20 %, friction
 x0.5-2, CG 0-1 cm, noise x0.3-3), flies config/scenarios/identify.yaml on each with the PID
 preset, records the bag, identifies it (the command-line path) and compares with the truth.
 Errors are the worst over the seeds; replay = the twin and the true stand flown closed loop on
@@ -21,8 +21,8 @@ import benchlib  # noqa: E402
 def main():
     """Run the seeds, print and save the figures."""
     args = benchlib.parse_args(__doc__.splitlines()[1])
-    from quad_tuning.identify import fit
-    from quad_tuning.identify.validation import validate
+    from quad_identification import fit
+    from quad_identification.validation import validate
     seeds = range(21, 24 if args.quick else 31)
     rows = []
     with tempfile.TemporaryDirectory() as tmp, benchlib.StealMeter() as steal:

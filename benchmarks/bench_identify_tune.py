@@ -45,9 +45,9 @@ def held_out_costs(variant, truth, params):
 
 def one_stand(seed, tmp):
     """Return [{'variant', 'twin': ratio, 'default': ratio, ...}] for one true stand."""
-    from quad_tuning.identify.cli import build_parser, run
-    from quad_tuning.identify.flight import fly_to_bag, random_stand
-    from quad_tuning.identify.params_file import base_plant_file, write_plant_file
+    from quad_identification.cli import build_parser, run
+    from quad_identification.flight import fly_to_bag, random_stand
+    from quad_identification.params_file import base_plant_file, write_plant_file
     tmp = Path(tmp)
     truth = random_stand(seed)
     truth_file = write_plant_file(tmp / f'truth{seed}.yaml', base_plant_file(), truth,

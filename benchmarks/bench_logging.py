@@ -46,9 +46,9 @@ PLANT = [str(INSTALL / 'quad_plant_sim' / 'lib' / 'quad_plant_sim' / 'plant_sim'
 CONTROLLER = [str(INSTALL / 'quad_attitude_control' / 'lib' / 'quad_attitude_control' /
                   'controller'), '--ros-args', '--params-file',
               str(ROOT / 'config' / 'controller' / 'pid.yaml')]
-PLAYER = [str(INSTALL / 'quad_tuning' / 'lib' / 'quad_tuning' / 'setpoint_player'),
+PLAYER = [str(INSTALL / 'quad_scenarios' / 'lib' / 'quad_scenarios' / 'setpoint_player'),
           '--ros-args', '-p', 'scenario:=pulse']
-LIVE_VIEW = str(INSTALL / 'quad_tuning' / 'lib' / 'quad_tuning' / 'live_view')
+LIVE_VIEW = str(INSTALL / 'quad_logging' / 'lib' / 'quad_logging' / 'live_view')
 PUBLISHER = str(ROOT / 'test' / 'counting_publisher.py')
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 

@@ -24,7 +24,8 @@ import numpy as np
 from benchlib import emit, figure, parse_args, StealMeter
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / 'src' / 'quad_tuning'))
+for _pkg in ('quad_tuning', 'quad_scenarios', 'quad_logging'):
+    sys.path.insert(0, str(ROOT / 'src' / _pkg))
 MEALPY_VENV = ROOT / '.venv-mealpy'
 AGENTS, DIMS = 30, 14
 

@@ -16,12 +16,13 @@ import yaml
 
 from conftest import ROOT
 
-for pkg in ('quad_tuning', 'quad_attitude_control', 'quad_plant_sim'):
+for pkg in ('quad_tuning', 'quad_scenarios', 'quad_logging', 'quad_attitude_control',
+            'quad_plant_sim'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
 from quad_attitude_control import interface as itf  # noqa: E402
 from quad_tuning.outputs import load_parameter_file  # noqa: E402
-from quad_tuning.scenario import load_scenario  # noqa: E402
+from quad_scenarios.scenario import load_scenario  # noqa: E402
 
 PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
 SHORT = """

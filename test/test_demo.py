@@ -1,5 +1,5 @@
 """
-The main job end to end: `python -m quad_tuning.demo` through the real lockstep graph.
+The main job end to end: `python -m quad_experiments.demo` through the real lockstep graph.
 
 GIVEN a fresh output folder WHEN the demo flies two variants THEN report.json, report.md, the
 figures and one MCAP bag per variant exist; report.json's metrics equal an independent
@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from quad_attitude_control import interface as itf
-from quad_tuning.bag import read_bag
+from quad_logging.bag import read_bag
 
 VARIANTS = 'it2_fopid,pid'
 
@@ -33,7 +33,7 @@ def demo_env(tag):
 
 def run_demo(out, tag, timeout=300):
     proc = subprocess.run(
-        [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS, '--out', str(out)],
+        [sys.executable, '-m', 'quad_experiments.demo', '--variants', VARIANTS, '--out', str(out)],
         capture_output=True, text=True, timeout=timeout, env=demo_env(tag))
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return json.loads((out / 'report.json').read_text()), proc
@@ -117,7 +117,7 @@ def test_demo_outputs_match_bags_and_repeat(tmp_path):
 def test_interrupted_demo_leaves_no_processes(tmp_path):
     tag = f'interrupt-{time.monotonic_ns()}'
     proc = subprocess.Popen(
-        [sys.executable, '-m', 'quad_tuning.demo', '--variants', VARIANTS,
+        [sys.executable, '-m', 'quad_experiments.demo', '--variants', VARIANTS,
          '--out', str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         env=demo_env(tag))
     deadline = time.monotonic() + 60

@@ -38,7 +38,7 @@ def test_demo_names_each_gains_file_and_commit_and_flags_an_edited_one(tmp_path)
     pid.write_text(edited)
     out = tmp_path / 'out'
     env = dict(os.environ, QUAD_CONFIG_DIR=str(repo / 'config'))
-    proc = subprocess.run([sys.executable, '-m', 'quad_tuning.demo', '--variants',
+    proc = subprocess.run([sys.executable, '-m', 'quad_experiments.demo', '--variants',
                            'it2_fopid,pid', '--scenario', 'hold', '--out', str(out)],
                           capture_output=True, text=True, timeout=400, env=env)
     text = proc.stdout + proc.stderr

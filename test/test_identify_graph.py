@@ -1,5 +1,5 @@
 """
-The identification flight through the real graph, then `python -m quad_tuning.identify`.
+The identification flight through the real graph, then `python -m quad_identification`.
 
 GIVEN the lockstep graph (plant_sim + attitude_controller as separate processes over DDS) on
 the default stand WHEN the demo flies config/scenarios/identify.yaml with the PID and records
@@ -13,18 +13,18 @@ import sys
 from conftest import spin_until
 from quad_plant_sim.params import resolve
 from quad_tuning.batch_eval import default_plant_params
-from quad_tuning.identify import fit
-from quad_tuning.identify.params_file import load_plant_params
+from quad_identification import fit
+from quad_identification.params_file import load_plant_params
 
 
 def test_identify_a_bag_flown_through_the_graph(tmp_path, start_node, rclpy_node):
     demo = subprocess.run(
-        [sys.executable, '-m', 'quad_tuning.demo', '--scenario', 'identify', '--variants', 'pid',
+        [sys.executable, '-m', 'quad_experiments.demo', '--scenario', 'identify', '--variants', 'pid',
          '--out', str(tmp_path / 'demo')], capture_output=True, text=True, timeout=400)
     assert demo.returncode == 0, demo.stdout[-2000:] + demo.stderr[-2000:]
     out = tmp_path / 'plant_sim.graph.yaml'
     ident = subprocess.run(
-        [sys.executable, '-m', 'quad_tuning.identify', str(tmp_path / 'demo' / 'bags' / 'pid'),
+        [sys.executable, '-m', 'quad_identification', str(tmp_path / 'demo' / 'bags' / 'pid'),
          '--out', str(out), '--quiet'], capture_output=True, text=True, timeout=300)
     assert ident.returncode == 0, ident.stdout[-2000:] + ident.stderr[-2000:]
     truth, twin = resolve(default_plant_params()), resolve(load_plant_params(out))

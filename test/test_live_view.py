@@ -2,7 +2,7 @@
 The live view (DESIGN §8c): a Foxglove WebSocket server in front of the running graph.
 
 GIVEN plant_sim (real time, 50 Hz), the controller and the setpoint player as real processes and
-`ros2 run quad_tuning live_view` WHEN a plain WebSocket client (test/foxglove_client.py) connects
+`ros2 run quad_logging live_view` WHEN a plain WebSocket client (test/foxglove_client.py) connects
 and subscribes THEN it sees every graph topic advertised as CDR with its ros2msg schema, decodes
 every message with that advertised schema (mcap-ros2-support, not the server's library), gets
 /attitude at 50 Hz, a world -> stand transform and the attitude in degrees that match each
@@ -17,7 +17,7 @@ import sys
 from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / 'test'))
-for pkg in ('quad_tuning', 'quad_attitude_control'):
+for pkg in ('quad_logging', 'quad_attitude_control'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
 from foxglove_client import FoxgloveClient  # noqa: E402
@@ -67,9 +67,9 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file', PID_FILE)
     # /attitude_setpoint is volatile: the player waits for the controller and the live view,
     # else a view that joins later never sees the schedule (docs/logging.md)
-    start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
+    start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
                '-p', 'wait_for_subscribers:=2')
-    view = start_node('quad_tuning', 'live_view', '--ros-args', '-p', f'port:={port}',
+    view = start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
                       '-p', 'discovery_period_s:=0.5')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
     try:
@@ -162,14 +162,14 @@ def check_layout_paths(client):
 
 
 def test_committed_layout_is_the_generated_one():
-    proc = subprocess.run([sys.executable, '-m', 'quad_tuning.live_layout', '--check',
+    proc = subprocess.run([sys.executable, '-m', 'quad_logging.live_layout', '--check',
                            '--out', str(LAYOUT)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
-    from quad_tuning.bag import BagBuffer
-    from quad_tuning.live_feed import TYPESTORE
+    from quad_logging.bag import BagBuffer
+    from quad_logging.live_feed import TYPESTORE
     t = TYPESTORE.types
     buffer = BagBuffer()
     start = 100 * 1_000_000_000
@@ -189,7 +189,7 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
                    TYPESTORE.serialize_cdr(msg, itf.ATTITUDE_TYPE))
     bag = buffer.write(tmp_path / 'replay')
     port = free_port()
-    start_node('quad_tuning', 'live_view', '--ros-args', '-p', f'port:={port}',
+    start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
                '-p', f'bag:={bag}', '-p', 'rate:=2.0', '-p', 'loop:=true')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
     try:

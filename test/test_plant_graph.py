@@ -116,7 +116,7 @@ def _offline(phase_s, latency_s, duration_s):
     import yaml
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
-    from quad_tuning.scenario import load_scenario
+    from quad_scenarios.scenario import load_scenario
     params = yaml.safe_load(open(PID_FILE))['attitude_controller']['ros__parameters']
     law = AttitudeLaw(params['variant'], params)
     sc = load_scenario('pulse')
@@ -158,7 +158,7 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     rec.subscribe_attitude(mode)
     procs = [_plant(start_node, mode), _controller(start_node, mode)]
     assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=20.0)
-    procs.append(start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',
+    procs.append(start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p',
                             'scenario:=pulse', '-p', 'wait_for_subscribers:=2',
                             # Lockstep runs 10-100x real time: start the episode 60 s of
                             # simulated time (0.6-6 s of wall time) after the player's clock

@@ -2,7 +2,7 @@
 
 Issue 6, "What it must show": virtual Arduino + serial_bridge + the project's controller node
 hold the stand on the pulse scenario as well as plant_sim does: the cost of Eq. (38) (IAE
-roll + pitch + yaw, quad_tuning.metrics) within 5 %, noise off. Both episodes are flown by the
+roll + pitch + yaw, quad_scenarios.metrics) within 5 %, noise off. Both episodes are flown by the
 same quad_tuning GraphSession (parameters, `~/reset` of controller and plant, the stamped
 setpoint schedule, /attitude recorded): first plant_sim in lockstep with the controller on sim
 time (started as the demo starts it), then the virtual stand in real time, reset through
@@ -29,7 +29,7 @@ def _cost(t, y, scenario):
     IAE over the episode T = K dt as the mean |e| over the recorded samples times T, so a
     sample lost on the way (best-effort /attitude) does not count as zero error.
     """
-    from quad_tuning.metrics import axis_metrics, cost
+    from quad_scenarios.metrics import axis_metrics, cost
     err = np.angle(np.exp(1j * (scenario.setpoints(t) - y)))    # yaw wraps
     dt = 1.0 / scenario.rate_hz
     coverage = len(err) / scenario.n_samples
@@ -102,10 +102,10 @@ def _fly(session, scenario, params, what, min_coverage=0.95):
 
 
 def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, tmp_path):
-    from quad_tuning.demo_run import load_parameter_file, ros_value, start_graph
-    from quad_tuning.graph_processes import GraphProcesses
+    from quad_experiments.demo_run import load_parameter_file, ros_value, start_graph
+    from quad_experiments.graph_processes import GraphProcesses
     from quad_tuning.graph_session import GraphSession
-    from quad_tuning.scenario import load_scenario
+    from quad_scenarios.scenario import load_scenario
     from std_srvs.srv import SetBool
 
     pulse = load_scenario('pulse')

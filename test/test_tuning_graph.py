@@ -10,7 +10,8 @@ import sys
 
 from conftest import ROOT
 
-for pkg in ('quad_tuning', 'quad_attitude_control', 'quad_plant_sim'):
+for pkg in ('quad_tuning', 'quad_scenarios', 'quad_logging', 'quad_attitude_control',
+            'quad_plant_sim'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
 from quad_tuning import batch_eval, design, gwo  # noqa: E402

@@ -1,5 +1,5 @@
 # The former default stand (sensor noise 3-20x the paper's): the reference of the noise
-# calibration (python -m quad_tuning.experiments.calibration, docs/noise_calibration.md).
+# calibration (python -m quad_experiments.calibration, docs/noise_calibration.md).
 # Use it with `ros2 run quad_plant_sim plant_sim --ros-args --params-file
 # config/plant_profiles/noisy.yaml` or `--plant-params config/plant_profiles/noisy.yaml`.
 # Parameters of /plant_sim (the simulated 3-DoF stand). SI units and radians.

@@ -1,6 +1,6 @@
 # The identification flight (DESIGN §8b; docs/your_stand.md): one axis at a time, then a hold.
 # Fly it with a known stable controller (config/controller/pid.yaml or config/tuned/pid.yaml)
-# and record /attitude, /esc_command, /attitude_setpoint; `python -m quad_tuning.identify BAG`
+# and record /attitude, /esc_command, /attitude_setpoint; `python -m quad_identification BAG`
 # fits the stand's twin from the recording. 60 s at 50 Hz:
 #   [0, 2) s    level (motors spin up);
 #   [2, 18) s   roll:  seeded pseudo-random 4-level sequence in [-20, +20] deg, a new value

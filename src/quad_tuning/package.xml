@@ -3,7 +3,7 @@
 <package format="3">
   <name>quad_tuning</name>
   <version>0.1.0</version>
-  <description>Grey Wolf Optimizer tuning, scenarios, metrics and the report.</description>
+  <description>Grey Wolf Optimizer tuning: the protocol, the batch and graph evaluators, the gwo_tuner node.</description>
   <maintainer email="maintainers@quad-attitude-control.invalid">quad attitude control maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -18,8 +18,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>quad_attitude_control</exec_depend>
   <exec_depend>quad_plant_sim</exec_depend>
+  <exec_depend>quad_scenarios</exec_depend>
+  <exec_depend>quad_logging</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <!-- pip (requirements.txt): rosbags, foxglove-sdk -->
+  <!-- pip (requirements.txt): numba, rosbags -->
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

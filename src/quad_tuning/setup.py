@@ -18,15 +18,13 @@ setup(
     zip_safe=True,
     maintainer='quad attitude control maintainers',
     maintainer_email='maintainers@quad-attitude-control.invalid',
-    description='Grey Wolf Optimizer tuning, scenarios, metrics and reports.',
+    description='Grey Wolf Optimizer tuning: protocol, evaluators, the gwo_tuner node.',
     license='Apache-2.0',
     tests_require=['pytest'],
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'gwo_tuner = quad_tuning.tuner_node:main',
-            'setpoint_player = quad_tuning.setpoint_player:main',
-            'live_view = quad_tuning.live_view:main',
         ],
     },
 )

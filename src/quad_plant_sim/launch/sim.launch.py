@@ -30,7 +30,7 @@ def generate_launch_description():
              name='attitude_controller',
              parameters=[{'variant': LaunchConfiguration('variant'),
                           'use_sim_time': sim_time}]),
-        Node(package='quad_tuning', executable='setpoint_player', name='setpoint_player',
+        Node(package='quad_scenarios', executable='setpoint_player', name='setpoint_player',
              condition=IfCondition(LaunchConfiguration('play')),
              parameters=[{'scenario': LaunchConfiguration('scenario'),
                           'use_sim_time': sim_time, 'start_delay_s': start_delay}]),

@@ -13,7 +13,7 @@ Param = namedtuple('Param', 'name default low high unit description')
 # Model constants that enter the packed array Pp (column order = order of this list).
 # The four sensor noise terms are 0.1 x the former default (config/plant_profiles/noisy.yaml):
 # the scale at which a held yaw on `pulse` gives the paper's Table 5 yaw MAE/RMSE
-# (python -m quad_tuning.experiments.calibration; docs/noise_calibration.md).
+# (python -m quad_experiments.calibration; docs/noise_calibration.md).
 PLANT_PARAMS = (
     Param('model.ixx', 0.007, 1e-5, 10.0, 'kg m^2', 'Inertia about x (roll), Table 2.'),
     Param('model.iyy', 0.007, 1e-5, 10.0, 'kg m^2', 'Inertia about y (pitch), Table 2.'),

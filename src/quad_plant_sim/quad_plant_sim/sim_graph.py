@@ -96,7 +96,7 @@ def build_commands(mode, variant, scenario, params_file, plant_file, player=True
         ('attitude_controller', [_executable('quad_attitude_control', 'controller'), *ctrl]),
         # Lockstep runs up to ~100x real time: 10 s of simulated hover (>= 0.1 s of wall time)
         # before the scenario lets the player's whole schedule reach the controller first.
-        ('setpoint_player', [_executable('quad_tuning', 'setpoint_player'), '--ros-args',
+        ('setpoint_player', [_executable('quad_scenarios', 'setpoint_player'), '--ros-args',
                              '-p', f'scenario:={scenario}', *sim, *ns,
                              *(['-p', 'start_delay_s:=10.0'] if mode == 'lockstep' else [])]),
     ]

@@ -1,1 +1,1 @@
-"""Grey Wolf Optimizer tuning, scenarios, metrics and reports."""
+"""Grey Wolf Optimizer tuning: the protocol, the batch and graph evaluators, gwo_tuner."""

@@ -6,7 +6,7 @@ spreads over the threads; inside a block the loop is step-major (for every contr
 sensor sample, the controller's `law_step_t` on the block, the plant's `plant_advance` on the
 block), so the candidates of a block advance together. The cost of Eq. (38),
 J = IAE_roll + IAE_pitch + IAE_yaw [deg s] (Eq. (41) on the sampled error, as
-quad_tuning.metrics computes it from a recorded episode), accumulates inside the loop: no
+quad_scenarios.metrics computes it from a recorded episode), accumulates inside the loop: no
 [N, K, 3] trajectory is stored.
 
 A candidate whose episode turns non-finite, or that rests on a roll/pitch stop longer than
@@ -27,7 +27,7 @@ from quad_attitude_control import variants as law
 from quad_plant_sim import disturbance, sensor
 from quad_plant_sim import model as plant
 
-from . import metrics
+from quad_scenarios import metrics
 
 AXES = ('roll', 'pitch', 'yaw')
 
@@ -171,7 +171,7 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, noise, R, n_sub, h, ts, stop
     noise [K, NOISE]: the sensor's standard normal draws shared by every candidate (all seeded
     alike: sensor.noise_table), or [0, NOISE] to draw from each candidate's rng0.
     J is Eq. (38) [deg s]; PENALTY for a non-finite episode or more than `max_on_stop` samples
-    with |roll| or |pitch| >= stop_rad (quad_tuning.metrics.in_envelope). bound [N] [deg s]:
+    with |roll| or |pitch| >= stop_rad (quad_scenarios.metrics.in_envelope). bound [N] [deg s]:
     a candidate whose IAE so far exceeds it (checked every `check_every` steps) stops early
     with that partial cost (status ST_BOUNDED); pass +inf for exact costs. roundtrip: pass
     the measured angles through the /attitude quaternion as the controller node receives them.
@@ -259,7 +259,7 @@ class Episodes:
         quaternion): the candidates' costs are then those the graph gives (DESIGN §7).
         """
         from quad_plant_sim.stand import Stand
-        from .scenario import load_scenario
+        from quad_scenarios.scenario import load_scenario
         self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
         if plant_params is None:
             plant_params = default_plant_params()
@@ -392,7 +392,7 @@ def reference_episode(variant, params, scenario='pulse', plant_params=None, nois
 
     The naive path: per step `Stand.measure`, `AttitudeLaw.step`, `Stand.advance`, exactly as
     the lockstep graph orders them. Returns {'J', 'y' [K, 3], 'r' [K, 3], 'err' [K, 3]} with
-    J from quad_tuning.metrics (Eq. (38), envelope penalty included).
+    J from quad_scenarios.metrics (Eq. (38), envelope penalty included).
     """
     from quad_attitude_control.law import AttitudeLaw
     ep = Episodes(scenario, plant_params, noise)

@@ -5,14 +5,14 @@ For every design vector: its controller parameters go to /attitude_controller th
 standard rcl_interfaces SetParameters service, `~/reset` (std_srvs/Trigger) clears controller
 and plant, /plant_sim is held with `~/pause` (std_srvs/SetBool) between episodes, the scenario
 is played on /attitude_setpoint (stamped schedule) and the cost of Eq. (38) is computed from the
-published /attitude with quad_tuning.metrics (envelope penalty included), exactly as the batch
+published /attitude with quad_scenarios.metrics (envelope penalty included), exactly as the batch
 evaluator computes it in-process. In lockstep the simulator waits for every command; on the
 stand (bridge, no pause service) the same code runs in real time. The episode plumbing is
 quad_tuning.graph_session.GraphSession.
 """
 import numpy as np
 
-from . import metrics
+from quad_scenarios import metrics
 
 
 def episode_cost(run, dt):
@@ -31,7 +31,7 @@ class GraphEvaluator:
                  wait_s=30.0):
         """Attach to the graph through `node` (or a node of its own), wait for its services."""
         from .graph_session import GraphSession
-        from .scenario import load_scenario
+        from quad_scenarios.scenario import load_scenario
         self.space = space
         self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
         self._own = None

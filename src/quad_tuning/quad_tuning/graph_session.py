@@ -25,7 +25,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from quad_attitude_control import interface as itf
-from quad_tuning.bag import BagBuffer, TYPESTORE, bag_qos, exact_cdr
+from quad_logging.bag import BagBuffer, TYPESTORE, bag_qos, exact_cdr
 
 
 RECORD_QUEUE_DEPTH = 20000

@@ -23,7 +23,7 @@ from quad_attitude_control.law import AttitudeLaw
 from quad_plant_sim.stand import Stand
 
 from .batch_eval import default_plant_params
-from .scenario import load_scenario
+from quad_scenarios.scenario import load_scenario
 
 AXES = cparams.AXES
 ADAPTIVE = ('adaptive_it2_fopid', 'adaptive_it2_nl_fopid')

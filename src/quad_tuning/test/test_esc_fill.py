@@ -1,7 +1,7 @@
 """The recorder's bag gets every /esc_command, rebuilt from /controller/state where it lost one."""
 from quad_attitude_control import interface as itf
 from quad_attitude_control.controller_node import _answer_templates
-from quad_tuning.bag import BagBuffer, exact_cdr, TYPESTORE
+from quad_logging.bag import BagBuffer, exact_cdr, TYPESTORE
 from quad_tuning.graph_session import GraphSession
 
 

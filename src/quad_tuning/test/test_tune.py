@@ -131,8 +131,8 @@ def test_validation_seeds_rank_the_final_candidates(tmp_path):
 def test_plant_params_option_tunes_on_that_stand(tmp_path):
     # A stand with half the roll/pitch inertia and more friction (a file as identify writes).
     from quad_tuning.batch_eval import Episodes
-    from quad_tuning.identify.params_file import (base_plant_file, load_plant_params,
-                                                  write_plant_file)
+    from quad_identification.params_file import (base_plant_file, load_plant_params,
+                                                 write_plant_file)
     plant = write_plant_file(tmp_path / 'plant_sim.other.yaml', base_plant_file(),
                              {'model.ixx': 0.0035, 'model.iyy': 0.0035,
                               'stand.viscous_friction_roll': 0.004}, 'test stand')

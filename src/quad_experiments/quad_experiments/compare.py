@@ -1,0 +1,123 @@
+"""
+`python -m quad_experiments.compare`: every variant over held-out noise seeds (DESIGN §6).
+
+Each variant's gains (config/tuned/, else its preset) fly the scenario once per held-out seed
+(1000.., never used by the tuner) through the batch evaluator's kernels
+(experiments.episode_metrics): mean ± 95 % CI of the cost and of IAE/MAE/RMSE per axis on the
+measured signal and on the true attitude, the noise-free cost, the floor and × floor, and the
+paired Wilcoxon signed-rank test between every pair of variants. Writes compare.json and
+compare.md (default results/compare/) and prints the tables and the findings.
+"""
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from quad_attitude_control.paths import results_dir
+from quad_experiments import report
+from quad_tuning.outputs import load_parameter_file
+
+from . import comparison, findings, seed_study, tables
+from . import floor as floor_mod
+
+
+def gains(variant):
+    """Return (params, file, tuned?) of a variant's gains: config/tuned/, else the preset."""
+    from quad_experiments.demo_run import gains_file
+    path, tuned = gains_file(variant)
+    return load_parameter_file(path), path, tuned
+
+
+def run(scenario='pulse', variants=report.ALL_VARIANTS, n_seeds=seed_study.DEFAULT_SEEDS,
+        first_seed=seed_study.HELD_OUT_FIRST, plant_file=None, with_floor=True,
+        progress=sys.stderr):
+    """Return the comparison: {'summary', 'findings', 'settings'} (see comparison.summarise)."""
+    seeds = seed_study.held_out_seeds(n_seeds, first_seed)
+    study = seed_study.SeedStudy(scenario, seed_study.plant_file_params(plant_file), seeds)
+    start = time.monotonic()
+    studies, sources = {}, {}
+    for i, variant in enumerate(variants, 1):
+        params, path, tuned = gains(variant)
+        studies[variant] = study.run(variant, params)
+        sources[variant] = {'file': str(path), 'tuned': tuned}
+        progress.write(f'[{i}/{len(variants)}] {variant:<24} {len(seeds)} seeds + noise-free in '
+                       f'{time.monotonic() - start:5.1f} s\n')
+        progress.flush()
+    fl = None
+    if with_floor:
+        fl = floor_mod.floor(study.scenario, study.params, seeds, progress=progress)
+    summary = comparison.summarise(studies, fl)
+    settings = {'scenario': study.scenario.name, 'seeds': seeds,
+                'seed_range': f'{seeds[0]}..{seeds[-1]} (held out: the tuner uses seeds '
+                              f'< {seed_study.HELD_OUT_FIRST})',
+                'plant_params': str(plant_file or 'config/plant_sim.yaml'),
+                'noise': study.noisy, 'gains': sources,
+                'evaluator': 'batch kernels (experiments.episode_metrics)'}
+    return {'summary': summary, 'findings': findings.findings(summary), 'settings': settings}
+
+
+def gains_labels(result):
+    """Return {variant: 'tuned' | 'preset'} of a comparison's gains."""
+    return {v: 'tuned' if s['tuned'] else 'preset'
+            for v, s in result['settings']['gains'].items()}
+
+
+def markdown(result):
+    """Return the comparison as Markdown: the tables, then the findings."""
+    md = [tables.markdown(result['summary'], gains_labels(result)), '### Findings (paired tests)',
+          '']
+    md += [f'- {f}' for f in result['findings']]
+    return '\n'.join(md) + '\n'
+
+
+def write(out, result):
+    """Write compare.json and compare.md into `out`; return their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    js, md = out / 'compare.json', out / 'compare.md'
+    js.write_text(json.dumps(result, indent=2, sort_keys=True, default=str) + '\n')
+    md.write_text(f"# Comparison on {result['settings']['scenario']} "
+                  f"({len(result['settings']['seeds'])} held-out seeds)\n\n" + markdown(result))
+    return js, md
+
+
+def parse_args(argv):
+    """Parse the comparison's options."""
+    parser = argparse.ArgumentParser(prog='python -m quad_experiments.compare',
+                                     description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--scenario', default='pulse')
+    parser.add_argument('--variants', default=','.join(report.ALL_VARIANTS))
+    parser.add_argument('--seeds', type=int, default=seed_study.DEFAULT_SEEDS,
+                        help='number of held-out noise seeds (>= 2; DESIGN asks >= 30)')
+    parser.add_argument('--first-seed', type=int, default=seed_study.HELD_OUT_FIRST)
+    parser.add_argument('--plant-params', type=Path, default=None,
+                        help='plant_sim parameter file (default config/plant_sim.yaml; e.g. '
+                             'config/plant_profiles/noisy.yaml)')
+    parser.add_argument('--no-floor', action='store_true', help='skip the floor')
+    parser.add_argument('--out', type=Path, default=None, help='default: results/compare')
+    args = parser.parse_args(argv)
+    args.variants = [v for v in args.variants.split(',') if v]
+    unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
+    if unknown or len(args.variants) < 2:
+        parser.error(f'--variants needs two or more of {", ".join(report.ALL_VARIANTS)} '
+                     f'(unknown: {", ".join(unknown) or "none"}).')
+    return args
+
+
+def main(argv=None):
+    """Run the comparison, write it and print the tables and findings."""
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        result = run(args.scenario, args.variants, args.seeds, args.first_seed,
+                     args.plant_params, not args.no_floor)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f'compare: {exc}', file=sys.stderr)
+        return 2
+    js, md = write(args.out or results_dir() / 'compare', result)
+    print(markdown(result))
+    print(f'Wrote {md} and {js}.')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

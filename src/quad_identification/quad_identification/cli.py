@@ -1,0 +1,98 @@
+"""
+`python -m quad_identification BAG --out config/plant_sim.<name>.yaml`: identify a stand.
+
+Reads one recorded identification flight (any rosbag2 with /attitude, /esc_command and
+/attitude_setpoint), fits the stand model to it and writes a plant_sim parameter file that
+plant_sim (--params-file), the batch evaluator and `quad_tuning.tune --plant-params` load as
+they are, plus a fit report beside it (.report.md, .report.json, .fit.png).
+"""
+import argparse
+import shlex
+import sys
+import time
+
+from . import fit
+from .params_file import base_plant_file, load_plant_params, write_plant_file
+from .pipeline import IdentifyError, identify
+from .recording import RecordingError, read_recording
+
+
+def build_parser():
+    """Return the command-line parser."""
+    p = argparse.ArgumentParser(prog='python -m quad_identification',
+                                description=__doc__.split('\n\n')[0].split(': ', 1)[1])
+    p.add_argument('bag', help='rosbag2 folder of the identification flight')
+    p.add_argument('--out', required=True, help='plant parameter file to write')
+    p.add_argument('--base', default=None,
+                   help='plant file whose other values are kept (default config/plant_sim.yaml)')
+    p.add_argument('--fix', default='',
+                   help='comma-separated parameters to keep at the base value')
+    p.add_argument('--window-s', type=float, default=4.0,
+                   help='longest shooting window [s] (the fit starts at 1 s and doubles)')
+    p.add_argument('--delay', choices=('auto', '0', '1'), default='auto',
+                   help='sensor delay in samples (auto: the one that fits better)')
+    p.add_argument('--quiet', action='store_true', help='no progress lines')
+    return p
+
+
+def _free(fix):
+    names = [n.strip() for n in fix.split(',') if n.strip()]
+    unknown = [n for n in names if n not in fit.FREE]
+    if unknown:
+        raise ValueError(f'--fix: {", ".join(unknown)} not fitted; fitted are '
+                         f'{", ".join(fit.FREE)}.')
+    free = [n for n in fit.FREE if n not in names]
+    if not free:
+        raise ValueError('--fix leaves nothing to fit.')
+    return free
+
+
+def run(args, command):
+    """Identify and write the outputs; return the report dict."""
+    from quad_plant_sim.params import resolve
+    from . import report
+    start = time.monotonic()
+    base_path = base_plant_file(args.base)
+    base = resolve(load_plant_params(base_path))
+    free = _free(args.fix)
+    if not 0.2 <= args.window_s <= 5.0:
+        raise ValueError('--window-s must be within [0.2, 5] s.')
+    say = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
+    rec = read_recording(args.bag)
+    if say:
+        say(f'{rec.source}: {rec.n} samples at {rec.rate_hz:.1f} Hz ({rec.n / rec.rate_hz:.1f} '
+            f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled')
+    delays = (0, 1) if args.delay == 'auto' else (int(args.delay),)
+    ident = identify(rec, base, free, args.window_s, delays, progress=say)
+    values = dict(ident.values, **ident.noise_params)
+    values['sensor.delay_samples'] = ident.delay
+    if abs(rec.rate_hz - base['rate_hz']) > 1e-6 * rec.rate_hz:
+        values['rate_hz'] = round(rec.rate_hz, 6)
+    seconds = time.monotonic() - start
+    lines = [f'Identified from {rec.source} ({rec.n} samples) by:', f'  {command}',
+             'Fitted (value +- 95 % CI); everything else is from ' + str(base_path) + ':']
+    lines += [f'  {n} = {ident.values[n]:.6g} +- {ident.ci95[n]:.2g}' for n in ident.values]
+    lines += [f'  sensor.delay_samples = {ident.delay}; noise from the hold: attitude '
+              f'{ident.sigma[0]:.3g} rad, rate {ident.sigma[1]:.3g} rad/s']
+    write_plant_file(args.out, base_path, values, '\n'.join(lines))
+    rep = report.write(args.out, rec, ident, command, seconds)
+    return rep
+
+
+def main(argv=None):
+    """Parse, identify, print the parameters; 0 on success, 2 with one sentence on error."""
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(argv)
+    command = 'python -m quad_identification ' + ' '.join(shlex.quote(a) for a in argv)
+    try:
+        rep = run(args, command)
+    except (RecordingError, IdentifyError, ValueError) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return 2
+    for name, p in rep['parameters'].items():
+        print(f"{name:<32} {p['value']:>12.5g} +- {p['ci95']:<9.2g} {p['unit']}")
+    print(f"sensor.delay_samples {rep['sensor.delay_samples']}; residual RMS "
+          + ', '.join(f"{a} {r['angle_deg']:.3f} deg" for a, r in rep['residual_rms'].items())
+          + f"; {rep['identify_seconds']:.1f} s")
+    print(f'wrote {args.out} and its report')
+    return 0

@@ -1,0 +1,201 @@
+"""
+One recorded flight as arrays: read from any MCAP (or sqlite3) rosbag2 with the graph's topics.
+
+Needs /attitude (sensor_msgs/Imu) and /esc_command (sensor_msgs/JointState, effort = pulse widths
+[us] named esc1..esc4, stamped with the /attitude sample they answer); /attitude_setpoint
+(geometry_msgs/Vector3Stamped) is used to find the hold, and /controller/state (esc1..esc4 in
+position) fills commands the recorder missed. Samples are aligned by header stamp, so the
+order and timing of the bag's records do not matter.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quad_attitude_control import interface as itf
+
+
+class RecordingError(ValueError):
+    """A bag that cannot be identified from (the message says why and what to do)."""
+
+
+@dataclass
+class Recording:
+    """A flight sampled at rate_hz: t [K] s from the first sample, angles in rad."""
+
+    t: np.ndarray             # [K] s
+    att: np.ndarray           # [K, 3] roll, pitch, yaw as published [rad]
+    rates: np.ndarray         # [K, 3] p, q, r [rad/s]
+    esc: np.ndarray           # [K, 4] command applied after sample k [us]
+    setpoint: np.ndarray      # [K, 3] setpoint in effect at sample k [rad] (NaN: unknown)
+    rate_hz: float
+    segments: list            # [(first, end)] sample ranges without a gap
+    filled_esc: int = 0       # commands taken from /controller/state or held over a gap
+    source: str = ''
+
+    @property
+    def n(self):
+        """Return K, the number of samples."""
+        return len(self.t)
+
+
+def _stamp(msg):
+    return itf.stamp_to_ns(msg.header.stamp)
+
+
+def _contract_name(topic, wanted):
+    """Return the contract's (relative) name of a recorded topic name, or None."""
+    for name in wanted:
+        if topic == name or topic == itf.absolute(name) or topic.endswith('/' + name):
+            return name
+    return None
+
+
+def read_recording(path, max_missing=0.05):
+    """Return the Recording of a rosbag2 folder; RecordingError for a bag that cannot serve."""
+    from rosbags.rosbag2 import Reader
+    from quad_logging.bag import TYPESTORE
+    path = Path(path)
+    if not path.exists():
+        raise RecordingError(f'{path} does not exist; give the folder `ros2 bag record` wrote.')
+    wanted = {itf.ATTITUDE_TOPIC, itf.ESC_TOPIC, itf.SETPOINT_TOPIC, itf.STATE_TOPIC}
+    topics = {name: [] for name in wanted}
+    try:
+        with Reader(path) as reader:
+            # bags hold resolved names (/attitude, or /stand2/attitude under a namespace)
+            names = {c.topic: _contract_name(c.topic, wanted) for c in reader.connections}
+            conns = [c for c in reader.connections if names[c.topic]]
+            for conn, _, data in reader.messages(connections=conns):
+                topics[names[conn.topic]].append(
+                    TYPESTORE.deserialize_cdr(data, conn.msgtype))
+    except RecordingError:
+        raise
+    except Exception as exc:         # rosbags raises its own types for a broken bag
+        raise RecordingError(f'{path} is not a readable rosbag2 ({exc}).') from exc
+    for topic in (itf.ATTITUDE_TOPIC, itf.ESC_TOPIC):
+        if not topics[topic]:
+            a, e, sp = (itf.absolute(t) for t in (itf.ATTITUDE_TOPIC, itf.ESC_TOPIC,
+                                                  itf.SETPOINT_TOPIC))
+            raise RecordingError(f'{path} has no {itf.absolute(topic)} messages; record {a} '
+                                 f'and {e} (and {sp}).')
+    return _assemble(topics, str(path), max_missing)
+
+
+def _attitude(msgs):
+    by_stamp = {}
+    for m in msgs:
+        q, w = m.orientation, m.angular_velocity
+        by_stamp[_stamp(m)] = (itf.quaternion_to_euler(q.x, q.y, q.z, q.w), (w.x, w.y, w.z))
+    return by_stamp
+
+
+def _commands(esc_msgs, state_msgs):
+    def pick(names, values):
+        index = {n: i for i, n in enumerate(names)}
+        if not all(n in index for n in itf.ESC_NAMES):
+            return None
+        return tuple(float(values[index[n]]) for n in itf.ESC_NAMES)
+    from_state = {}
+    for m in state_msgs:
+        cmd = pick(list(m.name), m.position)
+        if cmd is not None:
+            from_state[_stamp(m)] = cmd
+    esc = {}
+    for m in esc_msgs:
+        names = list(m.name) or list(itf.ESC_NAMES)
+        cmd = pick(names, m.effort) if len(m.effort) >= 4 else None
+        if cmd is not None:
+            esc[_stamp(m)] = cmd
+    return esc, from_state
+
+
+def _assemble(topics, source, max_missing):
+    att = _attitude(topics[itf.ATTITUDE_TOPIC])
+    stamps = np.array(sorted(att), dtype=np.int64)
+    if len(stamps) < 100:
+        raise RecordingError(f'{source} has only {len(stamps)} /attitude samples; record the '
+                             'whole identification flight (config/scenarios/identify.yaml).')
+    period = int(np.median(np.diff(stamps)))
+    index = np.round((stamps - stamps[0]) / period).astype(np.int64)
+    K = int(index[-1]) + 1
+    have = np.zeros(K, bool)
+    have[index] = True
+    if 1.0 - have.mean() > max_missing:
+        raise RecordingError(f'{source}: {K - have.sum()} of {K} /attitude samples are missing '
+                             f'(more than {max_missing:.0%}); record again.')
+    y = np.full((K, 3), np.nan)
+    w = np.full((K, 3), np.nan)
+    for s, k in zip(stamps, index):
+        y[k], w[k] = att[s]
+    esc, from_state = _commands(topics[itf.ESC_TOPIC], topics[itf.STATE_TOPIC])
+    cmd = np.full((K, 4), np.nan)
+    filled = 0
+    for s, k in zip(stamps, index):
+        if s in esc:
+            cmd[k] = esc[s]
+        elif s in from_state:
+            cmd[k] = from_state[s]
+            filled += 1
+    if np.isnan(cmd[have, 0]).mean() > max_missing:
+        raise RecordingError(f'{source}: most /attitude samples have no /esc_command with '
+                             'their stamp; the commands must carry the stamp of the sample '
+                             'they answer (the controller does this).')
+    filled += _hold_missing(cmd)
+    return Recording(t=np.arange(K) * period / 1e9, att=y, rates=w, esc=cmd,
+                     setpoint=_setpoints(topics[itf.SETPOINT_TOPIC], stamps[0], period, K),
+                     rate_hz=1e9 / period, segments=_segments(have), filled_esc=filled,
+                     source=source)
+
+
+def _hold_missing(cmd):
+    """Hold the last command over samples without one (what the plant and the ESCs do)."""
+    filled = 0
+    for k in range(cmd.shape[0]):
+        if np.isnan(cmd[k, 0]):
+            filled += 1
+            cmd[k] = cmd[k - 1] if k > 0 else np.nan
+    first = np.argmax(~np.isnan(cmd[:, 0]))
+    cmd[:first] = cmd[first]
+    return filled
+
+
+def _segments(have):
+    """Return [(first, end)] runs of consecutive samples present."""
+    edges = np.flatnonzero(np.diff(np.r_[0, have.astype(int), 0]))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _setpoints(msgs, t0_ns, period, K):
+    """Return the setpoint in effect at each sample [K, 3] (NaN before the first one)."""
+    out = np.full((K, 3), np.nan)
+    if not msgs:
+        return out
+    points = sorted(((max(_stamp(m), t0_ns), (m.vector.x, m.vector.y, m.vector.z))
+                     for m in msgs), key=lambda p: p[0])
+    stamps = t0_ns + np.arange(K) * period
+    times = np.array([p[0] for p in points])
+    values = np.array([p[1] for p in points])
+    idx = np.searchsorted(times, stamps, side='right') - 1
+    ok = idx >= 0
+    out[ok] = values[idx[ok]]
+    return out
+
+
+def find_hold(rec, min_s=4.0, settle_s=1.5):
+    """
+    Return (first, end) samples of the longest constant-setpoint stretch, after settle_s.
+
+    None when the bag has no setpoints or no stretch of min_s + settle_s.
+    """
+    sp = rec.setpoint
+    if np.all(np.isnan(sp)):
+        return None
+    change = np.r_[True, np.any(np.abs(np.diff(sp, axis=0)) > 1e-9, axis=1)
+                   | np.any(np.isnan(sp[1:]), axis=1)]
+    starts = np.flatnonzero(change)
+    ends = np.r_[starts[1:], rec.n]
+    settle = int(round(settle_s * rec.rate_hz))
+    best = max(zip(starts, ends), key=lambda p: p[1] - p[0])
+    if (best[1] - best[0] - settle) / rec.rate_hz < min_s or np.isnan(sp[best[0], 0]):
+        return None
+    return int(best[0] + settle), int(best[1])

@@ -1,0 +1,185 @@
+"""
+Identification (issue 18): excitation scenario, bag reading, fit on stands of known truth, CLI.
+
+Stands are drawn from seeds the identification does not see (flight.random_stand), flown with
+the PID preset on config/scenarios/identify.yaml and written as MCAP rosbag2 with the project's
+bag writer; the identification reads only the bag.
+"""
+import numpy as np
+import pytest
+import yaml
+
+from quad_identification import cli, fit
+from quad_identification.flight import fly_to_bag, random_stand
+from quad_identification.params_file import load_plant_params
+from quad_identification.recording import find_hold, read_recording
+from quad_identification.validation import validate
+from quad_scenarios.scenario import load_scenario, scenario_path, ScenarioError
+
+
+def test_identify_scenario_excites_each_axis_in_turn_then_holds():
+    sc = load_scenario('identify')
+    assert sc.duration_s == 60.0 and len(sc.setpoint_changes()) <= 100
+    r = np.degrees(sc.setpoints(sc.sample_times()))
+    assert np.abs(r).max() <= 20.0 + 1e-9
+    t = sc.sample_times()
+    for j, (a, b) in enumerate(((2, 18), (18, 34), (34, 50))):
+        inside = (t >= a) & (t < b)
+        assert len(np.unique(r[inside, j])) >= 3            # multi-level, several steps
+        assert np.all(r[~inside, j] == 0.0)                 # one axis at a time
+    assert np.all(r[t >= 50] == 0.0)                        # the hold
+
+
+def test_excitation_is_seeded_and_keeps_the_axis_profile_around_it(tmp_path):
+    path = tmp_path / 's.yaml'
+    doc = {'duration_s': 10, 'setpoints_deg': {'roll': [[0, 5], [8, -5]]},
+           'excitation': [{'axis': 'roll', 'kind': 'prbs', 'start_s': 2, 'duration_s': 4,
+                           'amplitude_deg': 10, 'bit_s': 0.5, 'levels': 2, 'seed': 3}]}
+    path.write_text(yaml.safe_dump(doc))
+    a, b = load_scenario(str(path)), load_scenario(str(path))
+    t = np.arange(0, 10, 0.02)
+    ra = np.degrees(a.setpoints(t))[:, 0]
+    np.testing.assert_array_equal(ra, np.degrees(b.setpoints(t))[:, 0])
+    assert np.all(ra[t < 2] == 5) and np.all(ra[(t >= 6) & (t < 8)] == 5)
+    assert np.all(ra[t >= 8] == -5)
+    assert set(np.round(ra[(t >= 2) & (t < 6)], 9)) <= {-10.0, 10.0}
+    doc['excitation'][0]['kind'] = 'chirp'
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ScenarioError, match='kind: prbs'):
+        load_scenario(str(path))
+
+
+def test_bag_reads_back_what_was_flown(tmp_path):
+    run = fly_to_bag(tmp_path / 'bag', 'identify', random_stand(5), 'pid')
+    rec = read_recording(tmp_path / 'bag')
+    assert rec.n == 3000 and rec.rate_hz == pytest.approx(50.0) and rec.segments == [(0, 3000)]
+    np.testing.assert_allclose(rec.att, run['y'], atol=1e-12)
+    np.testing.assert_allclose(rec.rates, run['rates'], atol=1e-12)
+    np.testing.assert_array_equal(rec.esc, run['esc'])
+    first, end = find_hold(rec)
+    assert 50.0 < rec.t[first] < 52.0 and end == 3000
+
+
+@pytest.fixture(scope='module')
+def validated(tmp_path_factory):
+    folder = tmp_path_factory.mktemp('identify')
+    return {seed: validate(seed, folder) for seed in (2, 3)}
+
+
+@pytest.mark.parametrize('seed', (2, 3))
+def test_identified_twin_matches_the_hidden_stand(validated, seed):
+    r = validated[seed]
+    e = r['errors']
+    for name in fit.INERTIAS + ('model.motor_torque_constant',):
+        assert abs(e[name]) <= 0.05, (name, e[name])
+    for name in fit.VISCOUS + fit.COULOMB:
+        assert abs(e[name]) <= 0.25, (name, e[name])
+    assert abs(e['stand.cg_height']) <= 0.001
+    assert e['sensor.delay_samples'] == 0
+    for name in ('sensor.attitude_noise_std', 'sensor.rate_noise_std'):
+        assert abs(e[name]) <= 0.15, (name, e[name])
+    assert r['replay_pulse_rms_deg'] <= 0.5 and r['replay_rms_deg'] <= 0.5
+    assert r['identify_seconds'] <= 60.0
+
+
+def test_confidence_intervals_are_not_overconfident(validated):
+    # The CIs are what a user sees. Measured over seeds 1-10 they cover the truth for ~90 % of
+    # the values (benchmarks/bench_identify.py); no error may exceed twice its 95 % CI.
+    for seed, r in validated.items():
+        ci = r['report']['parameters']
+        for name in fit.FREE:
+            err = abs(r['twin'][name] - r['truth'][name])
+            assert err <= 2.0 * ci[name]['ci95'], (seed, name, err, ci[name]['ci95'])
+
+
+def test_written_file_loads_in_plant_sim_tuner_and_evaluator(validated):
+    from quad_plant_sim.params import resolve
+    from quad_tuning.batch_eval import Episodes
+    twin = validated[2]['twin']
+    resolve(twin)
+    ep = Episodes('pulse', twin)
+    assert ep.stand.Pp[0, 0] == pytest.approx(twin['model.ixx'])
+
+
+def test_unexcited_axis_is_a_clear_error(tmp_path, capsys):
+    path = tmp_path / 'noyaw.yaml'
+    sc = yaml.safe_load(scenario_path('identify').read_text())
+    sc['excitation'] = [x for x in sc['excitation'] if x['axis'] != 'yaw']
+    path.write_text(yaml.safe_dump(sc))
+    fly_to_bag(tmp_path / 'bag', str(path), random_stand(4), 'pid')
+    out = tmp_path / 'p.yaml'
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert 'yaw was never excited' in err and '--fix model.izz' in err and not out.exists()
+
+
+def test_cli_writes_file_and_report(tmp_path, capsys):
+    fly_to_bag(tmp_path / 'bag', 'identify', random_stand(6), 'pid')
+    out = tmp_path / 'plant_sim.mine.yaml'
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet', '--delay', '1',
+                     '--fix', 'stand.cg_height']) == 0
+    assert 'wrote' in capsys.readouterr().out
+    values = load_plant_params(out)
+    assert values['sensor.delay_samples'] == 1
+    assert values['stand.cg_height'] == 0.0          # fixed: the base value
+    for suffix in ('.report.json', '.report.md', '.fit.png'):
+        assert (tmp_path / f'plant_sim.mine{suffix}').stat().st_size > 200
+    assert 'model.ixx' in (tmp_path / 'plant_sim.mine.report.md').read_text()
+
+
+@pytest.mark.parametrize('argv, match', [
+    (['nowhere', '--out', 'x.yaml'], 'does not exist'),
+    (['BAG', '--out', 'x.yaml', '--fix', 'model.mass'], 'not fitted'),
+])
+def test_cli_bad_input_one_sentence(tmp_path, capsys, argv, match):
+    argv = [str(tmp_path / 'bag') if a == 'BAG' else a for a in argv]
+    assert cli.main(argv) == 2
+    assert match in capsys.readouterr().err
+
+
+def _copy_bag(src, dst, keep):
+    """Rewrite a bag keeping the records for which keep(topic, index) is true."""
+    from rosbags.rosbag2 import Reader
+    from quad_logging.bag import BagBuffer
+    buf = BagBuffer()
+    seen = {}
+    with Reader(src) as reader:
+        for conn, t, data in reader.messages():
+            i = seen[conn.topic] = seen.get(conn.topic, -1) + 1
+            if keep(conn.topic, i):
+                buf.records.append((conn.topic, conn.msgtype, t, bytes(data)))
+    buf.write(dst)
+
+
+def test_missing_samples_split_the_recording_and_missing_commands_are_held(tmp_path):
+    run = fly_to_bag(tmp_path / 'full', 'identify', random_stand(5), 'pid')
+    _copy_bag(tmp_path / 'full', tmp_path / 'holes',
+              lambda topic, i: not (topic == '/attitude' and 1000 <= i < 1005)
+              and not (topic == '/esc_command' and i in (200, 201)))
+    rec = read_recording(tmp_path / 'holes')
+    assert rec.n == 3000 and rec.segments == [(0, 1000), (1005, 3000)]
+    assert rec.filled_esc >= 2
+    np.testing.assert_array_equal(rec.esc[200], run['esc'][199])    # held, as the ESCs do
+    np.testing.assert_array_equal(rec.esc[202], run['esc'][202])
+    assert np.all(np.isnan(rec.att[1000:1005]))
+    w = fit.cut_windows(rec, 50, 1, 50)
+    for a in w.starts:                                    # no window spans the gap
+        assert a + 51 <= 1000 or a >= 1005
+    _copy_bag(tmp_path / 'full', tmp_path / 'noesc', lambda topic, i: topic != '/esc_command')
+    with pytest.raises(ValueError, match='no /esc_command'):
+        read_recording(tmp_path / 'noesc')
+
+
+def test_noise_free_recording_gives_the_stand_exactly(tmp_path):
+    # The fit flies the same plant kernel as the stand: without noise its optimum is the truth.
+    from quad_plant_sim.params import resolve
+    from quad_identification.pipeline import identify
+    truth = dict(random_stand(9), **{'sensor.noise': False})
+    sc = load_scenario('identify')
+    sc.plant['sensor.noise'] = False
+    fly_to_bag(tmp_path / 'bag', sc, truth, 'pid')
+    ident = identify(read_recording(tmp_path / 'bag'), resolve({}))
+    t = resolve(truth)
+    assert ident.delay == 1
+    for name, value in ident.values.items():
+        assert abs(value - t[name]) <= 1e-6 * max(abs(t[name]), 1e-3), (name, value, t[name])

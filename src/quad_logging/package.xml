@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>quad_logging</name>
+  <version>0.1.0</version>
+  <description>Keeping and watching a flight: the rosbag2 buffer and the Foxglove live view.</description>
+  <maintainer email="maintainers@quad-attitude-control.invalid">quad attitude control maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- the graph's message types, which the live view subscribes to by name -->
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>quad_attitude_control</exec_depend>
+  <!-- pip (requirements.txt): rosbags, foxglove-sdk -->
+
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <!-- test, pip (requirements.txt): mcap, mcap-ros2-support -->
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""Scenarios, the attitude metrics and the setpoint_player node (what the graph flies)."""

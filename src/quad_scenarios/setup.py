@@ -1,0 +1,27 @@
+"""Build script of the quad_scenarios package."""
+from setuptools import find_packages, setup
+
+package_name = 'quad_scenarios'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='quad attitude control maintainers',
+    maintainer_email='maintainers@quad-attitude-control.invalid',
+    description='Scenarios, the attitude metrics (Eqs. 38, 40-42) and the setpoint_player node.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [
+            'setpoint_player = quad_scenarios.setpoint_player:main',
+        ],
+    },
+)
