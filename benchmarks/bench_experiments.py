@@ -25,8 +25,8 @@ def main():
     """Measure and print the figures."""
     args = parse_args(__doc__.strip().splitlines()[0])
     from quad_attitude_control import packing
+    from quad_experiments import compare, floor, gains, seed_study
     from quad_tuning import batch_eval
-    from quad_experiments import compare, floor, seed_study
     repeats = 1 if args.quick else 3
     quiet = open(os.devnull, 'w')
     figs = {}
@@ -40,7 +40,7 @@ def main():
                                               progress=quiet), repeats)
     print(f'cached floor: {t:.2f} s, load {os.getloadavg()[0]:.2f}, {steal.label()}')
     figs['compare_cached_floor_s'] = figure(t, 's', '< 10', repeats)
-    params = compare.gains('it2_fopid')[0]
+    params = gains.gains('it2_fopid')[0]
     params.pop('variant', None)
     params['rate_hz'] = study.scenario.rate_hz
     vid, P1 = packing.pack_params('it2_fopid', params)

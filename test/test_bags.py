@@ -21,8 +21,8 @@ for pkg in ('quad_tuning', 'quad_scenarios', 'quad_logging', 'quad_attitude_cont
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
 from quad_attitude_control import interface as itf  # noqa: E402
-from quad_tuning.outputs import load_parameter_file  # noqa: E402
 from quad_scenarios.scenario import load_scenario  # noqa: E402
+from quad_tuning.outputs import load_parameter_file  # noqa: E402
 
 PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
 SHORT = """

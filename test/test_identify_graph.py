@@ -11,16 +11,16 @@ import subprocess
 import sys
 
 from conftest import spin_until
-from quad_plant_sim.params import resolve
-from quad_tuning.batch_eval import default_plant_params
 from quad_identification import fit
 from quad_identification.params_file import load_plant_params
+from quad_plant_sim.params import resolve
+from quad_tuning.batch_eval import default_plant_params
 
 
 def test_identify_a_bag_flown_through_the_graph(tmp_path, start_node, rclpy_node):
     demo = subprocess.run(
-        [sys.executable, '-m', 'quad_experiments.demo', '--scenario', 'identify', '--variants', 'pid',
-         '--out', str(tmp_path / 'demo')], capture_output=True, text=True, timeout=400)
+        [sys.executable, '-m', 'quad_experiments.demo', '--scenario', 'identify', '--variants',
+         'pid', '--out', str(tmp_path / 'demo')], capture_output=True, text=True, timeout=400)
     assert demo.returncode == 0, demo.stdout[-2000:] + demo.stderr[-2000:]
     out = tmp_path / 'plant_sim.graph.yaml'
     ident = subprocess.run(

@@ -104,8 +104,8 @@ def _fly(session, scenario, params, what, min_coverage=0.95):
 def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, tmp_path):
     from quad_experiments.demo_run import load_parameter_file, ros_value, start_graph
     from quad_experiments.graph_processes import GraphProcesses
-    from quad_tuning.graph_session import GraphSession
     from quad_scenarios.scenario import load_scenario
+    from quad_tuning.graph_session import GraphSession
     from std_srvs.srv import SetBool
 
     pulse = load_scenario('pulse')

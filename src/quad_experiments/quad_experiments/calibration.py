@@ -24,7 +24,7 @@ from quad_experiments import report
 
 from . import episode_metrics as em
 from . import seed_study
-from .compare import gains
+from .gains import gains
 from .stats import mean_ci
 
 NOISE_TERMS = ('sensor.attitude_noise_std', 'sensor.rate_noise_std',

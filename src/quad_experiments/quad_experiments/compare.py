@@ -16,17 +16,10 @@ from pathlib import Path
 
 from quad_attitude_control.paths import results_dir
 from quad_experiments import report
-from quad_tuning.outputs import load_parameter_file
 
 from . import comparison, findings, seed_study, tables
 from . import floor as floor_mod
-
-
-def gains(variant):
-    """Return (params, file, tuned?) of a variant's gains: config/tuned/, else the preset."""
-    from quad_experiments.demo_run import gains_file
-    path, tuned = gains_file(variant)
-    return load_parameter_file(path), path, tuned
+from .gains import gains
 
 
 def run(scenario='pulse', variants=report.ALL_VARIANTS, n_seeds=seed_study.DEFAULT_SEEDS,

@@ -22,23 +22,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from quad_attitude_control import gain_sources
 from quad_attitude_control.paths import config_dir, results_dir
 from quad_experiments import figures, provenance, report
 from quad_scenarios.metrics import axis_metrics
 from quad_tuning.outputs import load_parameter_file  # noqa: F401 (used by the tests)
 from quad_scenarios.scenario import load_scenario
-
-
-def gains_file(variant):
-    """
-    Return (path, tuned?) of the file the controller loads for `variant` (gain_sources).
-
-    The default gains_search_path: config/tuned/<variant>.yaml, else the preset; raises
-    gain_sources.GainsError (a ValueError) with one sentence when there is none.
-    """
-    path, _ = gain_sources.load(variant, gain_sources.DEFAULT_SEARCH_PATH)
-    return path, path.parent.resolve() == (config_dir() / 'tuned').resolve()
 
 
 def gains_source(gains_file):

@@ -184,7 +184,7 @@ def _oracle_rows():
 
     One parameter dict per (gp, gd) of ORACLE_GAINS.
     """
-    from .compare import gains
+    from .gains import gains
     base = gains('pid')[0]
     base.pop('variant', None)
     rows = []

@@ -18,11 +18,11 @@ import numpy as np
 
 from quad_attitude_control import packing
 from quad_attitude_control.paths import results_dir
-from quad_plant_sim import disturbance, model, sensor
 from quad_experiments import figures, report
+from quad_plant_sim import disturbance, model, sensor
 from quad_tuning.batch_eval import (BLOCK, ST_DONE, ST_NONFINITE, ST_PINNED, Episodes,
                                     episode_costs)
-from quad_experiments.demo_run import gains_file
+from quad_experiments.gains import gains_file
 from quad_tuning.outputs import load_parameter_file
 
 

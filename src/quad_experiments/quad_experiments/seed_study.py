@@ -14,8 +14,8 @@ import numpy as np
 from quad_attitude_control import packing
 from quad_plant_sim.stand import Stand
 from quad_scenarios import metrics
-from quad_tuning import batch_eval
 from quad_scenarios.scenario import load_scenario
+from quad_tuning import batch_eval
 
 from . import episode_metrics as em
 

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from quad_attitude_control.paths import config_dir
-from quad_plant_sim.params import BY_NAME
 from quad_experiments import report
 from quad_experiments import calibration as cal
 from quad_experiments import episode_metrics as em
 from quad_experiments import seed_study
-from quad_experiments.compare import gains
+from quad_experiments.gains import gains
+from quad_plant_sim.params import BY_NAME
 from quad_tuning.outputs import load_parameter_file
 
 

@@ -12,11 +12,11 @@ import pytest
 from quad_attitude_control import interface as itf
 from quad_attitude_control.law import AttitudeLaw
 from quad_attitude_control.paths import config_dir
+from quad_experiments import episode_metrics as em
+from quad_experiments.seed_study import SeedStudy, held_out_seeds
 from quad_plant_sim.stand import Stand
 from quad_scenarios import metrics
 from quad_tuning import batch_eval, design, outputs
-from quad_experiments import episode_metrics as em
-from quad_experiments.seed_study import SeedStudy, held_out_seeds
 
 SEEDS = [1000, 1001, 1017]
 

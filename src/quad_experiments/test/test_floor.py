@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from quad_attitude_control.paths import config_dir
-from quad_tuning import batch_eval, outputs
 from quad_experiments import report
 from quad_experiments import floor as fl
 from quad_experiments import seed_study
 from quad_experiments.compare import run
 from quad_scenarios.scenario import load_scenario
+from quad_tuning import batch_eval, outputs
 
 
 def closed_loop_commands(scenario, params, variant):

@@ -140,8 +140,8 @@ def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid'):
     Returns the run (see `fly`). plant_params: flat plant parameters (default
     config/plant_sim.yaml).
     """
-    from quad_tuning.batch_eval import default_plant_params
     from quad_scenarios.scenario import load_scenario
+    from quad_tuning.batch_eval import default_plant_params
     from .params_file import controller_params
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     variant, gains = controller_params(controller)

@@ -172,8 +172,8 @@ def test_missing_samples_split_the_recording_and_missing_commands_are_held(tmp_p
 
 def test_noise_free_recording_gives_the_stand_exactly(tmp_path):
     # The fit flies the same plant kernel as the stand: without noise its optimum is the truth.
-    from quad_plant_sim.params import resolve
     from quad_identification.pipeline import identify
+    from quad_plant_sim.params import resolve
     truth = dict(random_stand(9), **{'sensor.noise': False})
     sc = load_scenario('identify')
     sc.plant['sensor.noise'] = False

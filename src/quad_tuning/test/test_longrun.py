@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from quad_attitude_control.paths import config_dir
+from quad_scenarios.scenario import load_scenario
 from quad_tuning import longrun
 from quad_tuning.outputs import load_parameter_file
-from quad_scenarios.scenario import load_scenario
 
 NO_LEAKAGE = {f'{a}.{k}': 0.0 for a in ('roll', 'pitch', 'yaw') for k in ('sigma_p', 'sigma_d')}
 
