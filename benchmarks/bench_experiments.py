@@ -3,7 +3,7 @@ Experiments benchmarks: the time of the held-out seed study that `make demo` run
 
     python benchmarks/bench_experiments.py --out results/bench_experiments.json [--quick]
 Figures (flat JSON, see docs/TEAM_NOTES.md): compare_seed_study_s (5 variants x 30 held-out
-seeds + the noise-free episodes through experiments.episode_metrics, statistics included, no
+seeds + the noise-free episodes through quad_experiments.episode_metrics, statistics included, no
 floor; median of runs after a warm-up), compare_cached_floor_s (the floor read from its cache
 and evaluated on the 30 seeds), and episode_metrics_over_costs (the seed study's loop against
 the tuner's episode_costs on the same 60 episodes: what the extra per-axis bookkeeping costs; the

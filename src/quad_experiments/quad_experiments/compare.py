@@ -3,7 +3,7 @@
 
 Each variant's gains (config/tuned/, else its preset) fly the scenario once per held-out seed
 (1000.., never used by the tuner) through the batch evaluator's kernels
-(experiments.episode_metrics): mean ± 95 % CI of the cost and of IAE/MAE/RMSE per axis on the
+(quad_experiments.episode_metrics): mean ± 95 % CI of the cost and of IAE/MAE/RMSE per axis on the
 measured signal and on the true attitude, the noise-free cost, the floor and × floor, and the
 paired Wilcoxon signed-rank test between every pair of variants. Writes compare.json and
 compare.md (default results/compare/) and prints the tables and the findings.

@@ -133,7 +133,7 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
     """
     Write bags, figures, report.json and report.md into `out`; return the metrics.
 
-    `study` (experiments.compare.run) is the held-out seed study whose statistics make the
+    `study` (quad_experiments.compare.run) is the held-out seed study whose statistics make the
     report's tables and findings; the graph-flown episodes (one seed) give the figures and bags.
     """
     from quad_experiments import compare
@@ -248,7 +248,7 @@ def parse_args(argv):
 
 
 def seed_study(args, variants, plant_file):
-    """Return the held-out seed study of the variants (experiments.compare.run), or None."""
+    """Return the held-out seed study of the variants (quad_experiments.compare.run), or None."""
     if args.seeds == 0 or len(variants) < 2:
         return None
     from quad_experiments import compare

@@ -1,5 +1,5 @@
 """
-The seed study's episode loop (experiments.episode_metrics) against the tuner's and Python's.
+The seed study's episode loop (quad_experiments.episode_metrics) against the tuner's and Python's.
 
 GIVEN tuned gains and held-out noise seeds WHEN episode_metrics flies them THEN its measured
 total equals batch_eval.episode_costs bit for bit (the tuner's cost of the same stand and seed),

@@ -1,5 +1,5 @@
 """
-The floor (experiments.floor): scored as the controllers are, no preview, below every variant.
+The floor (quad_experiments.floor): scored as the controllers are, no preview, below every variant.
 
 GIVEN a controller's noise-free ESC record WHEN replayed open loop THEN its cost is the tuner's
 cost of that controller bit for bit. GIVEN two scenarios equal up to a setpoint change WHEN the

@@ -1,4 +1,4 @@
-"""The seed study's statistics (experiments.stats) on distributions whose answers are known."""
+"""The seed study's statistics (quad_experiments.stats) on distributions with known answers."""
 import math
 
 import numpy as np
