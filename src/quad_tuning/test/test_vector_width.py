@@ -58,7 +58,12 @@ def _probe(**env):
 def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
     wide, default = _probe(), _probe(QUAD_TUNING_VECTOR_BITS='256')
     assert wide['wide'] and wide['zmm'] and wide['again']
-    assert not default['wide'] and not default['zmm']
+    assert not default['wide']
+    # Intel cores: LLVM's prefer-256-bit tuning keeps the default at 256 bits, so the switch is
+    # what brings zmm code. AMD Zen 4 (znver4) has no such preference: its default is already
+    # 512-bit and the switch changes nothing there (seen on the project's EPYC machines).
+    if not llvm.get_host_cpu_name().startswith('znver'):
+        assert not default['zmm']
     assert wide['J'] == default['J']          # bit for bit (hex of every cost)
     J = np.array([float.fromhex(j) for j in wide['J']])
     # all fly; runs that ended at the same point (the nested warm start) give the same cost
