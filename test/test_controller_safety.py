@@ -1,0 +1,126 @@
+"""
+The controller's safety edges as real processes (issue 23, items 10 and 12).
+
+- /attitude_setpoint: a 1e30 rad roll flies as the envelope's edge (setpoint_max_tilt_rad), a
+  NaN one is refused (the last stays), both counted in /diagnostics; 20 000 far-future setpoints
+  from another process (test/setpoint_flood.py) do not stall /esc_command: while a 50 Hz
+  /attitude sample waits, the answers are never silent longer than STALL_BOUND_MS (a re-sorted
+  queue stalled them 223 ms).
+- kill -9 of the real-time plant_sim: the controller's own stop command goes out within 100 ms
+  of the last /attitude sample, at p99 over repeated trials (test/controller_timing.py says
+  how it is timed; benchmarks/bench_controller_safety.py measures it beside two busy processes).
+"""
+import math
+import os
+
+from conftest import PYTHON, ROOT, spin_until
+import numpy as np
+import pytest
+
+from controller_timing import (answer_latencies, AttitudeLossTrials, load, longest_silence_ms,
+                               percentiles)
+
+# The longest /esc_command silence while a sample waits, during the flood. Measured on the
+# 2-core VM at load 9-15 (2026-12-20): before the fix 321 and 605 ms; after it 65-315 ms over 8
+# runs (median ~110; 2 of 8 above this bound); the same with a setpoint callback that does
+# nothing 56 and 287 ms, and with no flood at all 11 and 125 ms: what is left is the flood's
+# delivery (DDS) on the loaded machine, not the controller's setpoint handling.
+STALL_BOUND_MS = 200.0
+FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
+
+TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))
+
+
+@pytest.fixture
+def controller(start_node):
+    return start_node('quad_attitude_control', 'controller', '--ros-args',
+                      '-p', "gains_search_path:=''")
+
+
+@pytest.fixture
+def probe(controller, rclpy_node):
+    from test_controller_node import Probe
+    p = Probe(rclpy_node)
+    p.wait_ready()
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_subscribers(
+        'attitude_setpoint') > 0, 10.0)
+    return p
+
+
+def _setpoint(probe, roll, stamp_ns=0):
+    from geometry_msgs.msg import Vector3Stamped
+    msg = Vector3Stamped()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 10 ** 9)
+    msg.vector.x = roll
+    probe.sp_pub.publish(msg)
+
+
+def _roll_error(probe):
+    i = list(probe.state[-1].name).index('roll.e')
+    return probe.state[-1].position[i]
+
+
+def _diagnostics(node):
+    from diagnostic_msgs.msg import DiagnosticArray
+    seen = []
+    sub = node.create_subscription(DiagnosticArray, '/diagnostics', seen.append, 10)
+    spin_until(node, lambda: any(s.name == 'attitude_controller' for m in seen
+                                 for s in m.status), 5.0)
+    node.destroy_subscription(sub)
+    status = next(s for m in reversed(seen) for s in m.status if s.name == 'attitude_controller')
+    return {kv.key: kv.value for kv in status.values}, status
+
+
+def test_setpoints_beyond_the_envelope_are_clamped_and_non_finite_ones_refused(probe):
+    _setpoint(probe, 0.2)
+    probe.run(0.3)
+    assert _roll_error(probe) == pytest.approx(0.2)
+    _setpoint(probe, 1e30)
+    probe.run(0.3)
+    assert _roll_error(probe) == pytest.approx(0.5236)       # 30 deg, not 1e30
+    _setpoint(probe, -1e30)
+    probe.run(0.3)
+    assert _roll_error(probe) == pytest.approx(-0.5236)
+    _setpoint(probe, math.nan)
+    _setpoint(probe, math.inf, stamp_ns=2_000_000_000)
+    probe.run(0.3)
+    assert _roll_error(probe) == pytest.approx(-0.5236)      # the last one stays
+    assert all(np.all(np.isfinite(e)) and np.all((e >= 1000.0) & (e <= 2000.0))
+               for _, _, e in probe.esc)
+    values, status = _diagnostics(probe.node)
+    assert (values['setpoints_clamped'], values['setpoints_refused']) == ('2', '2'), values
+    assert values['setpoints_queued'] == '0', values
+
+
+def test_20000_far_future_setpoints_do_not_stall_the_answers(probe, start_process):
+    flood = start_process(PYTHON, str(ROOT / 'test' / 'setpoint_flood.py'), '--count', FLOOD,
+                          '--delay', '1.0')
+    late, sent, answers = answer_latencies(probe, 8.0)
+    assert f'published {FLOOD}' in flood.log(), flood.log()
+    values, _ = _diagnostics(probe.node)
+    lat = np.array(list(late.values()))
+    silence = longest_silence_ms(sent, answers)
+    print(f'during the flood: /esc_command silent for at most {silence:.1f} ms; answer latency '
+          f'max {lat.max():.1f} ms, p99 {np.percentile(lat, 99):.1f} ms; '
+          f'{len(sent) - len(late)} of {len(sent)} samples unanswered; queued '
+          f'{values.get("setpoints_queued")}, dropped {values.get("setpoints_dropped")}; '
+          f'load {load()}')
+    # The flood filled the queue to its bound and the rest was dropped (counted). How much of
+    # it arrives depends on the load: reliable, keep last 100 at both ends (1 400-14 000 seen).
+    assert int(values['setpoints_queued']) == 1000, values
+    assert int(values['setpoints_dropped']) >= 1, values
+    assert silence <= STALL_BOUND_MS, (silence, load())
+
+
+def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_node, rclpy_node):
+    def plant():
+        return start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file',
+                          str(ROOT / 'config' / 'plant_sim.yaml'), '-p', 'mode:=realtime').proc
+
+    trials = AttitudeLossTrials(rclpy_node, lambda p, t: spin_until(rclpy_node, p, t), plant)
+    latencies = [trials.trial() for _ in range(TRIALS)]
+    assert None not in latencies, latencies
+    p50, p99, worst = percentiles(latencies)
+    print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
+          f'over {len(latencies)} kills, load {load()}')
+    assert p99 <= 100.0, (sorted(round(x, 1) for x in latencies), load())
