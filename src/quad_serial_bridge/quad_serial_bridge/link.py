@@ -50,8 +50,8 @@ Safety rules (docs/serial_protocol.md, "Safety"):
   it again), and gives up after REQUEST_GIVE_UP_S. Every STATUS answering a request is kept
   for it (`request_result(id)`), so a later STATUS of another request cannot hide it.
 - ESC calibration: while the board is in (or was asked to enter) an ESC calibration, telemetry
-  older than telemetry_timeout_s - SETUP_STOP_LEAD_S aborts it (the motor test, too, stops
-  SETUP_STOP_LEAD_S early): the ESC_CAL_ABORT request goes out
+  older than telemetry_timeout_s - SETUP_STOP_LEAD_S aborts it (the motor test's telemetry check,
+  too, acts SETUP_STOP_LEAD_S early): the ESC_CAL_ABORT request goes out
   first and the keepalives stop (the firmware's own rules end it within 100 ms of the last
   telemetry frame this bridge acknowledged, and its comms watchdog 100 ms after the last
   keepalive); every command frame acknowledges the last telemetry frame received (`tel_seq`).
@@ -78,6 +78,7 @@ STOP_LEAD_S = 0.015
 # The set-up procedures (motor test, ESC calibration) act 10 ms earlier still: nothing flies on
 # them, so a stop for a telemetry hiccup costs a rerun, and the margin covers the scheduler's
 # late wake-ups of a loaded PC (issue 23: 2 of 29 test stops over 100 ms at load 14 with 15 ms).
+# Only the telemetry age: the echo check keeps STOP_LEAD_S (at 25 ms it stopped tests at load 15).
 SETUP_STOP_LEAD_S = 0.025
 REQUEST_RESEND_S = 0.1   # a request not answered in this time goes out again (same id)
 REQUEST_GIVE_UP_S = 3.0  # ... until this long after it was first sent
@@ -465,7 +466,8 @@ class LinkSupervisor:
             if self.battery_low_s is not None:
                 times.append(self._land_deadline())
         times.append(self.last_rx_s + lead if self.last_rx_s is not None else now_s)
-        times.append(self.echo_rx_s + lead if self.echo_rx_s is not None else now_s)
+        echo_lead = c.telemetry_timeout_s - STOP_LEAD_S
+        times.append(self.echo_rx_s + echo_lead if self.echo_rx_s is not None else now_s)
         return max(min(times), now_s + 0.0005)
 
     def stop_frame(self, now_s):
@@ -703,7 +705,8 @@ class LinkSupervisor:
         if self.echo_rx_s is None:
             return ('the board has not echoed any command yet (telemetry cmd_seq): no round '
                     'trip measured')
-        if now_s - self.echo_rx_s > self.config.telemetry_timeout_s - self._lead():
+        # (the flight's lead: an echo waits for a command and a telemetry frame, it jitters more)
+        if now_s - self.echo_rx_s > self.config.telemetry_timeout_s - STOP_LEAD_S:
             return 'the board echoed no command in the last %.0f ms (telemetry cmd_seq)' % (
                 self.config.telemetry_timeout_s * 1e3)
         if self.echo_s > limit:
