@@ -184,7 +184,7 @@ def protocol_figure(quick):
 
 
 def robust_protocol_figure(quick):
-    """Time the default (robust) protocol for the four fuzzy variants (--quick: 1/10 budget)."""
+    """Time the default (robust) protocol, 4 fuzzy variants + PID (--quick: 1/10 budget)."""
     import tempfile
     from quad_tuning import tune
     proto = tune.PROTOCOLS['robust']
@@ -193,18 +193,23 @@ def robust_protocol_figure(quick):
     refine_iterations = max(1, proto['refine_iterations'] // scale)
     with tempfile.TemporaryDirectory() as out, StealMeter() as meter:
         start = time.perf_counter()
-        total = tune.run(list(tune.FUZZY_VARIANTS), proto['agents'], iterations, proto['runs'],
+        total = tune.run(list(tune.VARIANTS), proto['agents'], iterations, proto['runs'],
                          1, out_dir=out, command='bench_tuning', sink=lambda text: None,
                          protocol='robust', refine_iterations=refine_iterations)
         seconds = time.perf_counter() - start
     fig = _machine_state(figure(seconds / 60.0 * scale, 'min', '<= 10', iterations), meter)
     gaps = {v: (s.get('heldout') or {}).get('gap_pct') for v, s in total['variants'].items()}
-    fig['note'] = (f'4 fuzzy variants x {proto["runs"]} runs x {proto["agents"]} agents x '
-                   f'{proto["iterations"]} iterations, K = {proto["train_seeds"]} training '
-                   f'seeds, nested warm start, {proto["refine_iterations"]} refinement '
-                   'iterations, 10-minute acceptance flights'
+    su = total['suite']
+    fig['note'] = (f'4 fuzzy variants + pid x {proto["runs"]} runs x {proto["agents"]} agents x '
+                   f'{proto["iterations"]} iterations on suite {su["name"]} '
+                   f'({len(su["members"])} members, sha256 {su["sha256"][:12]}), '
+                   f'K = {proto["train_seeds"]} training seeds, nested warm start, '
+                   f'{proto["refine_iterations"]} refinement iterations, acceptance on suite '
+                   f'{total["validation_suite"]["name"]} and 10-minute flights'
                    + (f'; extrapolated from 1/{scale} of the budget' if quick
                       else '; measured end to end')
+                   + '; per variant [s] ' + ', '.join(
+                       f'{v} {s["total_wall_time_s"]:.0f}' for v, s in total['variants'].items())
                    + '; held-out gap [%] ' + ', '.join(f'{v} {g:+.2f}' for v, g in gaps.items()
                                                        if g is not None))
     return {'robust_protocol_minutes': fig}

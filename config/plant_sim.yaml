@@ -46,7 +46,7 @@ plant_sim:
       attitude_bias_yaw: 0.0  # [rad] Constant yaw estimate bias.
       vibration_attitude: 1.5e-06  # [rad per rad/s] Attitude vibration noise std per unit mean rotor speed.
       vibration_rate: 3.0e-05  # [rad/s per rad/s] Rate vibration noise std per unit mean rotor speed.
-      delay_samples: 1  # [samples] Samples of delay of the estimate (0 or 1; the Arduino link adds one).
+      delay_samples: 1  # [samples] Samples of delay of the estimate (0-3; the Arduino link adds one).
       noise: true  # [bool] Noise and vibration on (1) or off (0, deterministic); bias and delay stay.
       seed: 0  # Seed of the sensor noise and the uncertainty draw.
     initial:

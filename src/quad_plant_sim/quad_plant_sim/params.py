@@ -55,8 +55,8 @@ PLANT_PARAMS = (
           'Attitude vibration noise std per unit mean rotor speed.'),
     Param('sensor.vibration_rate', 3.0e-5, 0.0, 1e-1, 'rad/s per rad/s',
           'Rate vibration noise std per unit mean rotor speed.'),
-    Param('sensor.delay_samples', 1, 0, 1, 'samples',
-          'Samples of delay of the estimate (0 or 1; the Arduino link adds one).'),
+    Param('sensor.delay_samples', 1, 0, 3, 'samples',
+          'Samples of delay of the estimate (0-3; the Arduino link adds one).'),
     Param('sensor.noise', True, 0, 1, 'bool',
           'Noise and vibration on (1) or off (0, deterministic); bias and delay stay.'),
 )

@@ -5,9 +5,10 @@ Pure numba kernels over a batch, deterministic per candidate: each candidate own
 xorshift64* state (uint64[N]) seeded from (seed, candidate index) by splitmix64, so candidate i
 of a batch draws the same numbers as a batch of one seeded for i (`init_rng(seed, n, first)`).
 
-Sensor state `S` float64[N, NS]: the previous true sample (roll, pitch, yaw, p, q, r), used for
-the one sample of delay (`sensor.delay_samples` = 1: the estimate published at t_k is that of
-t_{k−1}, as the Arduino sends the estimate it finished one period before).
+Sensor state `S` float64[N, NS]: the last MAX_DELAY true samples (roll, pitch, yaw, p, q, r),
+newest first, used for the delay (`sensor.delay_samples` = d: the estimate published at t_k is
+that of t_{k−d}; d = 1 as the Arduino sends the estimate it finished one period before, d = 2
+or 3 a stand with one or two more samples of loop delay: the tuning suites' late stands).
 """
 import math
 
@@ -17,7 +18,8 @@ from numba import njit
 from .model import X_PITCH, X_ROLL, X_W1, X_YAW, wrap_angle
 from .params import PLANT_INDEX as P
 
-NS = 6
+MAX_DELAY = 3      # samples (the range of sensor.delay_samples)
+NS = 6 * MAX_DELAY
 NOISE = 6          # standard normal draws per sample: attitude and rate of each axis
 
 _NOISE_ATT, _NOISE_RATE = P['sensor.attitude_noise_std'], P['sensor.rate_noise_std']
@@ -67,8 +69,10 @@ def gauss(rng, i):
 def sensor_reset(X, S):
     """Fill the delay line S float64[N, NS] with the current true state (no start transient)."""
     for i in range(X.shape[0]):
-        S[i, 0], S[i, 1], S[i, 2] = X[i, X_ROLL], X[i, X_PITCH], X[i, X_YAW]
-        S[i, 3], S[i, 4], S[i, 5] = X[i, X_ROLL + 1], X[i, X_PITCH + 1], X[i, X_YAW + 1]
+        for o in range(0, NS, 6):
+            S[i, o], S[i, o + 1], S[i, o + 2] = X[i, X_ROLL], X[i, X_PITCH], X[i, X_YAW]
+            S[i, o + 3], S[i, o + 4] = X[i, X_ROLL + 1], X[i, X_PITCH + 1]
+            S[i, o + 5] = X[i, X_YAW + 1]
 
 
 @njit(cache=True)
@@ -116,22 +120,26 @@ def sensor_apply(Pp, X, S, noise, att_out, rate_out):
         g = 0 if shared else i
         now = (X[i, X_ROLL], X[i, X_PITCH], X[i, X_YAW],
                X[i, X_ROLL + 1], X[i, X_PITCH + 1], X[i, X_YAW + 1])
-        delayed = Pp[i, _DELAY] >= 0.5
+        # samples of delay d: the estimate is slot d - 1 of the line (newest first); 0: now
+        o = 6 * (min(max(int(Pp[i, _DELAY] + 0.5), 0), MAX_DELAY) - 1)
+        delayed = o >= 0
         wbar = 0.25 * (X[i, X_W1] + X[i, X_W1 + 1] + X[i, X_W1 + 2] + X[i, X_W1 + 3])
         noisy = Pp[i, _NOISE_ON] >= 0.5
         s_att = Pp[i, _NOISE_ATT] + Pp[i, _VIB_ATT] * wbar
         s_rate = Pp[i, _NOISE_RATE] + Pp[i, _VIB_RATE] * wbar
         for j in range(3):
-            a = S[i, j] if delayed else now[j]
-            r = S[i, 3 + j] if delayed else now[3 + j]
+            a = S[i, o + j] if delayed else now[j]
+            r = S[i, o + 3 + j] if delayed else now[3 + j]
             a += Pp[i, _BIAS + j]
             if noisy:
                 a += s_att * noise[g, 2 * j]
                 r += s_rate * noise[g, 2 * j + 1]
             att_out[i, j] = a
             rate_out[i, j] = r
+        for c in range(NS - 1, 5, -1):      # shift the line by one sample, then store now
+            S[i, c] = S[i, c - 6]
+        for j in range(6):
             S[i, j] = now[j]
-            S[i, 3 + j] = now[3 + j]
         att_out[i, 2] = wrap_angle(att_out[i, 2])
 
 

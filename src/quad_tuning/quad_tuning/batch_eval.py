@@ -318,6 +318,8 @@ class Episodes:
 
 def scenario_list(scenario):
     """Return a list of scenarios from a name, a Scenario, a comma list or a sequence."""
+    if hasattr(scenario, 'members'):
+        return [m.scenario for m in scenario.members]
     if isinstance(scenario, str):
         return [s.strip() for s in scenario.split(',') if s.strip()]
     if isinstance(scenario, (list, tuple)):
@@ -325,12 +327,27 @@ def scenario_list(scenario):
     return [scenario]
 
 
+def member_stands(scenario, plant_params=None):
+    """
+    Return [(label, Scenario or name, flat plant parameters)] of every member of `scenario`.
+
+    A suite (quad_tuning.suite.Suite) gives its members, each on its perturbation of the stand
+    `plant_params` (default config/plant_sim.yaml); anything else is `scenario_list`'s
+    scenarios on `plant_params` as given (None: config/plant_sim.yaml).
+    """
+    if hasattr(scenario, 'members'):
+        base = default_plant_params() if plant_params is None else plant_params
+        return [(m.label, m.scenario, m.plant_params(base)) for m in scenario.members]
+    return [(getattr(sc, 'name', sc), sc, plant_params) for sc in scenario_list(scenario)]
+
+
 class BatchEvaluator:
     """
     cost(X [N, d], bound=None) -> J [N]: design vectors of one variant on a set of episodes.
 
-    The episodes are every scenario of `scenario` (a name, a comma list or a list) flown with
-    every noise seed of `seeds` (None: the stand's own seed, one table as the paper's protocol).
+    The episodes are every scenario of `scenario` (a name, a comma list, a list, or a suite:
+    every member on its own stand, member_stands) flown with every noise seed of `seeds`
+    (None: the stand's own seed, one table as the paper's protocol).
     J = sum over scenarios of the mean over seeds of Eq. (38) [deg s], so with one scenario it
     is on the scale of a single episode. All candidates of a call see the same seeds (common
     random numbers). With `bound`, the episodes run one after the other and a candidate stops
@@ -347,8 +364,9 @@ class BatchEvaluator:
         self.seeds = [None] if seeds is None else [int(s) for s in seeds]
         if not self.seeds:
             raise ValueError('seeds must name at least one noise seed (or be None).')
-        self.all_episodes = [Episodes(sc, plant_params, noise, roundtrip, seed)
-                             for sc in scenario_list(scenario) for seed in self.seeds]
+        self.members = member_stands(scenario, plant_params)
+        self.all_episodes = [Episodes(sc, pp, noise, roundtrip, seed)
+                             for _, sc, pp in self.members for seed in self.seeds]
         self.episodes = self.all_episodes[0]
         rates = {ep.scenario.rate_hz for ep in self.all_episodes}
         if len(rates) != 1:

@@ -11,13 +11,18 @@ A scenario is a YAML file in config/scenarios (degrees in the file, radians in t
             disturbance: {step_time_s: .., step_torque_roll: .. (keys of disturbance.*)}}
     excitation: [{axis: roll, kind: prbs, start_s: 2, duration_s: 16, amplitude_deg: 12,
                   bit_s: 0.4, levels: 2, seed: 1}, ...]          (optional)
+                 {axis: yaw, kind: sine, start_s: 2, duration_s: 8, amplitude_deg: 20,
+                  period_s: 4}                                     (a tracking manoeuvre)
 
 Each axis value holds from its breakpoint time to the next one. An `excitation` entry is a
 seeded pseudo-random binary (levels: 2) or multi-level sequence on one axis: every `bit_s` a
 new value is drawn from `levels` equally spaced values in [-amplitude, +amplitude]; it replaces
 the axis's breakpoints inside [start_s, start_s + duration_s) and the axis returns to its own
-profile after. It expands into ordinary breakpoints (so the graph, the batch evaluator and the
-stand fly it alike); files without it are unchanged. Pure: no rclpy.
+profile after. A `sine` entry is amplitude · sin(2π (t − start_s) / period_s), one breakpoint
+per sample (rate_hz): a tracking manoeuvre for the batch evaluator (it has far more than the
+100 setpoint changes the graph is sent ahead of time). Both expand into ordinary breakpoints
+(so the graph, the batch evaluator and the stand fly them alike); files without them are
+unchanged. Pure: no rclpy.
 """
 from dataclasses import dataclass, field
 import math
@@ -143,7 +148,7 @@ def _parse(name, path, doc):
     if not isinstance(excitation, list):
         raise ScenarioError(f'{path}: excitation must be a list of {{axis, kind: prbs, ...}}.')
     for entry in excitation:
-        axis, times, values, end = _excitation(entry, path)
+        axis, times, values, end = _excitation(entry, path, rate)
         breakpoints[axis] = _overlay(breakpoints[axis], times, values, end)
     if period and any(times[-1] >= period for times, _ in breakpoints.values()):
         raise ScenarioError(f'{path}: every breakpoint must lie before period_s = {period:g} s.')
@@ -196,12 +201,16 @@ def _plant(plant, path):
 
 EXCITATION_KEYS = ('axis', 'kind', 'start_s', 'duration_s', 'amplitude_deg', 'bit_s', 'levels',
                    'seed')
+SINE_KEYS = ('axis', 'kind', 'start_s', 'duration_s', 'amplitude_deg', 'period_s')
 
 
-def _excitation(entry, path):
-    """Return (axis, times [s], values [rad], end [s]) of one `excitation` entry (PRBS)."""
+def _excitation(entry, path, rate=50.0):
+    """Return (axis, times [s], values [rad], end [s]) of one `excitation` entry."""
+    if isinstance(entry, dict) and entry.get('kind') == 'sine':
+        return _sine(entry, path, rate)
     if not isinstance(entry, dict) or entry.get('kind') != 'prbs':
-        raise ScenarioError(f'{path}: each excitation entry needs kind: prbs (got {entry!r}).')
+        raise ScenarioError(f'{path}: each excitation entry needs kind: prbs or sine '
+                            f'(got {entry!r}).')
     unknown = set(entry) - set(EXCITATION_KEYS)
     if unknown:
         raise ScenarioError(f'{path}: excitation has unknown key(s) {sorted(unknown)}; '
@@ -229,6 +238,28 @@ def _excitation(entry, path):
     times = start + bit * np.arange(n_bits)
     keep = np.r_[True, draws[1:] != draws[:-1]]      # a repeated value is no breakpoint
     return axis, times[keep], np.radians(draws[keep]), start + duration
+
+
+def _sine(entry, path, rate):
+    """Return (axis, times, values, end) of a `kind: sine` entry: one breakpoint per sample."""
+    unknown = set(entry) - set(SINE_KEYS)
+    if unknown:
+        raise ScenarioError(f'{path}: sine excitation has unknown key(s) {sorted(unknown)}; '
+                            f'allowed: {", ".join(SINE_KEYS)}.')
+    axis = entry.get('axis')
+    if axis not in AXES:
+        raise ScenarioError(f'{path}: excitation axis must be one of {AXES}, got {axis!r}.')
+    start = _number(entry, 'start_s', path, positive=False)
+    duration = _number(entry, 'duration_s', path)
+    amplitude = _number(entry, 'amplitude_deg', path)
+    period = _number(entry, 'period_s', path)
+    if start < 0:
+        raise ScenarioError(f'{path}: excitation start_s must be >= 0, got {start}.')
+    if axis != 'yaw' and amplitude > 35.0:
+        raise ScenarioError(f'{path}: excitation on {axis} exceeds the stand limit of 35 deg.')
+    times = start + np.arange(int(round(duration * rate))) / rate
+    values = amplitude * np.sin(2.0 * math.pi * (times - start) / period)
+    return axis, times, np.radians(values), start + duration
 
 
 def _overlay(base, times, values, end):

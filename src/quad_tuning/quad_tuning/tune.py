@@ -107,11 +107,15 @@ VALIDATION_SEED0 = 100
 PROTOCOLS = {
     'paper': {'agents': 30, 'iterations': 100, 'runs': 30, 'train_seeds': 0, 'warm_start': False,
               'warm_fraction': 1.0, 'refine_iterations': 0, 'accept': False,
-              'validation_seeds': 0},
-    'robust': {'agents': 30, 'iterations': 60, 'runs': 30, 'train_seeds': 2, 'warm_start': True,
+              'validation_seeds': 0, 'suite': None, 'validation_suite': None},
+    'robust': {'agents': 30, 'iterations': 60, 'runs': 10, 'train_seeds': 2, 'warm_start': True,
                'warm_fraction': 0.5, 'refine_iterations': 30, 'accept': True,
-               'validation_seeds': 8},
+               'validation_seeds': 8, 'suite': 'train', 'validation_suite': 'validation'},
 }
+# Why the robust protocol runs 10 GWO runs (the paper 30): a candidate flies the 6 members of
+# the training suite (82 s of flight per seed) instead of one 30 s pulse, 2.7x the work; the
+# protocol's job is one good set per variant (the refinement and the acceptance pick it), not
+# statistics over runs, so the runs pay for the suite inside the 10-minute budget.
 # Why the robust protocol gives a warm-started variant half the GWO iterations: in the study of
 # cca0500 (60 iterations each) the median run of every warm-started variant never left the
 # nested point, and GWO gained 0.17-0.29 deg s over it, against 0.49-0.88 for the refinement
@@ -323,7 +327,67 @@ def default_out_dir():
     return results_dir() / 'tuning' / stamp
 
 
-def _choose(space, result, refined, nested, accept, plant_params, validate=None):
+def _suites(proto, scenario, suite, validation_suite, evaluator, accept):
+    """Return (what the evaluator trains on, scenario label, Suite or None, Suite or None)."""
+    from .suite import load_suite
+    if suite is None and scenario is None:
+        suite = proto['suite']
+    if suite is not None and scenario is not None:
+        raise ValueError('Give a scenario or a suite to train on, not both.')
+    if validation_suite is None:
+        validation_suite = proto['validation_suite']
+    accept = proto['accept'] if accept is None else accept
+    val = (load_suite(validation_suite) if isinstance(validation_suite, (str, Path))
+           else validation_suite) if accept else None
+    if suite is None:
+        scenario = 'pulse' if scenario is None else scenario
+        return scenario, scenario, None, val
+    s = load_suite(suite) if isinstance(suite, (str, Path)) else suite
+    if evaluator != 'batch':
+        raise ValueError(f'The suite {s.name} needs the batch evaluator (its sines have a '
+                         'setpoint per sample); the graph evaluator flies one --scenario.')
+    return s, f'suite {s.name} ({s.digest[:12]})', s, val
+
+
+def _report(sink, text):
+    (sink or (lambda t: print(t, file=sys.stderr)))(text)
+
+
+def _checks(space, params, plant_params, validation_suite):
+    """Return (reasons [str], figures dict) of the acceptance of one candidate's params."""
+    from . import acceptance, longrun
+    v = space.variant
+    figures, reasons = {}, []
+    if validation_suite is not None:
+        val = acceptance.validate(v, params, validation_suite, plant_params,
+                                  seed=VALIDATION_SEED0)
+        figures['validation'] = {'suite': val['suite']['name'], 'ok': val['ok'],
+                                 'members': {k: {'ok': m['ok'], 'iae_deg_s': m.get('iae_deg_s')}
+                                             for k, m in val['members'].items()}}
+        reasons += [f'validation {r}' for r in val['reasons']]
+        if reasons:
+            return reasons, figures
+    check = longrun.acceptance(v, params, plant_params=plant_params, seed=ACCEPT_SEED)
+    figures['long_run'] = {k: check[k] for k in ('cycles', 'last_vs_first',
+                                                 'projection_bound_reached', 'cycle_iae_deg_s')}
+    if not check['accepted']:
+        reasons.append(f'10-minute long run: last cycle {100 * check["last_vs_first"]:+.1f} % '
+                       f'vs first (limit {100 * check["max_growth"]:+.0f} %)'
+                       + (', a projection bound reached' if check['projection_bound_reached']
+                          else ''))
+        return reasons, figures
+    if v in longrun.ADAPTIVE:
+        ad = acceptance.adaptation_check(v, params, check, plant_params, seed=ACCEPT_SEED)
+        figures['adaptation_off'] = ad
+        if not ad['ok']:
+            reasons.append(f'adaptation off (gamma = 0) is better by '
+                           f'{ad["mean_diff_deg_s"]:.3f} deg s per cycle (> CI '
+                           f'{ad["ci95_half"]:.3f}) on the 10-minute flight')
+    return reasons, figures
+
+
+def _choose(space, result, refined, nested, accept, plant_params, validate=None,
+            validation_suite=None, sink=None):
     """
     Return (params, chosen dict, rejected list): the best candidate that passes the checks.
 
@@ -333,6 +397,10 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None)
     by the mean over the training and validation seeds (`train_cost` of the result): GWO's
     minimum over thousands of candidates on K seeds is biased low on those seeds (the winner's
     curse), a ranking of a few dozen on K + V seeds hardly is.
+    With `accept`, the candidates are tried in rank order until one passes the acceptance
+    (`_checks`: the validation suite, the 10-minute long run, for an adaptive variant its
+    adaptation switched off); every rejected one is reported (`sink` or stderr) and listed with
+    its reasons; a candidate equal to one already tried is skipped.
     """
     options = []
     if refined is not None:
@@ -351,26 +419,27 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None)
             o[0] = (k * o[0] + v * float(j)) / (k + v)
     options.sort(key=lambda o: o[0])
     rejected = []
+    tried = []
     for o in options:
         j, source, x = o[:3]
+        if any(np.array_equal(x, t) for t in tried):
+            continue
+        tried.append(x)
         params = space.to_params(x)
-        check = None
+        figures = {}
         if accept:
-            from . import longrun
-            check = longrun.acceptance(space.variant, params, plant_params=plant_params,
-                                       seed=ACCEPT_SEED)
-            if not check['accepted']:
-                rejected.append({'source': source, 'train_cost': j,
-                                 'last_vs_first': check['last_vs_first'],
-                                 'projection_bound_reached': check['projection_bound_reached']})
+            reasons, figures = _checks(space, params, plant_params, validation_suite)
+            if reasons:
+                rejected.append({'source': source, 'train_cost': j, 'reasons': reasons,
+                                 **figures})
+                more = f' (+{len(reasons) - 2} more)' if len(reasons) > 2 else ''
+                _report(sink, f'{space.variant}: rejected {source} (J {j:.4f}): '
+                              + '; '.join(reasons[:2]) + more)
                 continue
-        chosen = {'source': source, 'train_cost': j, 'vector': [float(v) for v in x]}
+        chosen = {'source': source, 'train_cost': j, 'vector': [float(v) for v in x],
+                  **figures}
         if validate is not None:
             chosen['validation_cost'] = o[3]
-        if check is not None:
-            chosen['long_run'] = {k: check[k] for k in ('cycles', 'last_vs_first',
-                                                        'projection_bound_reached',
-                                                        'cycle_iae_deg_s')}
         return params, chosen, rejected
     return None, None, rejected
 
@@ -396,10 +465,10 @@ def heldout_gap(space, params, scenario, plant_params, train_cost, evaluator_opt
 
 
 def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
-        scenario='pulse', bounds=None, out_dir=None, schedule='quadratic', command='',
+        scenario=None, bounds=None, out_dir=None, schedule='quadratic', command='',
         sink=None, evaluator_options=None, protocol='paper', train_seeds=None,
         warm_start=None, refine_iterations=None, accept=None, nested=None, plant_params=None,
-        validation_seeds=None, warm_iterations=None):
+        validation_seeds=None, warm_iterations=None, suite=None, validation_suite=None):
     """
     Tune each variant and write its outputs; return the cross-variant summary dict.
 
@@ -415,6 +484,10 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     tuned in this call (default: the out folder's it2_fopid.yaml, then config/tuned/).
     `plant_params`: flat plant parameters (e.g. an identified twin) instead of
     config/plant_sim.yaml. `out_dir` None: results/tuning/<UTC time>/.
+    `suite` (a name in config/suites, a path or a Suite): train on every member of the suite
+    instead of `scenario`; with neither given, the protocol's (robust: `train`, paper: the
+    scenario `pulse`). `validation_suite`: the suite of the acceptance (quad_tuning.acceptance;
+    default the protocol's: robust `validation`), checked before the long run when `accept`.
     """
     if protocol not in PROTOCOLS:
         raise ValueError(f'Unknown protocol {protocol!r}; use one of {", ".join(PROTOCOLS)}.')
@@ -429,6 +502,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     n_val = proto['validation_seeds'] if validation_seeds is None else int(validation_seeds)
     validation_seeds = list(range(VALIDATION_SEED0, VALIDATION_SEED0 + n_val))
     out_dir = Path(default_out_dir() if out_dir is None else out_dir)
+    train_on, scenario, suite, validation_suite = _suites(proto, scenario, suite,
+                                                          validation_suite, evaluator, accept)
     if isinstance(plant_params, (str, Path)):
         from quad_plant_sim.params import BY_NAME
         source = str(plant_params)
@@ -447,6 +522,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'warm_iterations': warm_iterations if warm_start else None,
                 'refine_iterations': refine_iterations, 'long_run_acceptance': accept,
                 'validation_seeds': validation_seeds,
+                'suite': suite.describe() if suite is not None else None,
+                'validation_suite': (validation_suite.describe()
+                                     if validation_suite is not None else None),
                 'plant_params_file': source}
     options = dict(evaluator_options or {})
     if seeds is not None:
@@ -460,7 +538,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         steal0 = _steal_ticks()
         started = time.monotonic()
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
-        cost = make_evaluator(evaluator, space, scenario, **options)
+        cost = make_evaluator(evaluator, space, train_on, **options)
         nested_pt = None
         initial = None
         its = iterations
@@ -514,16 +592,17 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'wall_time_s': round(time.monotonic() - t0, 3)}
         validate = None
         if validation_seeds and evaluator == 'batch':
-            validate = make_evaluator(evaluator, space, scenario,
+            validate = make_evaluator(evaluator, space, train_on,
                                       **dict(options, seeds=validation_seeds))
             validate.weights = (max(1, train_seeds), len(validation_seeds))
         params, chosen, rejected = _choose(space, result, refined,
                                            [(x, j, src) for x, j, src, _, _ in points],
-                                           accept, plant_params, validate)
+                                           accept, plant_params, validate, validation_suite,
+                                           sink)
         summary['chosen'] = chosen
-        summary['rejected_by_long_run'] = rejected
+        summary['rejected'] = rejected
         if params is not None and evaluator == 'batch':
-            summary['heldout'] = heldout_gap(space, params, scenario, plant_params,
+            summary['heldout'] = heldout_gap(space, params, train_on, plant_params,
                                              chosen['train_cost'], evaluator_options)
         steal1 = _steal_ticks()
         summary['steal_pct'] = round(100.0 * (steal1[0] - steal0[0])
@@ -532,8 +611,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         summary['total_wall_time_s'] = round(time.monotonic() - started, 3)
         write_variant(out_dir, space, result, summary, params)
         if params is None:
-            msg = (f'{v}: no tuned set passed the 10-minute long-run check; '
-                   f'{out_dir / (v + ".yaml")} not written (see {v}.summary.json)')
+            msg = (f'{v}: no tuned set passed the acceptance ({len(rejected)} candidates '
+                   f'rejected); {out_dir / (v + ".yaml")} not written (see {v}.summary.json)')
             (sink or (lambda text: print(text, file=sys.stderr)))(msg)
         summaries[v] = summary
         if v == 'it2_fopid' and params is not None:
@@ -569,7 +648,7 @@ def summary_of(summaries, costs=None, command=''):
         costs = {v: np.array([r['best_cost'] for r in s['runs']]) for v, s in summaries.items()}
     first = next(iter(summaries.values()))
     keys = ('protocol', 'train_seeds', 'validation_seeds', 'warm_start', 'warm_iterations',
-            'refine_iterations',
+            'refine_iterations', 'suite', 'validation_suite',
             'long_run_acceptance', 'machine', 'plant_params_file')
     return {'command': command or first['command'],
             'variant_commands': {v: s['command'] for v, s in summaries.items()},
@@ -588,6 +667,8 @@ def summary_of(summaries, costs=None, command=''):
                              'nested': s.get('nested'),
                              'refinement_gain': (s.get('refinement') or {}).get('gain'),
                              'heldout': s.get('heldout'),
+                             'rejected': [{'source': r['source'], 'reasons': r.get('reasons')}
+                                          for r in s.get('rejected') or ()],
                              'convergence': {k: s.get('convergence', {}).get(k)
                                              for k in ('median', 'max',
                                                        'runs_improving_over_0_5')},
@@ -645,13 +726,22 @@ def build_parser():
                    help='rank the final candidates on V more seeds from %d (default: the '
                         'protocol, robust 8)' % VALIDATION_SEED0)
     p.add_argument('--no-acceptance', action='store_true',
-                   help='write the best set even if it fails the 10-minute long-run check')
+                   help='write the best set even if it fails the acceptance (validation '
+                        'suite, 10-minute long run, adaptation off)')
     p.add_argument('--nested', default=None,
                    help='it2_fopid parameter file for the warm start of the larger variants')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--evaluator', choices=('batch', 'graph'), default='batch')
-    p.add_argument('--scenario', default='pulse',
-                   help='name in config/scenarios or a path; a comma list sums their costs')
+    p.add_argument('--scenario', default=None,
+                   help='train on this scenario instead of a suite: a name in config/scenarios '
+                        'or a path; a comma list sums their costs (default: the protocol\'s, '
+                        'paper: pulse)')
+    p.add_argument('--suite', default=None,
+                   help='train on every member of this suite (config/suites; default: the '
+                        'protocol\'s, robust: train)')
+    p.add_argument('--validation-suite', default=None,
+                   help='the acceptance\'s suite (config/suites; default: the protocol\'s, '
+                        'robust: validation)')
     p.add_argument('--plant-params', default=None, metavar='FILE',
                    help='plant_sim parameter file of the stand to tune on (default '
                         'config/plant_sim.yaml), e.g. an identified twin')
@@ -705,7 +795,8 @@ def main(argv=None):
                     warm_iterations=args.warm_iterations,
                     validation_seeds=args.validation_seeds,
                     accept=False if args.no_acceptance else None, nested=args.nested,
-                    plant_params=args.plant_params)
+                    plant_params=args.plant_params, suite=args.suite,
+                    validation_suite=args.validation_suite)
     except ValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         return 2
@@ -713,10 +804,17 @@ def main(argv=None):
         held = s.get('heldout') or {}
         extra = (f'  held-out {held["mean"]:.4f} +- {held["ci95_half"]:.3f} (gap '
                  f'{held["gap_pct"]:+.2f} %)' if held else '')
-        state = '' if s.get('written', True) else '  NOT WRITTEN (long-run check)'
+        state = '' if s.get('written', True) else '  NOT WRITTEN (acceptance)'
         print(f'{v:<24} best {s["best"]:.4f}  median {s["median"]:.4f}  worst {s["worst"]:.4f}'
               f'  ({s["wall_time_s"]:.1f} s, {format_rate(s["evaluations_per_s"])} eval/s){extra}'
               f'{state}')
+        for r in s.get('rejected') or ():
+            why = '; '.join(r.get('reasons') or ())
+            print(f'    rejected {r["source"]}: {why}')
+    if total.get('suite'):
+        su = total['suite']
+        print(f'trained on suite {su["name"]} (sha256 {su["sha256"][:12]}, '
+              f'{len(su["members"])} members)')
     print(f'total {total["total_wall_time_s"] / 60:.2f} min')
     print(f'outputs in {total["out_dir"]}')
     return 0

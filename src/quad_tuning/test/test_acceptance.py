@@ -1,0 +1,82 @@
+"""Acceptance on the validation suite: the limit-cycle detector, settling, rejection reasons."""
+from types import SimpleNamespace
+
+import numpy as np
+
+from quad_tuning import acceptance, longrun, tune
+from quad_tuning.design import load_space
+from quad_tuning.suite import load_suite
+
+# The PID committed in config/tuned before the training suite (tuned on `pulse` alone, Ki = 0):
+# on `yaw_step` it limit-cycles +-55 deg in yaw (issue 22).
+PULSE_PID = {'variant': 'pid', 'roll.pid_kp': 1.191302794106481,
+             'pitch.pid_kp': 1.1983756105745538, 'yaw.pid_kp': 0.5009308498897854,
+             'roll.pid_ki': 0.0, 'pitch.pid_ki': 0.0, 'yaw.pid_ki': 0.0,
+             'roll.pid_kd': 0.14744778358499724, 'pitch.pid_kd': 0.1480658751798831,
+             'yaw.pid_kd': 0.01171875}
+# The same with yaw damped: settles on yaw_step.
+DAMPED_PID = dict(PULSE_PID, **{'yaw.pid_kd': 0.08})
+
+
+def test_detector_flags_a_sustained_oscillation_only():
+    dt = 0.02
+    t = np.arange(250) * dt
+    lc = acceptance.limit_cycle(1.0 * np.sin(2 * np.pi * t / 0.5), dt)
+    assert lc is not None and abs(lc['amplitude_deg'] - 1.0) < 0.05
+    assert abs(lc['period_s'] - 0.5) < 0.05
+    decaying = 3.0 * np.exp(-t / 0.3) * np.sin(2 * np.pi * t / 0.5)
+    assert acceptance.limit_cycle(decaying, dt) is None
+    noise = 0.1 * np.random.default_rng(0).standard_normal(t.size)
+    assert acceptance.limit_cycle(noise + 0.3, dt) is None
+    assert acceptance.limit_cycle(0.4 * np.sin(2 * np.pi * t / 0.5), dt) is None
+
+
+def test_detector_flags_the_pulse_tuned_pid_on_yaw_step_and_passes_a_settled_flight():
+    bad = acceptance.episode_checks(longrun.fly('pid', PULSE_PID, 'yaw_step'))
+    assert not bad['ok']
+    assert any(r.startswith('yaw limit cycle') for r in bad['reasons']), bad['reasons']
+    good = acceptance.episode_checks(longrun.fly('pid', DAMPED_PID, 'yaw_step'))
+    assert good['ok'], good['reasons']
+
+
+def test_touching_a_stop_and_not_settling_are_reasons():
+    run = longrun.fly('pid', DAMPED_PID, 'yaw_step')
+    run['y_true'] = run['y_true'].copy()
+    run['y_true'][100, 0] = np.radians(34.8)
+    run['y_true'][-20:, 1] = np.radians(3.0)
+    reasons = acceptance.episode_checks(run)['reasons']
+    assert any('touches a stop' in r for r in reasons)
+    assert any(r.startswith('pitch does not settle') for r in reasons)
+    run['y_true'][50, 2] = np.nan
+    assert acceptance.episode_checks(run)['reasons'] == ['non-finite flight']
+
+
+def test_acceptance_rejects_a_known_bad_candidate_with_its_reason():
+    """_choose tries the candidates in rank order; the limit-cycling PID is rejected, why."""
+    space = load_space('pid')
+    bad, good = space.from_params(PULSE_PID), space.from_params(DAMPED_PID)
+    result = SimpleNamespace(best_cost=np.array([1.0, 2.0]), best_x=np.array([bad, good]))
+    said = []
+    one = load_suite('validation')
+    val = type(one)(one.name, one.path, one.digest, one.description,
+                    [m for m in one.members if m.label == 'yaw_step@nominal'])
+    params, chosen, rejected = tune._choose(space, result, None, [], True, None,
+                                            validation_suite=val, sink=said.append)
+    assert [r['source'] for r in rejected] == ['run 0']
+    assert any('yaw_step@nominal: yaw limit cycle' in r for r in rejected[0]['reasons'])
+    assert said and 'rejected run 0' in said[0] and 'yaw limit cycle' in said[0]
+    assert chosen['source'] == 'run 1' and params['yaw.pid_kd'] == 0.08
+    assert chosen['validation']['ok'] and 'long_run' in chosen
+
+
+def test_adaptation_that_costs_more_than_it_gives_is_refused():
+    """A wild gamma (the adaptation fights the fixed gains) against the same set with gamma 0."""
+    from quad_attitude_control.paths import config_dir
+    from quad_tuning.outputs import load_parameter_file
+    params = load_parameter_file(config_dir() / 'tuned' / 'adaptive_it2_fopid.yaml')
+    wild = dict(params, **{f'{a}.gamma_{k}': 50.0 for a in ('roll', 'pitch') for k in 'pd'})
+    on = longrun.acceptance('adaptive_it2_fopid', wild, seed=tune.ACCEPT_SEED)
+    got = acceptance.adaptation_check('adaptive_it2_fopid', wild, on, seed=tune.ACCEPT_SEED)
+    assert acceptance.adaptation_off(wild)['roll.gamma_p'] == 0.0
+    assert got['iae_set_deg_s'] > got['iae_gamma0_deg_s']
+    assert not got['ok'] and got['mean_diff_deg_s'] > got['ci95_half']
