@@ -150,7 +150,7 @@ def adaptation_off(params):
 def adaptation_check(variant, params, on_run, plant_params=None, seed=None,
                      scenario='pulse_10min'):
     """
-    Return {'ok', 'mean_diff_deg_s', 'ci95_half', ...}: is gamma = 0 better beyond the CI?
+    Return {'ok', 'mean_diff_deg_s', 'ci95_half', ...}: gamma = 0 better beyond the CI or not.
 
     on_run: longrun.summary of the set's own 10-minute flight (its per-cycle IAE). The same
     flight with gamma = 0 (same seed) gives paired per-cycle IAE; d = IAE(set) - IAE(gamma=0)
