@@ -36,7 +36,7 @@ def measure(variants, ks, agents, iterations, runs, seed, plant_params=None, sin
                 tune.run([v], agents, iterations, runs, seed, out_dir=out, command='gap_vs_k',
                          sink=sink or (lambda text: None), protocol='robust', train_seeds=k,
                          warm_start=False, refine_iterations=0, accept=False,
-                         plant_params=plant_params)
+                         plant_params=plant_params, scenario='pulse')
                 seconds = time.monotonic() - start
                 summary = json.loads((Path(out) / f'{v}.summary.json').read_text())
             X = np.array([r['best_vector'] for r in summary['runs']])
