@@ -431,7 +431,7 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None,
             reasons, figures = _checks(space, params, plant_params, validation_suite)
             if reasons:
                 rejected.append({'source': source, 'train_cost': j, 'reasons': reasons,
-                                 **figures})
+                                 'vector': [float(v) for v in x], **figures})
                 more = f' (+{len(reasons) - 2} more)' if len(reasons) > 2 else ''
                 _report(sink, f'{space.variant}: rejected {source} (J {j:.4f}): '
                               + '; '.join(reasons[:2]) + more)
@@ -604,6 +604,12 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         if params is not None and evaluator == 'batch':
             summary['heldout'] = heldout_gap(space, params, train_on, plant_params,
                                              chosen['train_cost'], evaluator_options)
+        elif rejected and evaluator == 'batch':
+            # nothing written: the held-out figures of the best-ranked (rejected) candidate
+            top = rejected[0]
+            summary['heldout_best_rejected'] = dict(heldout_gap(
+                space, space.to_params(np.array(top['vector'])), train_on, plant_params,
+                top['train_cost'], evaluator_options), source=top['source'])
         steal1 = _steal_ticks()
         summary['steal_pct'] = round(100.0 * (steal1[0] - steal0[0])
                                      / max(1, steal1[1] - steal0[1]), 2)

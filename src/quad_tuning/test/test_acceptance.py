@@ -80,3 +80,18 @@ def test_adaptation_that_costs_more_than_it_gives_is_refused():
     assert acceptance.adaptation_off(wild)['roll.gamma_p'] == 0.0
     assert got['iae_set_deg_s'] > got['iae_gamma0_deg_s']
     assert not got['ok'] and got['mean_diff_deg_s'] > got['ci95_half']
+
+
+def test_a_study_whose_candidates_all_fail_writes_nothing_and_says_why(tmp_path):
+    said = []
+    tune.run(['pid'], agents=3, iterations=1, runs=1, seed=3, out_dir=tmp_path, command='test',
+             sink=said.append, protocol='robust', train_seeds=1, refine_iterations=0,
+             validation_seeds=0, bounds=None)
+    import json
+    s = json.loads((tmp_path / 'pid.summary.json').read_text())
+    assert s['validation_suite']['name'] == 'validation' and s['chosen'] is None
+    assert not (tmp_path / 'pid.yaml').exists()
+    assert s['rejected'] and all(r['reasons'] for r in s['rejected'])
+    assert any(t.startswith('pid: rejected run 0') for t in said)
+    assert any('no tuned set passed the acceptance' in t for t in said)
+    assert s['heldout_best_rejected']['source'] == s['rejected'][0]['source']
