@@ -621,10 +621,16 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                    f'rejected); {out_dir / (v + ".yaml")} not written (see {v}.summary.json)')
             (sink or (lambda text: print(text, file=sys.stderr)))(msg)
         summaries[v] = summary
+        where = f'{v} of this study'
+        if params is None and rejected:
+            # a warm start needs a point to search from, not an accepted set: the best-ranked
+            # candidate (the larger variant passes its own acceptance)
+            params = space.to_params(np.array(rejected[0]['vector']))
+            where = f'{v} of this study (best-ranked, rejected)'
         if v == 'it2_fopid' and params is not None:
-            it2 = (params, 'it2_fopid of this study')
+            it2 = (params, where)
         elif params is not None:
-            nested_from[v] = (params, f'{v} of this study')
+            nested_from[v] = (params, where)
     if len(variants) > 1:
         total = merge(out_dir, variants, command)
     else:
