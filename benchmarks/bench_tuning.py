@@ -199,6 +199,7 @@ def robust_protocol_figure(quick):
         seconds = time.perf_counter() - start
     fig = _machine_state(figure(seconds / 60.0 * scale, 'min', '<= 10', iterations), meter)
     gaps = {v: (s.get('heldout') or {}).get('gap_pct') for v, s in total['variants'].items()}
+    written = [v for v, s in total['variants'].items() if s.get('written')]
     su = total['suite']
     fig['note'] = (f'4 fuzzy variants + pid x {proto["runs"]} runs x {proto["agents"]} agents x '
                    f'{proto["iterations"]} iterations on suite {su["name"]} '
@@ -210,6 +211,8 @@ def robust_protocol_figure(quick):
                       else '; measured end to end')
                    + '; per variant [s] ' + ', '.join(
                        f'{v} {s["total_wall_time_s"]:.0f}' for v, s in total['variants'].items())
+                   + f'; accepted {len(written)}/{len(total["variants"])} '
+                   + f'({", ".join(written) or "none"})'
                    + '; held-out gap [%] ' + ', '.join(f'{v} {g:+.2f}' for v, g in gaps.items()
                                                        if g is not None))
     return {'robust_protocol_minutes': fig}
