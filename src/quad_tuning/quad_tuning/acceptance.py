@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from . import metrics
+from quad_scenarios import metrics
 
 AXES = ('roll', 'pitch', 'yaw')
 SETTLE_S = 3.0            # [s] after a setpoint change before the oscillation/settling checks

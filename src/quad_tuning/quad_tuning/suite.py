@@ -28,8 +28,7 @@ import yaml
 
 from quad_attitude_control.paths import config_dir
 from quad_plant_sim.params import resolve
-
-from .scenario import load_scenario, scenario_path
+from quad_scenarios.scenario import load_scenario, scenario_path
 
 
 class SuiteError(ValueError):

@@ -110,7 +110,7 @@ def test_batch_and_node_paths_fly_the_same_late_light_stand():
 
 
 def test_sine_excitation_is_a_setpoint_per_sample():
-    from quad_tuning.scenario import load_scenario
+    from quad_scenarios.scenario import load_scenario
     sc = load_scenario('track')
     t = sc.sample_times()
     r = np.degrees(sc.setpoints(t))
