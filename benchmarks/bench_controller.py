@@ -311,7 +311,7 @@ def _run_operator(p, x, derivative, ts):
         if derivative:
             y[k] = fr.derivative_step(p, 0, m, 0, x[k], k == 0, ts)
         else:
-            y[k] = fr.integral_step(p, 0, m, 0, x[k], ts, 1e300, False)
+            y[k] = fr.integral_step(p, 0, m, 0, x[k], ts, False)
     return y
 
 

@@ -49,7 +49,6 @@ attitude_controller:
     roll.kd_max: 50.0
     roll.consequent_halfwidth: 0.05
     roll.torque_limit: 0.5
-    roll.int_limit: 10.0
     roll.d_filter_hz: 10.0
     roll.setpoint_rate_max: 3.0
     roll.pid_kp: 0.8
@@ -99,7 +98,6 @@ attitude_controller:
     pitch.kd_max: 50.0
     pitch.consequent_halfwidth: 0.05
     pitch.torque_limit: 0.5
-    pitch.int_limit: 10.0
     pitch.d_filter_hz: 10.0
     pitch.setpoint_rate_max: 3.0
     pitch.pid_kp: 0.8
@@ -149,7 +147,6 @@ attitude_controller:
     yaw.kd_max: 50.0
     yaw.consequent_halfwidth: 0.05
     yaw.torque_limit: 0.2
-    yaw.int_limit: 10.0
     yaw.d_filter_hz: 10.0
     yaw.setpoint_rate_max: 3.0
     yaw.pid_kp: 0.8

@@ -3,8 +3,9 @@ FOPID on the fuzzy output (DESIGN 4.3, [I-5]): u = K1 w + K2 I^lambda w + K3 D^m
 
 Index 1 is proportional, 2 integral, 3 derivative as the text defines K1, K2, K3. The nonlinear
 variant (Eq. 23) replaces each term K_i x by F_i(x) of nonlinear.py. The derivative term is
-low-passed (first order, d_filter_hz). Anti-windup: the integrators of I^lambda are clamped to
-+-int_limit and frozen while the torque saturates in the direction of w.
+low-passed (first order, d_filter_hz). Anti-windup: the integrators of I^lambda are frozen while
+the last step's torque was cut in the direction of w (conditional integration, variants.py);
+they are never clamped (fractional.integral_step says why).
 """
 from numba import njit
 
@@ -13,13 +14,13 @@ from .nonlinear import nonlinear_term
 
 
 @njit(cache=True, inline='always')
-def fopid_terms(p, o_d, o_i, m, s_d, s_i, w, first, ts, int_limit, hold, d_coef, lp_idx):
+def fopid_terms(p, o_d, o_i, m, s_d, s_i, w, first, ts, hold, d_coef, lp_idx):
     """Return (w, I^lambda w, filtered D^mu w) and advance the operator memories."""
     dw = derivative_step(p, o_d, m, s_d, w, first, ts)
     if d_coef > 0.0:
         dw = m[lp_idx] + d_coef * (dw - m[lp_idx])
         m[lp_idx] = dw
-    iw = integral_step(p, o_i, m, s_i, w, ts, int_limit, hold)
+    iw = integral_step(p, o_i, m, s_i, w, ts, hold)
     return w, iw, dw
 
 

@@ -17,8 +17,13 @@ combined with exact integer parts:
 - I^lambda = s^(1-lambda) (1/s): lambda <= 1 -> one rectangle integrator, then GL(a = 1 - lambda);
   lambda in (1, 2) -> two integrators, then GL(a = 2 - lambda). The product of the rectangle
   integrators and GL(a) is exactly the GL integral of order lambda, so nothing is lost at low
-  frequency (a short-memory GL integral would lose most of it), and the integrator states are
-  where anti-windup clamps.
+  frequency (a short-memory GL integral would lose most of it). The integrator states are where
+  the anti-windup acts: they are frozen while the actuators saturate in the direction of x
+  (conditional integration, variants.py), never clamped: I^lambda x = c needs the integrator
+  state I^(1-lambda) c = c t^(1-lambda) / Gamma(2 - lambda) (lambda < 1; two integrators:
+  c t^(2-lambda) / Gamma(3 - lambda)), which grows without bound, so a clamp on it is reached
+  by any constant load and then lets the integral action fade (issue 22: roll lambda = 0.16
+  reached a clamp of 10 after 4.5 min of a 0.05 N m torque).
 
 Memory. The first K = 8 weights are exact; the tail k >= K is a sum of J = 24 decaying
 exponentials b_j r_j^(k-K) from the exact integral w_k = -(sin(pi a)/pi) *
@@ -235,14 +240,20 @@ def derivative_step(p, o, m, s, x, first, ts):
 
 
 @njit(cache=True, inline='always')
-def integral_step(p, o, m, s, x, ts, limit, hold):
-    """Return I^lambda x; integrators clamped to +-limit, frozen when `hold` (anti-windup)."""
+def integral_step(p, o, m, s, x, ts, hold):
+    """
+    Return I^lambda x; the integrators are frozen when `hold` (conditional integration).
+
+    The integrator states are not clamped: holding a constant I^lambda x needs them to grow
+    like t^(1 - lambda) for ever (module docstring), so any clamp is reached by any constant
+    load. The caller's `hold` is the anti-windup against the actuator limits (variants.py).
+    """
     i1 = m[s + MS_INT1]
     i2 = m[s + MS_INT2]
     if not hold:
-        i1 = min(max(i1 + ts * x, -limit), limit)
+        i1 = i1 + ts * x
         if p[o + OP_N] > 1.5:
-            i2 = min(max(i2 + ts * i1, -limit), limit)
+            i2 = i2 + ts * i1
     m[s + MS_INT1] = i1
     m[s + MS_INT2] = i2
     v = i2 if p[o + OP_N] > 1.5 else i1

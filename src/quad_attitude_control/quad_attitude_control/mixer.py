@@ -9,7 +9,9 @@ Inverse motor map: the steady state of the DC motor (Table 2), K_tm (V duty - K_
 d w^2, gives duty = (R_m d w^2 / K_tm + K_em w) / V; the ESC pulse is linear in duty between
 esc_duty0_us (duty 0) and esc_duty1_us (duty 1), clamped to [esc_min_us, esc_max_us].
 Desaturation: the rotor speeds are solved inside the range [esc_min_us, esc_max_us] maps to
-(`speed_sq_at_pulse`), keeping roll and pitch exact and giving up yaw first, then thrust.
+(`speed_sq_at_pulse`), keeping roll and pitch exact and giving up yaw first, then thrust;
+`mix_saturating` also returns, per axis, the torque it could not allocate (the law's
+anti-windup reads it).
 """
 import math
 
@@ -31,26 +33,42 @@ def rotor_speeds_sq(u1, t_roll, t_pitch, t_yaw, arm, b, d, s_min, s_max):
     thrusts the two pairs can make, then y to what is left at that thrust. A feasible command
     gives the unconstrained solution bit for bit.
     """
+    s1, s2, s3, s4, _, _, _ = mix_saturating(u1, t_roll, t_pitch, t_yaw, arm, b, d, s_min,
+                                             s_max)
+    return s1, s2, s3, s4
+
+
+@njit(cache=True, inline='always')
+def mix_saturating(u1, t_roll, t_pitch, t_yaw, arm, b, d, s_min, s_max):
+    """
+    Return (w1^2..w4^2, x_roll, x_pitch, x_yaw): `rotor_speeds_sq` and what it gave up.
+
+    x_axis = requested - allocated torque of the axis in the mixer's units of w^2 (r, p, y of
+    `rotor_speeds_sq`; the torque is L b x for roll and pitch, d x for yaw): exactly 0 where
+    the axis got what it asked for; else its sign is the direction in which the axis cannot
+    follow (usually that of the request; yaw can also be pushed off a zero request so that
+    roll and pitch fit). The anti-windup of the law reads its sign (variants.py).
+    """
     a = u1 / b
-    y = t_yaw / d
-    r = t_roll / (arm * b)
-    p = t_pitch / (arm * b)
+    y0 = t_yaw / d
+    r0 = t_roll / (arm * b)
+    p0 = t_pitch / (arm * b)
     span = s_max - s_min
-    p = min(max(p, -span), span)
-    r = min(max(r, -span), span)
+    p = min(max(p0, -span), span)
+    r = min(max(r0, -span), span)
     lo13 = 2.0 * s_min + abs(p)
     hi13 = 2.0 * s_max - abs(p)
     lo24 = 2.0 * s_min + abs(r)
     hi24 = 2.0 * s_max - abs(r)
     a = min(max(a, lo13 + lo24), hi13 + hi24)
-    y = min(max(y, max(2.0 * lo13 - a, a - 2.0 * hi24)), min(2.0 * hi13 - a, a - 2.0 * lo24))
+    y = min(max(y0, max(2.0 * lo13 - a, a - 2.0 * hi24)), min(2.0 * hi13 - a, a - 2.0 * lo24))
     s13 = 0.5 * (a + y)
     s24 = 0.5 * (a - y)
     s1 = min(max(0.5 * (s13 - p), s_min), s_max)
     s3 = min(max(0.5 * (s13 + p), s_min), s_max)
     s2 = min(max(0.5 * (s24 - r), s_min), s_max)
     s4 = min(max(0.5 * (s24 + r), s_min), s_max)
-    return s1, s2, s3, s4
+    return s1, s2, s3, s4, r0 - r, p0 - p, y0 - y
 
 
 def speed_sq_at_pulse(us, d, k_tm, k_em, r_m, v_bat, us0, us1):

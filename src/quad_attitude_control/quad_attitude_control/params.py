@@ -124,8 +124,6 @@ _AXIS += [
      'Half-width of the interval consequents around -1, -2/3 .. 1 [I-4]', True),
     ('torque_limit', 'double', {'roll': 0.5, 'pitch': 0.5, 'yaw': 0.2}, 0.0, 100.0, 'N m',
      'Saturation of the axis torque command', True),
-    ('int_limit', 'double', 10.0, 0.0, _INF, 'unit s',
-     'Clamp of the FOPID integrator state (anti-windup)', True),
     ('d_filter_hz', 'double', 10.0, 0.0, 1000.0, 'Hz',
      'Cut-off of the low-pass on D^mu (0 disables)', True),
     ('setpoint_rate_max', 'double', 3.0, 0.0, 1000.0, 'rad/s',

@@ -25,6 +25,15 @@ Bumpless variant switch: M[:, M_SWITCH] = 1 (set_variant does it) makes the next
 the new variant's dynamic memories from the current sample and add the offset
 u_previous - u_new to each axis torque, decaying as exp(-t / bumpless_tau_s).
 Non-finite input or output -> esc_stop_us on all four ESCs, signal `failsafe` = 1, memory kept.
+
+Anti-windup (DESIGN 4 steps 3 and 6, §7), conditional integration against the actuator limits.
+An axis saturates in direction S_SAT = sign(requested - applied torque) of the last step: the
+law's output (bumpless offset included) cut by +-torque_limit, or, where that clamp did not
+act, the torque the mixer could not allocate inside the ESC range (`mixer.mix_saturating`:
+roll or pitch beyond what one rotor pair can make, yaw given up first). The integrators of
+I^lambda, and the PID's integral, do not integrate an input of the sign of S_SAT (they may
+unwind); the I^lambda integrators are never clamped (fractional.integral_step says why) and
+stay frozen while the integral term has zero gain.
 """
 import math
 
@@ -37,7 +46,7 @@ from .fpenv import flush_subnormals, restore as restore_fpenv
 from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_NBASE, MS_PREV, MS_RING,
                          MS_SIZE, MS_X0, MS_Z, OP_B, OP_N, OP_SCALE, OP_SIZE, OP_W, R_NODES)
 from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
-from .mixer import esc_pulse, rotor_speeds_sq
+from .mixer import esc_pulse, mix_saturating
 from .nonlinear import nonlinear_term
 from .pid import pid_step
 from .vexp import exp_inplace
@@ -56,13 +65,13 @@ NG = 23
 # Per-axis columns (offset NG + axis * NA): raw fields in params.py order, then derived ones.
 A_KP, A_KD, A_K1, A_K2, A_K3, A_MU, A_LAM, A_NL = 0, 1, 2, 3, 4, 5, 6, 7
 A_GP, A_GD, A_LS, A_ASIGN, A_KPMIN, A_KPMAX, A_KDMIN, A_KDMAX = 19, 20, 21, 22, 23, 24, 25, 26
-A_HW, A_TLIM, A_ILIM, A_DHZ, A_RDMAX = 27, 28, 29, 30, 31
-A_PKP, A_PKI, A_PKD, A_PDHZ, A_PILIM = 32, 33, 34, 35, 36
-A_SIGP, A_SIGD, A_DZ, A_LSM, A_LMD, A_LLG, A_LTAU = 37, 38, 39, 40, 41, 42, 43
-A_MF_RAW = 44
-A_MF = 86
-A_DCOEF, A_PDCOEF, A_LCOEF = 128, 129, 130
-A_OPD = 131
+A_HW, A_TLIM, A_DHZ, A_RDMAX = 27, 28, 29, 30
+A_PKP, A_PKI, A_PKD, A_PDHZ, A_PILIM = 31, 32, 33, 34, 35
+A_SIGP, A_SIGD, A_DZ, A_LSM, A_LMD, A_LLG, A_LTAU = 36, 37, 38, 39, 40, 41, 42
+A_MF_RAW = 43
+A_MF = 85
+A_DCOEF, A_PDCOEF, A_LCOEF = 127, 128, 129
+A_OPD = 130
 assert J_EXP % 4 == 0, '_gl_cols steps the tail poles four at a time'
 A_OPI = A_OPD + OP_SIZE
 NA = A_OPI + OP_SIZE
@@ -71,8 +80,8 @@ NP = NG + 3 * NA
 M_FIRST, M_SWITCH = 0, 1
 MG = 2
 S_PREV_R, S_KP, S_KD, S_DLP, S_PINT, S_PDLP, S_UPREV, S_UOFF = 0, 1, 2, 3, 4, 5, 6, 7
-S_UE, S_UT, S_LAM = 8, 9, 10
-S_OPD = 11
+S_UE, S_UT, S_LAM, S_SAT = 8, 9, 10, 11
+S_OPD = 12
 S_OPI = S_OPD + MS_SIZE
 MA = S_OPI + MS_SIZE
 NM = MG + 3 * MA
@@ -88,7 +97,7 @@ SIGNAL_NAMES = tuple(f'{a}.{f}' for a in ('roll', 'pitch', 'yaw') for f in SIGNA
 @njit(cache=True)
 def _restart_axis(p, o, m, s):
     for k in range(S_DLP, MA):
-        if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT:
+        if k != S_UPREV and k != S_UOFF and k != S_UE and k != S_UT and k != S_SAT:
             m[s + k] = 0.0
     m[s + S_KP] = p[o + A_KP]
     m[s + S_KD] = p[o + A_KD]
@@ -228,7 +237,7 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
     nonlin = variant == 1 or variant == 3
     b = min(BLOCK, nc)
     # Scratch: three allocations carved into rows (a batch of one pays for every allocation).
-    rows = np.zeros((84 + 3 + W_BLOCK_SIZE + 9 + 3 + 3 + 3 + 3, b))
+    rows = np.zeros((84 + 3 + W_BLOCK_SIZE + 9 + 3 + 3 + 3 + 3 + 3, b))
     mem1 = rows[:84].reshape(84 * b)
     mem = rows[:84]
     hw = rows[84:87]
@@ -241,6 +250,7 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
     x = rows[o + 18]
     dwv = rows[o + 19]
     iwv = rows[o + 20]
+    cut = rows[o + 21:o + 24]
     bits = np.empty(84 * b, dtype=np.int64)
     flags = np.empty((3, b), dtype=np.bool_)
     ok = flags[0]
@@ -361,7 +371,8 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                     u, MT[s + S_PINT, c], MT[s + S_PDLP, c] = pid_step(
                         ev[ax, j], edv[ax, j], MT[s + S_PINT, c], MT[s + S_PDLP, c],
                         PT[G_TS, c], PT[o + A_PKP, c], PT[o + A_PKI, c], PT[o + A_PKD, c],
-                        PT[o + A_PDCOEF, c], PT[o + A_PILIM, c], PT[o + A_TLIM, c])
+                        PT[o + A_PDCOEF, c], PT[o + A_PILIM, c], PT[o + A_TLIM, c],
+                        MT[s + S_SAT, c])
                     tq[ax, j] = u
                 if signals:
                     for j in range(nb):
@@ -391,24 +402,24 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                     if d_coef > 0.0:
                         dwv[j] = MT[s + S_DLP, c] + d_coef * (dwv[j] - MT[s + S_DLP, c])
                         MT[s + S_DLP, c] = dwv[j]
-                # I^lambda: 1 or 2 clamped integrators, frozen while the torque saturates in
-                # the direction of w (integral_step).
+                # I^lambda: 1 or 2 integrators (integral_step), frozen while the last step's
+                # torque was cut in the direction of w (S_SAT, anti-windup) or while the
+                # integral term has no gain (nothing to hold; no state to kick on a re-tune).
                 oo = o + A_OPI
                 ss = s + S_OPI
+                gi = o + (A_NL + 4 if nonlin else A_K2)
                 for j in range(nb):
                     c = a + j
                     w = fz[3 * ax, j]
-                    lim = PT[o + A_TLIM, c]
-                    uprev = MT[s + S_UPREV, c]
-                    hold = abs(uprev) >= lim and uprev * w > 0.0
+                    gain = PT[gi, c] + PT[gi + 1, c] if nonlin else PT[gi, c]
+                    hold = MT[s + S_SAT, c] * w > 0.0 or gain == 0.0
                     i1 = MT[ss + MS_INT1, c]
                     i2 = MT[ss + MS_INT2, c]
-                    ilim = PT[o + A_ILIM, c]
                     two = PT[oo + OP_N, c] > 1.5
                     if not hold:
-                        i1 = min(max(i1 + PT[G_TS, c] * w, -ilim), ilim)
+                        i1 = i1 + PT[G_TS, c] * w
                         if two:
-                            i2 = min(max(i2 + PT[G_TS, c] * i1, -ilim), ilim)
+                            i2 = i2 + PT[G_TS, c] * i1
                     MT[ss + MS_INT1, c] = i1
                     MT[ss + MS_INT2, c] = i2
                     x[j] = i2 if two else i1
@@ -427,10 +438,12 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                         sigT[go + 5, a + j] = fz[3 * ax + 1, j]
                         sigT[go + 6, a + j] = fz[3 * ax + 2, j]
             # Bumpless-transfer offset u0 (1 + t/tau) exp(-t/tau): zero slope at the switch.
+            # cut = requested - applied torque (exactly 0 when neither clamp acts).
             for j in range(nb):
                 c = a + j
                 lim = PT[o + A_TLIM, c]
-                u = min(max(tq[ax, j], -lim), lim)
+                u0 = tq[ax, j]
+                u = min(max(u0, -lim), lim)
                 if fi[j] or PT[G_BUMPT, c] <= 0.0:
                     MT[s + S_UOFF, c] = 0.0
                     off = 0.0
@@ -448,18 +461,26 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                 u = min(max(u + off, -lim), lim)
                 MT[s + S_UPREV, c] = u
                 tq[ax, j] = u
+                cut[ax, j] = (u0 + off) - u
             if signals:
                 for j in range(nb):
                     sigT[go + 9, a + j] = tq[ax, j]
-        # Mixer (Eqs. 3-6) and the ESC map; non-finite -> the stop command.
+        # Mixer (Eqs. 3-6) and the ESC map; non-finite -> the stop command. S_SAT of each
+        # axis (the anti-windup's input for the next step) is the sign of the torque the law's
+        # limit cut, else of what the mixer could not allocate inside the ESC range.
         for j in range(nb):
             c = a + j
             MT[M_FIRST, c] = 0.0
             MT[M_SWITCH, c] = 0.0
             d = PT[G_D, c]
-            s1, s2, s3, s4 = rotor_speeds_sq(PT[G_U1, c], tq[0, j], tq[1, j], tq[2, j],
-                                             PT[G_ARM, c], PT[G_B, c], d, PT[G_SMIN, c],
-                                             PT[G_SMAX, c])
+            s1, s2, s3, s4, xr, xp, xy = mix_saturating(PT[G_U1, c], tq[0, j], tq[1, j],
+                                                        tq[2, j], PT[G_ARM, c], PT[G_B, c], d,
+                                                        PT[G_SMIN, c], PT[G_SMAX, c])
+            for ax in range(3):
+                x_ax = cut[ax, j]
+                if x_ax == 0.0:
+                    x_ax = xr if ax == 0 else (xp if ax == 1 else xy)
+                MT[MG + ax * MA + S_SAT, c] = 1.0 if x_ax > 0.0 else (-1.0 if x_ax < 0.0 else 0.0)
             for i in range(4):
                 w2 = s1 if i == 0 else (s2 if i == 1 else (s3 if i == 2 else s4))
                 esc_us[c, i] = esc_pulse(w2, d, PT[G_KTM, c], PT[G_KEM, c], PT[G_RM, c],

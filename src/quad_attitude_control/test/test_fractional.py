@@ -62,7 +62,7 @@ def _run(p, x, derivative, ts):
         if derivative:
             y[k] = derivative_step(p, 0, m, 0, x[k], k == 0, ts)
         else:
-            y[k] = integral_step(p, 0, m, 0, x[k], ts, 1e12, False)
+            y[k] = integral_step(p, 0, m, 0, x[k], ts, False)
     return y
 
 
@@ -253,7 +253,6 @@ def test_kernel_operators_equal_the_scalar_ones_bitwise(term):
         ws[k] = sig[:, iw]
         us[k] = sig[:, iu]
     for n_, o in enumerate(orders):
-        ilim = P[n_, v.NG + v.A_ILIM]
         p = np.zeros(OP_SIZE)
         m = np.zeros(MS_SIZE)
         if term == 'k3':
@@ -261,5 +260,5 @@ def test_kernel_operators_equal_the_scalar_ones_bitwise(term):
             ref = [derivative_step(p, 0, m, 0, ws[k, n_], k == 0, TS) for k in range(n)]
         else:
             pack_integral(p, o, TS)
-            ref = [integral_step(p, 0, m, 0, ws[k, n_], TS, ilim, False) for k in range(n)]
+            ref = [integral_step(p, 0, m, 0, ws[k, n_], TS, False) for k in range(n)]
         assert np.array_equal(gain * np.array(ref), us[:, n_]), o

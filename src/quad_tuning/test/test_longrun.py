@@ -7,8 +7,10 @@ which adapt strongly: the issue measured them reaching the projection bound in 3
 """
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from quad_attitude_control import params as cparams
 from quad_attitude_control.paths import config_dir
 from quad_tuning import longrun
 from quad_tuning.outputs import load_parameter_file
@@ -67,3 +69,85 @@ def test_the_printed_law_drifts_and_fails_the_check(variant):
     out = longrun.acceptance(variant, params)
     assert not out['accepted']
     assert out['projection_bound_reached'] or out['last_vs_first'] > 0.5
+
+
+# Anti-windup (issue 22, DESIGN §7): a constant 0.05 N m roll torque (centre of mass off the
+# pivot) must be held for hours. Before, the I^lambda integrator reached its clamp (int_limit
+# 10) after ~4.5 min and the per-cycle IAE grew 37 -> 125 deg s in every FOPID variant.
+INTEGRAL_PID = {f'{a}.pid_ki': 1.0 for a in ('roll', 'pitch', 'yaw')}
+
+
+def hold_offset_deg(run):
+    """Mean roll error [deg] over the last 3 s (setpoint 0 from 26 s of every cycle)."""
+    tail = int(round(3.0 / run['dt']))
+    return float(np.degrees((run['r'][-tail:, 0] - run['y'][-tail:, 0]).mean()))
+
+
+def roll_overshoot_deg(run):
+    """Return per cycle the largest roll overshoot [deg] of the cycle's three 15 deg steps."""
+    per = int(round(run['period_s'] / run['dt']))
+    t = run['t'][:per]
+    out = []
+    for c in range(len(run['t']) // per):
+        y = np.degrees(run['y_true'][c * per:(c + 1) * per, 0])
+        out.append(max(y[(t >= 2) & (t < 8)].max() - 15.0, -15.0 - y[(t >= 12) & (t < 18)].min(),
+                       y[(t >= 22) & (t < 26)].max() - 15.0))
+    return np.array(out)
+
+
+@pytest.mark.parametrize('scenario', ['pulse_10min_torque', 'pulse_1h_torque'])
+@pytest.mark.parametrize('variant', cparams.VARIANTS)
+def test_a_constant_torque_is_held_without_growth(variant, scenario):
+    """Committed gains, 10 min and 1 h: every cycle within 10 % of the first, roll held."""
+    params = tuned(variant)
+    run = longrun.fly(variant, params, scenario)
+    out = longrun.summary(run, params)
+    iae = np.array(out['cycle_iae_deg_s'])
+    assert out['cycles'] == (20 if scenario == 'pulse_10min_torque' else 120)
+    assert out['last_vs_first'] <= 0.10, iae
+    assert iae.max() <= 1.10 * iae[0], iae
+    if variant != 'pid':        # the committed PID has no integral action (pid_ki 0)
+        assert abs(hold_offset_deg(run)) <= 0.5
+
+
+def test_the_pid_with_integral_action_holds_a_constant_torque():
+    params = dict(tuned('pid'), **INTEGRAL_PID)
+    run = longrun.fly('pid', params, 'pulse_10min_torque')
+    out = longrun.summary(run, params)
+    assert out['last_vs_first'] <= 0.10, out['cycle_iae_deg_s']
+    assert abs(hold_offset_deg(run)) <= 0.5
+
+
+@pytest.mark.parametrize('variant', cparams.VARIANTS)
+def test_saturating_steps_under_a_constant_torque_do_not_grow(variant):
+    """
+    torque_limit 0.15 N m on roll and pitch: the 15 deg steps saturate the torque (3 % of the
+    flight, up to 0.16 s at a time); over 10 minutes the overshoot and the cost do not grow.
+    """
+    params = dict(tuned(variant), **{'roll.torque_limit': 0.15, 'pitch.torque_limit': 0.15})
+    if variant == 'pid':
+        params.update(INTEGRAL_PID)
+    run = longrun.fly(variant, params, 'pulse_10min_torque')
+    over = roll_overshoot_deg(run)
+    assert over[-1] <= over[0] + 0.5, over
+    assert longrun.summary(run, params)['last_vs_first'] <= 0.10
+
+
+@pytest.mark.parametrize('limit', ['torque_limit', 'esc_range'])
+@pytest.mark.parametrize('variant', longrun.ADAPTIVE + ('it2_fopid', 'it2_nl_fopid'))
+def test_the_stand_returns_from_a_saturating_gust_without_windup(variant, limit):
+    """
+    saturating_gust: the gust pins the stand on its +35 deg stop; the return undershoots
+    by less than 2.5 deg and is within 1 deg of level 19 s after the gust. `esc_range`: esc_max_us 1600 and torque_limit 2 N m, so only the
+    mixer's ESC range (0.35 N m of roll) limits the torque; the former anti-windup, which
+    froze only at +-torque_limit, wound up there (3.7-6.1 deg).
+    """
+    params = tuned(variant)
+    if limit == 'esc_range':
+        params.update({'esc_max_us': 1600.0, 'roll.torque_limit': 2.0})
+    run = longrun.fly(variant, params, 'saturating_gust')
+    t = run['t']
+    y = np.degrees(run['y_true'][:, 0])
+    assert y[(t >= 5.0) & (t < 11.0)].max() >= 34.0           # the gust saturates
+    assert y[t >= 8.0].min() >= -2.5
+    assert abs(hold_offset_deg(run)) <= 1.0                  # and settles back

@@ -1,0 +1,118 @@
+"""
+Anti-windup against the actuator limits (DESIGN 4 steps 3 and 6, §7; variants.py).
+
+GIVEN a held error, WHEN the torque is cut (by torque_limit or by the mixer's ESC range) in the
+direction of the integrator's input, THEN the integrator stands still, and it moves again as
+soon as its input would unwind it; an unsaturated integrator is never clamped.
+"""
+import itertools
+
+import numpy as np
+import pytest
+
+from quad_attitude_control import variants as v
+from quad_attitude_control.fractional import MS_INT1
+from quad_attitude_control.mixer import mix_saturating, rotor_speeds_sq, speed_sq_at_pulse
+from quad_attitude_control.packing import new_memory, new_outputs, pack_params
+
+L, B, D = 0.17, 1.34e-5, 5.8e-7
+S_MAX = speed_sq_at_pulse(2000.0, D, 0.025, 0.025, 0.1, 16.8, 1000.0, 2000.0)
+U1 = 0.68 * 9.81
+FUZZY = ('it2_fopid', 'it2_nl_fopid', 'adaptive_it2_fopid', 'adaptive_it2_nl_fopid')
+ROLL_INT = v.MG + v.S_OPI + MS_INT1          # roll's first I^lambda integrator
+ROLL_PINT = v.MG + v.S_PINT                  # roll's PID integral
+ROLL_SAT = v.MG + v.S_SAT
+
+
+def test_the_mixer_reports_exactly_what_it_could_not_allocate():
+    """x = 0 bit for bit where the axis got its torque; else requested - allocated."""
+    grid = np.linspace(-1.0, 1.0, 11)
+    cut = 0
+    for fr, fp, fy in itertools.product(grid, grid, grid):
+        cmd = (1.2 * fr, 1.2 * fp, 0.4 * fy)
+        *s, xr, xp, xy = mix_saturating(U1, *cmd, L, B, D, 0.0, S_MAX)
+        assert tuple(s) == rotor_speeds_sq(U1, *cmd, L, B, D, 0.0, S_MAX)
+        s1, s2, s3, s4 = s
+        for x, want, got, scale in ((xr, cmd[0], L * B * (s4 - s2), L * B),
+                                    (xp, cmd[1], L * B * (s3 - s1), L * B),
+                                    (xy, cmd[2], D * (s1 - s2 + s3 - s4), D)):
+            if x == 0.0:
+                assert got == pytest.approx(want, abs=1e-12)
+            else:
+                cut += 1
+                assert scale * x == pytest.approx(want - got, abs=1e-12)
+                assert abs(want - got) > 1e-6
+    assert cut > 100
+
+
+def _hold_error(variant, params, error, steps, M=None, P=None):
+    """Step the law with a constant roll error [rad] (stand at rest); return (P, M, trace)."""
+    vid, P0 = pack_params(variant, params)
+    P = P0 if P is None else P
+    M = new_memory(P) if M is None else M
+    esc, sig = new_outputs(1)
+    r = np.array([[error, 0.0, 0.0]])
+    zero = np.zeros((1, 3))
+    trace = []
+    for _ in range(steps):
+        v.law_step(vid, P, M, r, zero, zero, esc, sig)
+        trace.append((M[0, ROLL_INT], M[0, ROLL_PINT], M[0, ROLL_SAT],
+                      sig[0, v.SIGNAL_NAMES.index('roll.u')]))
+    return P, M, np.array(trace)
+
+
+def _saturating(variant, torque_limit):
+    """Roll gains that ask for ~5 N m on a 0.5 rad error (the mixer can make 0.92 N m)."""
+    p = {'roll.torque_limit': torque_limit, 'roll.kp': 10.0, 'roll.k1': 5.0, 'roll.k11': 5.0,
+         'roll.k2': 0.5, 'roll.k21': 0.5, 'roll.gamma_p': 0.0, 'roll.gamma_d': 0.0}
+    if variant == 'pid':
+        p.update({'roll.pid_kp': 10.0, 'roll.pid_ki': 1.0, 'roll.pid_i_limit': 100.0})
+    return p
+
+
+@pytest.mark.parametrize('where', ['mixer', 'torque_limit'])
+@pytest.mark.parametrize('variant', FUZZY + ('pid',))
+def test_the_integrator_stops_while_the_torque_is_cut_and_unwinds_after(variant, where):
+    """
+    A 0.5 rad roll error asks for more torque than the limit: the integrator moves at most once.
+
+    `mixer`: torque_limit 100 N m, so only the ESC range cuts the torque (the old rule, which
+    froze only at +-torque_limit, integrated here until its clamp). `torque_limit`: 0.3 N m.
+    The sign of the cut (S_SAT) is +1; a small reversed error unwinds the integrator at once.
+    """
+    col = 1 if variant == 'pid' else 0
+    P, M, tr = _hold_error(variant, _saturating(variant, 100.0 if where == 'mixer' else 0.3),
+                           0.5, 100)
+    assert (tr[:, 2] == 1.0).all()
+    # at most the first step integrates (no cut seen yet; the PID sees its own clamp at once)
+    assert tr[0, col] >= 0.0
+    assert (tr[1:, col] == tr[0, col]).all(), tr[:5, col]
+    if where == 'torque_limit':
+        assert (tr[:, 3] == 0.3).all()
+    _, _, back = _hold_error(variant, {}, -0.01, 3, M=M, P=P)
+    assert back[0, col] < tr[-1, col]
+
+
+@pytest.mark.parametrize('variant', FUZZY)
+def test_an_unsaturated_integrator_is_not_clamped(variant):
+    """
+    A small held error for 60 s integrates past the former int_limit of 10, sample by sample.
+
+    Holding a constant I^lambda output needs an integrator state that grows as t^(1-lambda)
+    (fractional.py), so any clamp on it is reached by any constant load.
+    """
+    p = {'roll.kp': 2.0, 'roll.k1': 0.01, 'roll.k11': 0.01, 'roll.k2': 0.01, 'roll.k21': 0.01,
+         'roll.lam': 0.5, 'roll.gamma_p': 0.0, 'roll.gamma_d': 0.0}
+    _, _, tr = _hold_error(variant, p, 0.2, 3000)
+    assert (tr[:, 2] == 0.0).all()
+    steps = np.diff(tr[:, 0])
+    assert (steps > 0.0).all() and np.ptp(steps) < 1e-9
+    assert tr[-1, 0] > 10.0
+
+
+@pytest.mark.parametrize('variant', FUZZY)
+def test_an_integral_term_without_gain_does_not_integrate(variant):
+    """k2 = 0 (k21 = k22 = 0): nothing to hold, so no state that a later re-tune would kick."""
+    p = {'roll.k2': 0.0, 'roll.k21': 0.0, 'roll.k22': 0.0, 'roll.gamma_p': 0.0}
+    _, _, tr = _hold_error(variant, p, 0.2, 50)
+    assert (tr[:, 0] == 0.0).all()
