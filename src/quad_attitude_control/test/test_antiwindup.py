@@ -25,7 +25,7 @@ ROLL_SAT = v.MG + v.S_SAT
 
 
 def test_the_mixer_reports_exactly_what_it_could_not_allocate():
-    """x = 0 bit for bit where the axis got its torque; else requested - allocated."""
+    """The cut x is 0 bit for bit where the axis got its torque, else requested - allocated."""
     grid = np.linspace(-1.0, 1.0, 11)
     cut = 0
     for fr, fp, fy in itertools.product(grid, grid, grid):

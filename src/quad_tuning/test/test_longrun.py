@@ -121,8 +121,10 @@ def test_the_pid_with_integral_action_holds_a_constant_torque():
 @pytest.mark.parametrize('variant', cparams.VARIANTS)
 def test_saturating_steps_under_a_constant_torque_do_not_grow(variant):
     """
+    Steps that saturate the torque, under the constant torque: no growth over 10 minutes.
+
     torque_limit 0.15 N m on roll and pitch: the 15 deg steps saturate the torque (3 % of the
-    flight, up to 0.16 s at a time); over 10 minutes the overshoot and the cost do not grow.
+    flight, up to 0.16 s at a time); the last cycle's overshoot and cost stay at the first's.
     """
     params = dict(tuned(variant), **{'roll.torque_limit': 0.15, 'pitch.torque_limit': 0.15})
     if variant == 'pid':
@@ -137,10 +139,13 @@ def test_saturating_steps_under_a_constant_torque_do_not_grow(variant):
 @pytest.mark.parametrize('variant', longrun.ADAPTIVE + ('it2_fopid', 'it2_nl_fopid'))
 def test_the_stand_returns_from_a_saturating_gust_without_windup(variant, limit):
     """
-    saturating_gust: the gust pins the stand on its +35 deg stop; the return undershoots
-    by less than 2.5 deg and is within 1 deg of level 19 s after the gust. `esc_range`: esc_max_us 1600 and torque_limit 2 N m, so only the
-    mixer's ESC range (0.35 N m of roll) limits the torque; the former anti-windup, which
-    froze only at +-torque_limit, wound up there (3.7-6.1 deg).
+    A gust beyond the actuators pins the stand on its stop; it returns without windup.
+
+    saturating_gust: the gust pushes the stand onto its +35 deg stop; the return undershoots
+    by less than 2.5 deg and is within 1 deg of level at the end. `esc_range`: esc_max_us 1600
+    and torque_limit 2 N m, so only the mixer's ESC range (0.35 N m of roll) limits the
+    torque; the former anti-windup, which froze only at +-torque_limit, wound up there
+    (3.7-6.1 deg).
     """
     params = tuned(variant)
     if limit == 'esc_range':
