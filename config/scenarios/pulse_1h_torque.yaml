@@ -1,8 +1,8 @@
-# `pulse_10min` (20 cycles of `pulse`, 600 s) on a stand whose centre of mass is off the pivot:
-# a constant 0.05 N m roll torque from t = 0 (about 10 % of the roll torque limit). The
-# anti-windup check (DESIGN §7, issue 22): every variant must hold it without growth, the
-# per-cycle IAE of the last cycle within 10 % of the first. Disturbance keys as
-# `disturbance.*` in config/plant_sim.yaml [s, N m].
+# `pulse_10min_torque` for one hour: 120 cycles of `pulse` under a constant 0.05 N m roll
+# torque from t = 0 (a centre of mass off the pivot). The 1 h anti-windup check (issue 22):
+# the per-cycle IAE of the last cycle within 10 % of the first (test_longrun.py, ~5 s of CPU
+# per variant: python -m quad_tuning.longrun --variant V --params config/tuned/V.yaml
+# --scenario pulse_1h_torque).
 description: pulse repeated 120 times (3600 s) under a constant 0.05 N m roll torque
 duration_s: 3600.0
 rate_hz: 50
