@@ -116,7 +116,7 @@ def _offline(phase_s, latency_s, duration_s):
     import yaml
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
-    from quad_tuning.scenario import load_scenario
+    from quad_scenarios.scenario import load_scenario
     params = yaml.safe_load(open(PID_FILE))['attitude_controller']['ros__parameters']
     law = AttitudeLaw(params['variant'], params)
     sc = load_scenario('pulse')
@@ -158,7 +158,7 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     rec.subscribe_attitude(mode)
     procs = [_plant(start_node, mode), _controller(start_node, mode)]
     assert spin_until(rclpy_node, lambda: len(rec.att) > 5, timeout=20.0)
-    procs.append(start_node('quad_tuning', 'setpoint_player', '--ros-args', '-p',
+    procs.append(start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p',
                             'scenario:=pulse', '-p', 'wait_for_subscribers:=2',
                             # Lockstep runs 10-100x real time: start the episode 60 s of
                             # simulated time (0.6-6 s of wall time) after the player's clock
@@ -216,3 +216,16 @@ def test_lockstep_reports_stall_when_controller_stops(start_node, rclpy_node):
     assert plant.alive()
     stalled = [d for d in rec.diag if d['message'].startswith('stalled')][-1]
     assert int(stalled['stalls']) >= 1 and stalled['level'] == 1
+
+
+def test_lockstep_warns_when_another_node_publishes_its_clock(start_node, rclpy_node):
+    """Two lockstep plants on one /clock (one namespace): each says so on /diagnostics."""
+    rec = Recorder(rclpy_node)
+    _plant(start_node, 'lockstep')
+    assert spin_until(rclpy_node, lambda: len(rec.diag) >= 2, timeout=30.0)
+    assert not any('/clock' in d['message'] for d in rec.diag), rec.diag[-1]
+    start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
+               '-p', 'mode:=lockstep', '-r', '__node:=plant_sim_b')
+    assert spin_until(rclpy_node, lambda: any('another node publishes /clock' in d['message']
+                                              for d in rec.diag), timeout=30.0), rec.diag[-1:]
+    assert [d['level'] for d in rec.diag if '/clock' in d['message']][0] == 1

@@ -5,7 +5,9 @@ rclpy converts every message between Python and C on publish and take; for senso
 and JointState that conversion is most of a lockstep step (measured: deserializing an Imu
 ~40 us, a 4-name JointState ~20 us, publishing a JointState ~12 us, against ~4 us to publish
 bytes). The nodes therefore publish bytes from `SerializedTemplate` and subscribe with
-`raw=True`, reading the few fields they use with `read_imu` / `read_joint_state_effort`.
+`raw=True`, reading the few fields they use with `read_imu` / `read_joint_state_effort` /
+`read_vector3_stamped` (the controller's setpoints: rclpy took ~57 us per Vector3Stamped on the
+loaded VM, so a flood of setpoints held up the answers to /attitude).
 
 The readers follow the XCDR1 little-endian layout that rmw_fastrtps writes for these types
 (4-byte encapsulation header, then each field aligned to its size, counted from the end of
@@ -20,6 +22,7 @@ _BASE = 4                                 # alignment counts from the end of the
 _STAMP = struct.Struct('<iI')
 _U32 = struct.Struct('<I')
 _QUAT_RATES = struct.Struct('<4d72x3d')   # orientation, covariance[9] skipped, rates
+_VEC3 = struct.Struct('<3d')
 
 
 class SerializedTemplate:
@@ -86,19 +89,33 @@ def read_imu(data):
     return stamp, v[:4], v[4:]
 
 
+def read_vector3_stamped(data):
+    """
+    Return ((sec, nanosec), (x, y, z)) from geometry_msgs/Vector3Stamped CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    """
+    if data[:2] != _LE_CDR:
+        return None
+    return _STAMP.unpack_from(data, 4), _VEC3.unpack_from(data, _align(_skip_header(data), 8))
+
+
 # The layout of the last JointState read: (length, bytes from the frame_id to the effort count,
-# offset of the effort values, their count). A stream from one publisher keeps its layout, so
-# the next message is read with one comparison; any difference falls back to the full walk.
-_effort_layout = (0, b'', 0, 0)
+# offset of the effort values, their count, the names). A stream from one publisher keeps its
+# layout, so the next message is read with one comparison (the names are in the compared
+# bytes: the same tuple object comes back); any difference falls back to the full walk.
+_effort_layout = (0, b'', 0, 0, ())
 
 
 def _effort_at(data):
     at = _align(_skip_header(data), 4)
-    (names,) = _U32.unpack_from(data, at)
+    (count,) = _U32.unpack_from(data, at)
     at += 4
-    for _ in range(names):
+    names = []
+    for _ in range(count):
         at = _align(at, 4)
         (n,) = _U32.unpack_from(data, at)
+        names.append(bytes(data[at + 4:at + 3 + n]).decode('utf-8', 'replace'))   # no NUL
         at += 4 + n
     for _ in range(2):                    # position, velocity: skip
         at = _align(at, 4)
@@ -108,7 +125,25 @@ def _effort_at(data):
             at = _align(at, 8) + 8 * n
     at = _align(at, 4)
     (n,) = _U32.unpack_from(data, at)
-    return at, n
+    return at, n, tuple(names)
+
+
+def read_joint_state(data):
+    """
+    Return ((sec, nanosec), names tuple, effort tuple) from sensor_msgs/JointState CDR bytes.
+
+    None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
+    Messages with the same layout (names included) return the same names tuple object.
+    """
+    global _effort_layout
+    if data[:2] != _LE_CDR:
+        return None
+    length, prefix, values_at, n, names = _effort_layout
+    if len(data) != length or data[12:12 + len(prefix)] != prefix:
+        count_at, n, names = _effort_at(data)
+        values_at = _align(count_at + 4, 8) if n else count_at + 4
+        _effort_layout = (len(data), bytes(data[12:count_at + 4]), values_at, n, names)
+    return _STAMP.unpack_from(data, 4), names, struct.unpack_from(f'<{n}d', data, values_at)
 
 
 def read_joint_state_effort(data):
@@ -117,12 +152,5 @@ def read_joint_state_effort(data):
 
     None if the bytes are not little-endian XCDR1 (deserialize them with rclpy instead).
     """
-    global _effort_layout
-    if data[:2] != _LE_CDR:
-        return None
-    length, prefix, values_at, n = _effort_layout
-    if len(data) != length or data[12:12 + len(prefix)] != prefix:
-        count_at, n = _effort_at(data)
-        values_at = _align(count_at + 4, 8) if n else count_at + 4
-        _effort_layout = (len(data), bytes(data[12:count_at + 4]), values_at, n)
-    return _STAMP.unpack_from(data, 4), struct.unpack_from(f'<{n}d', data, values_at)
+    out = read_joint_state(data)
+    return None if out is None else (out[0], out[2])
