@@ -18,11 +18,11 @@ SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 class FoxgloveClient:
     """One connection: the advertised channels, the subscriptions, the messages received."""
 
-    def __init__(self, url, timeout_s=60.0):
+    def __init__(self, url, timeout_s=60.0, subprotocols=SUBPROTOCOLS):
         deadline = time.monotonic() + timeout_s
         while True:
             try:
-                self.ws = connect(url, subprotocols=SUBPROTOCOLS, open_timeout=5)
+                self.ws = connect(url, subprotocols=list(subprotocols), open_timeout=5)
                 break
             except OSError:
                 if time.monotonic() > deadline:

@@ -167,7 +167,8 @@ def test_committed_layout_is_the_generated_one():
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
+def write_attitude_bag(path):
+    """Write 2 s of 50 Hz /attitude (roll 0.01 rad per sample); return (folder, stamps)."""
     from quad_logging.bag import BagBuffer
     from quad_logging.live_feed import TYPESTORE
     t = TYPESTORE.types
@@ -187,7 +188,12 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
             linear_acceleration_covariance=__import__('numpy').zeros(9))
         buffer.add(itf.absolute(itf.ATTITUDE_TOPIC), itf.ATTITUDE_TYPE, s,
                    TYPESTORE.serialize_cdr(msg, itf.ATTITUDE_TYPE))
-    bag = buffer.write(tmp_path / 'replay')
+    return buffer.write(path), stamps
+
+
+def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
+    bag, stamps = write_attitude_bag(tmp_path / 'replay')
+    start = stamps[0]
     port = free_port()
     start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
                '-p', f'bag:={bag}', '-p', 'rate:=2.0', '-p', 'loop:=true')
@@ -207,5 +213,64 @@ def test_live_view_replays_a_bag_with_its_times(start_node, tmp_path):
             assert stamp_ns(client.decode(itf.absolute(itf.ATTITUDE_TOPIC), payload)) == t
         assert client.times and all(start <= x <= stamps[-1] for x in client.times)
         assert client.received('/live_view/tf')
+    finally:
+        client.close()
+
+
+def test_live_view_accepts_each_foxglove_subprotocol(start_node, tmp_path):
+    """
+    Issue 26: a client offering only `foxglove.websocket.v1` (the ws-protocol spec's name) got
+    HTTP 400 from the SDK's server. Each subprotocol alone: the handshake selects it and the
+    client gets serverInfo and the replayed bag's channel.
+    """
+    import time
+    bag, _ = write_attitude_bag(tmp_path / 'replay')
+    port = free_port()
+    node = start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
+                      '-p', f'bag:={bag}')
+    for subprotocol in ('foxglove.websocket.v1', 'foxglove.sdk.v1'):
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                client = FoxgloveClient(f'ws://127.0.0.1:{port}', subprotocols=[subprotocol])
+                break
+            except Exception as exc:          # not listening yet; a refusal stays refused
+                assert time.monotonic() < deadline, f'{subprotocol}: {exc}\n{node.log()}'
+                time.sleep(0.5)
+        try:
+            assert client.ws.subprotocol == subprotocol
+            assert client.pump(30, until=lambda: itf.absolute(itf.ATTITUDE_TOPIC)
+                               in client.topics()), subprotocol
+            assert client.server_info['op'] == 'serverInfo'
+        finally:
+            client.close()
+
+
+def test_a_replay_waits_for_the_first_subscription(start_node, tmp_path):
+    """
+    Issue 26: the replay started with the node, so a viewer connecting 10 s later missed 10 s
+    of a 16 s bag. Without `loop`, a client that connects after the bag's length has passed
+    still gets every message: the replay starts on the first subscription.
+    """
+    import time
+    bag, stamps = write_attitude_bag(tmp_path / 'replay')       # 2 s
+    port = free_port()
+    node = start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
+                      '-p', f'bag:={bag}')
+    deadline = time.monotonic() + 60
+    while 'Foxglove WebSocket server on' not in node.log():
+        assert time.monotonic() < deadline, node.log()
+        time.sleep(0.2)
+    time.sleep(4.0)                                 # longer than the bag
+    client = FoxgloveClient(f'ws://127.0.0.1:{port}')
+    try:
+        assert client.pump(60, until=lambda: itf.absolute(itf.ATTITUDE_TOPIC) in client.topics())
+        client.pump(1.0)                     # see the subscribe race (TEAM_NOTES)
+        client.subscribe(None)
+        topic = itf.absolute(itf.ATTITUDE_TOPIC)
+        assert client.pump(30, until=lambda: len(client.received(topic)) >= len(stamps)), \
+            (len(client.received(topic)), node.log())
+        assert sorted(t for t, _, _ in client.received(topic)) == stamps
+        assert 'replay waits for a client to subscribe' in node.log()
     finally:
         client.close()

@@ -22,6 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'live_view = quad_logging.live_view:main',
+            'attitude_euler = quad_logging.attitude_euler:main',
         ],
     },
 )

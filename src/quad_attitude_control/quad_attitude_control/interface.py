@@ -16,9 +16,13 @@ Topics (QoS in brackets):
   quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = rates (p, q, r) [rad/s],
   equal to the Euler rates in the stand model of Eq. (15); linear_acceleration_covariance[0] = -1
   (not provided); header.stamp = sample time t_k.
-- /attitude_setpoint: geometry_msgs/msg/Vector3Stamped [reliable, keep last 100]. vector.x, .y,
-  .z = roll, pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now). The
-  controller refuses non-finite ones and clamps roll/pitch to its envelope (setpoints.py).
+- /attitude_setpoint: geometry_msgs/msg/Vector3Stamped [reliable, keep last 100; the schedule's
+  publishers (setpoint_player, GraphSession) offer transient local]. vector.x, .y, .z = roll,
+  pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now). The controller
+  refuses non-finite ones and clamps roll/pitch to its envelope (setpoints.py). The schedule is
+  sent ahead of time in one burst, so a reader that joins later (`ros2 bag record`, the live
+  view) gets it only from a transient-local writer; the controller reads volatile, which
+  matches both a transient-local writer and a volatile one (`ros2 topic pub`).
 - /esc_command: sensor_msgs/msg/JointState [reliable, keep last 1]. name = esc1..esc4 (motor
   order of Eqs. 3-6), effort = pulse widths [us]; header.stamp = the /attitude stamp it answers.
 - /controller/state: sensor_msgs/msg/JointState [reliable, keep last 20000]. name = signal names
@@ -62,6 +66,8 @@ FRAME_ID = 'stand'
 # Depths: sensor data keeps the newest few; setpoints keep a schedule sent ahead of time.
 ATTITUDE_QOS_DEPTH = 5
 SETPOINT_QOS_DEPTH = 100
+# Durability the schedule's publishers offer (rclpy DurabilityPolicy name); readers stay volatile.
+SETPOINT_DURABILITY = 'transient_local'
 ESC_QOS_DEPTH = 1
 # Reliable histories of lockstep /attitude and /controller/state. A lockstep graph runs as fast
 # as plant and controller exchange messages (~1000 samples/s); a reader that misses a sample is

@@ -149,3 +149,33 @@ def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid'):
               variant)
     to_bag(run, sc, path)
     return run
+
+
+def identification_acceptance(candidates=None, scenario='identify', plant_params=None):
+    """
+    Return the first controller file of `candidates` that passes the identification's acceptance.
+
+    Acceptance: flown on `scenario` (the batch flight of `fly`, the lockstep graph's order) on
+    the stand `plant_params` (default config/plant_sim.yaml), with the scenario's noise, the
+    tracking guard (quad_scenarios.tracking_guard, the rule setpoint_player stops a flight by)
+    never fires. Candidates default to the tuned PID, then the PID preset; ValueError names
+    why each failed when none passes.
+    """
+    from quad_scenarios.scenario import load_scenario
+    from quad_scenarios.tracking_guard import first_loss
+    from quad_tuning.batch_eval import default_plant_params
+    from .params_file import config_dir, controller_params
+    if candidates is None:
+        candidates = [config_dir() / 'tuned' / 'pid.yaml',
+                      config_dir() / 'controller' / 'pid.yaml']
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    plant = default_plant_params() if plant_params is None else plant_params
+    reasons = []
+    for path in candidates:
+        variant, gains = controller_params(path)
+        run = fly(sc, plant, gains, variant)
+        reason = first_loss(run['t'], run['r'], run['y'])
+        if reason is None:
+            return path
+        reasons.append(f'{path}: {reason}')
+    raise ValueError('no controller file passes the identification flight: ' + '; '.join(reasons))

@@ -2,10 +2,11 @@
 One recorded flight as arrays: read from any MCAP (or sqlite3) rosbag2 with the graph's topics.
 
 Needs /attitude (sensor_msgs/Imu) and /esc_command (sensor_msgs/JointState, effort = pulse widths
-[us] named esc1..esc4, stamped with the /attitude sample they answer); /attitude_setpoint
-(geometry_msgs/Vector3Stamped) is used to find the hold, and /controller/state (esc1..esc4 in
-position) fills commands the recorder missed. Samples are aligned by header stamp, so the
-order and timing of the bag's records do not matter.
+[us] named esc1..esc4, stamped with the /attitude sample they answer) and /attitude_setpoint
+(geometry_msgs/Vector3Stamped, in effect for at least half of the samples: it finds the hold
+and the excitation); /controller/state (esc1..esc4 in position) fills commands the recorder
+missed. Samples are aligned by header stamp, so the order and timing of the bag's records do
+not matter.
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -136,15 +137,43 @@ def _assemble(topics, source, max_missing):
         elif s in from_state:
             cmd[k] = from_state[s]
             filled += 1
-    if np.isnan(cmd[have, 0]).mean() > max_missing:
-        raise RecordingError(f'{source}: most /attitude samples have no /esc_command with '
-                             'their stamp; the commands must carry the stamp of the sample '
-                             'they answer (the controller does this).')
+    lacking = int(np.isnan(cmd[have, 0]).sum())
+    if lacking > max_missing * have.sum():
+        raise RecordingError(f'{source}: {lacking} of {int(have.sum())} /attitude samples '
+                             f'({lacking / have.sum():.1%}, more than {max_missing:.0%}) have no '
+                             '/esc_command (nor /controller/state) with their stamp; the '
+                             'commands must carry the stamp of the sample they answer (the '
+                             'controller does this) and the recorder must keep them.')
     filled += _hold_missing(cmd)
+    setpoint = _setpoints(topics[itf.SETPOINT_TOPIC], stamps[0], period, K)
+    _check_setpoints(setpoint, have, source)
     return Recording(t=np.arange(K) * period / 1e9, att=y, rates=w, esc=cmd,
-                     setpoint=_setpoints(topics[itf.SETPOINT_TOPIC], stamps[0], period, K),
-                     rate_hz=1e9 / period, segments=_segments(have), filled_esc=filled,
-                     source=source)
+                     setpoint=setpoint, rate_hz=1e9 / period, segments=_segments(have),
+                     filled_esc=filled, source=source)
+
+
+def _check_setpoints(setpoint, have, source, min_share=0.5):
+    """
+    Refuse a flight whose setpoints are missing, or known for less than `min_share` of it.
+
+    (Samples recorded before the first setpoint, e.g. a recorder started before the player,
+    have none; they are flown in the fit as any others.)
+
+    Without them the hold is not found, the noise is taken from the whole flight (its motion
+    included) and the fit is weighted wrongly: issue 26 got ixx +3.6 %, K_tm +5.7 % with CIs
+    that excluded the truth, silently.
+    """
+    sp = itf.absolute(itf.SETPOINT_TOPIC)
+    known = int((~np.isnan(setpoint[have, 0])).sum())
+    if known >= min_share * have.sum():
+        return
+    what = (f'has no {sp} messages' if known == 0 else
+            f'has the {sp} in effect for only {known} of {int(have.sum())} samples')
+    raise RecordingError(
+        f'{source} {what}: the hold (the sensor noise) and the excitation cannot be found '
+        f'without them. Record {sp} from the start of the flight (setpoint_player offers its '
+        'schedule transient local, so a recorder started before or after it gets it) and '
+        'fly again.')
 
 
 def _hold_missing(cmd):

@@ -3,7 +3,9 @@ Replay a rosbag2 folder through the live view's Foxglove channels with its recor
 
 The schema of each topic is the bag's own message definition (so a bag of any types replays),
 messages keep their recorded log times, the server's clock (Capability.Time) follows the bag,
-and the wall-clock pace is the recorded one divided by `rate`.
+and the wall-clock pace is the recorded one divided by `rate`. With `started` (an Event, set by
+the live view on a client's first subscription) the channels are advertised at once and the
+first pass waits for it, so a viewer that connects late still sees the bag from its start.
 """
 from pathlib import Path
 import time
@@ -14,7 +16,7 @@ from rosbags.rosbag2 import Reader
 TIME_EVERY_NS = 50_000_000          # how often clients are told the server time [ns of bag]
 
 
-def replay(feed, server, path, rate, loop, stop, log=print):
+def replay(feed, server, path, rate, loop, stop, log=print, started=None):
     """Play the bag at `path` into `feed` until its end (or forever with `loop`, or `stop`)."""
     with Reader(Path(path)) as reader:
         for c in reader.connections:
@@ -23,6 +25,13 @@ def replay(feed, server, path, rate, loop, stop, log=print):
             feed.add_topic(c.topic, c.msgtype, schema=schema)
         log(f'replaying {path}: {reader.message_count} messages, '
             f'{reader.duration * 1e-9:.1f} s, rate {rate:g}{", looped" if loop else ""}')
+        if started is not None and not started.is_set():
+            log('replay waits for a client to subscribe')
+            while not (started.wait(0.1) or stop.is_set()):
+                pass
+            if stop.is_set():
+                return
+            log('a client subscribed: replay starts')
         while not stop.is_set():
             _play_once(feed, server, reader, rate, stop)
             if not loop:

@@ -11,7 +11,12 @@ subscribed as raw CDR with a best-effort reader (a viewer must never hold back t
 reliable for latched topics and the setpoint schedule), and passed through unchanged
 with its ros2msg schema (quad_logging.live_feed). Replay (`bag:=<rosbag2 folder>`): the bag's
 messages go out with their recorded timing scaled by `rate` (and `loop`), the server's time
-following the bag.
+following the bag, from the first time a client subscribes to one of its channels (a replay
+that started with the node was mostly over before anyone connected).
+
+The SDK's server listens on a loopback port of its own; clients connect to a front
+(quad_logging.live_front) on host:port that accepts both subprotocols Foxglove clients offer,
+`foxglove.sdk.v1` and `foxglove.websocket.v1` (the SDK alone refuses the second with HTTP 400).
 """
 import importlib
 from pathlib import Path
@@ -29,6 +34,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from quad_attitude_control import interface as itf
 from quad_attitude_control.spinning import spin_until_shutdown
 from quad_logging.live_feed import LiveFeed, known_type
+from quad_logging.live_front import WebSocketFront
 
 # name: (default, description); the one place the node's parameters are declared.
 PARAMETERS = {
@@ -46,6 +52,18 @@ def message_class(msgtype):
     """Return the Python class of 'pkg/msg/Name' (ImportError/AttributeError if missing)."""
     pkg, kind, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+class FirstSubscription:
+    """A foxglove ServerListener that sets `event` when a client first subscribes."""
+
+    def __init__(self):
+        """Start unset."""
+        self.event = threading.Event()
+
+    def on_subscribe(self, client, channel):
+        """Note that a client subscribed to a channel."""
+        self.event.set()
 
 
 class LiveView(Node):
@@ -67,15 +85,19 @@ class LiveView(Node):
         self.feed = LiveFeed()
         self.subscribed = set()
         self._warned = set()
+        self.listener = FirstSubscription()
+        self.server = foxglove.start_server(
+            name='quad stand live view', host='127.0.0.1', port=0,
+            capabilities=[Capability.Time] if replay else [], context=self.feed.context,
+            server_listener=self.listener)
         try:
-            self.server = foxglove.start_server(
-                name='quad stand live view', host=values['host'], port=values['port'],
-                capabilities=[Capability.Time] if replay else [], context=self.feed.context)
+            self.front = WebSocketFront(values['host'], values['port'], self.server.port)
         except RuntimeError as exc:
+            self.server.stop()
             raise RuntimeError(f'cannot serve on {values["host"]}:{values["port"]} ({exc}); '
                                'choose another port with -p port:=N.') from None
         self.get_logger().info(
-            f'Foxglove WebSocket server on ws://{values["host"]}:{self.server.port}')
+            f'Foxglove WebSocket server on ws://{values["host"]}:{self.front.port}')
         self._stop = threading.Event()
         self._replay = None
         if replay:
@@ -142,7 +164,7 @@ class LiveView(Node):
         from quad_logging.live_replay import replay
         try:
             replay(self.feed, self.server, path, rate, loop, self._stop,
-                   log=self.get_logger().info)
+                   log=self.get_logger().info, started=self.listener.event)
         except Exception as exc:        # a bad bag: say so, keep the server up
             self.get_logger().error(f'cannot replay {path}: {exc}')
 
@@ -151,6 +173,7 @@ class LiveView(Node):
         self._stop.set()
         if self._replay is not None:
             self._replay.join(timeout=2.0)
+        self.front.stop()
         self.server.stop()
 
 

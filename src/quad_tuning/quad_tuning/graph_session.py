@@ -19,7 +19,8 @@ from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.duration import Duration
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
@@ -86,7 +87,10 @@ class GraphSession:
         self.executor = executor
         self.controller = controller
         self.plant = plant
+        # transient local as setpoint_player (interface.SETPOINT_DURABILITY): a late recorder
+        # gets the schedule; the controller's volatile reader matches it.
         reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL,
                               history=HistoryPolicy.KEEP_LAST, depth=itf.SETPOINT_QOS_DEPTH)
         self.setpoint_pub = node.create_publisher(Vector3Stamped, itf.SETPOINT_TOPIC, reliable)
         self._recording = None

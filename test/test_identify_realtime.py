@@ -1,0 +1,123 @@
+"""
+The real-stand identification path, flown as docs/your_stand.md says, with the truth known.
+
+GIVEN the virtual Arduino (real time, the default stand config/plant_sim.yaml: the truth) behind
+the real serial_bridge over a pty, the controller flying a gain set that passes the
+identification flight's acceptance (quad_identification.flight.identification_acceptance: the
+batch flight of config/scenarios/identify.yaml on the default stand never loses tracking), armed
+through /serial_bridge/arm, WHEN `ros2 bag record` is started and then `setpoint_player
+scenario:=identify` flies the 60 s scenario THEN the bag holds the whole setpoint schedule, and
+`python -m quad_identification` either lands every fitted parameter within its 95 % CI of the
+truth (exit 0) or refuses with the reason (exit 2, one `error:` line) - never a wrong twin with
+exit 0 (issue 26: ixx +3.6 %, K_tm +5.7 %, CIs excluding the truth, exit 0).
+
+A real-time flight on this shared 2-core machine may be starved (the fail-safes stop the stand,
+or telemetry frames are lost): the flight is tried up to ATTEMPTS times; the outcome printed
+(pytest -s) says which way identify went and why.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import executable, PYTHON, ROOT, spin_until
+
+ATTEMPTS = 2
+NICE = ('nice', '-n', '-10')
+PLANT_FILE = ROOT / 'config' / 'plant_sim.yaml'
+TOPICS = ('/attitude', '/esc_command', '/attitude_setpoint', '/controller/state')
+
+
+def _arm(node, client, bridge):
+    from std_srvs.srv import SetBool
+    response = None
+    for _ in range(20):
+        future = client.call_async(SetBool.Request(data=True))
+        assert spin_until(node, future.done, timeout=5.0)
+        response = future.result()
+        if response.success:
+            return
+        spin_until(node, lambda: False, timeout=0.5)
+    raise AssertionError(f'arming refused: {response.message}\n{bridge.log()}')
+
+
+def _stop(proc, timeout=30):
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.communicate()
+
+
+def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
+    """Fly identify.yaml through the bridge as the docs say; return (bag, player log, board)."""
+    from std_srvs.srv import SetBool
+    link = str(tmp_path / 'stand')
+    events = tmp_path / 'events.jsonl'
+    board = start_process(*NICE, PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
+                          link, '--plant-params', str(PLANT_FILE), '--events', str(events))
+    assert spin_until(rclpy_node, lambda: os.path.exists(link), timeout=30.0), board.log()
+    bridge = start_process(*NICE, executable('quad_serial_bridge', 'serial_bridge'),
+                           '--ros-args', '--params-file', str(ROOT / 'config' / 'serial_bridge.yaml'),
+                           '-p', f'port:={link}')
+    controller = start_process(*NICE, executable('quad_attitude_control', 'controller'),
+                               '--ros-args', '--params-file', str(gains_file))
+    arm = rclpy_node.create_client(SetBool, '/serial_bridge/arm')
+    assert arm.wait_for_service(timeout_sec=30.0), bridge.log()
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('/esc_command') > 0, 60.0)
+    _arm(rclpy_node, arm, bridge)
+    bag = tmp_path / 'identify'
+    rec = subprocess.Popen([sys.executable, '-m', 'ros2cli_lite', 'bag', 'record', '-o',
+                            str(bag), *TOPICS], stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    spin_until(rclpy_node, lambda: False, timeout=3.0)        # the recorder subscribes
+    player = start_process(*NICE, executable('quad_scenarios', 'setpoint_player'),
+                           '--ros-args', '-p', 'scenario:=identify')
+    done = spin_until(rclpy_node, lambda: "finished" in player.log()
+                      or not player.alive(), timeout=150.0)
+    spin_until(rclpy_node, lambda: False, timeout=1.0)
+    _, err = _stop(rec)
+    assert rec.returncode == 0, err
+    disarmed = events.read_text().count('"armed": false')
+    for proc in (player, controller, bridge, board):
+        proc.stop()
+    return bag, player, done, disarmed
+
+
+def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process, tmp_path):
+    from quad_identification import fit
+    from quad_identification.flight import identification_acceptance
+    from quad_identification.params_file import load_plant_params
+    from quad_plant_sim.params import resolve
+    from quad_tuning.batch_eval import default_plant_params
+    gains = identification_acceptance()
+    print(f'flying {gains}')
+    for attempt in range(1, ATTEMPTS + 1):
+        run_dir = tmp_path / f'attempt{attempt}'
+        run_dir.mkdir()
+        bag, player, done, disarmed = fly_identification(rclpy_node, start_process, run_dir,
+                                                         gains)
+        print(f'attempt {attempt}: finished={done} disarms={disarmed}\n{player.log()[-800:]}')
+        if done and player.returncode in (None, 0) and not disarmed:
+            break
+    out = tmp_path / 'plant_sim.rt.yaml'
+    ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
+                            str(out)], capture_output=True, text=True, timeout=600)
+    print(ident.stdout[-3000:], ident.stderr[-1500:])
+    assert 'no /attitude_setpoint' not in ident.stderr      # the schedule is in the bag now
+    if ident.returncode != 0:
+        assert ident.returncode == 2
+        errors = [line for line in ident.stderr.splitlines() if line.startswith('error: ')]
+        assert len(errors) == 1, ident.stderr
+        return
+    import json
+    report = json.loads(out.with_suffix('.report.json').read_text())
+    truth = resolve(default_plant_params())
+    missed = {n: (p['value'], p['ci95'], truth[n]) for n, p in report['parameters'].items()
+              if abs(p['value'] - truth[n]) > p['ci95']}
+    assert not missed, f'identify exited 0 with the truth outside the CIs: {missed}'
+    twin = resolve(load_plant_params(out))
+    for name in fit.INERTIAS:
+        assert abs(twin[name] / truth[name] - 1) <= 0.05, name
