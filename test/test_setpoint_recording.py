@@ -37,17 +37,23 @@ def test_a_recorder_started_after_the_burst_gets_the_whole_schedule(
     assert spin_until(rclpy_node, lambda: len(seen) >= len(changes), timeout=30), \
         (len(seen), player.log())
     bag = tmp_path / 'late'
-    rec = subprocess.Popen([sys.executable, '-m', 'ros2cli_lite', 'bag', 'record', '-o',
-                            str(bag), SETPOINT], stdout=subprocess.PIPE,
-                           stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)                          # discovery, matching, the history's delivery
+    log = tmp_path / 'record.log'
+    with open(log, 'w') as err_file:
+        rec = subprocess.Popen([sys.executable, '-m', 'ros2cli_lite', 'bag', 'record', '-o',
+                                str(bag), SETPOINT], stdout=subprocess.DEVNULL,
+                               stderr=err_file, text=True)
+    deadline = time.monotonic() + 60
+    while f"Subscribed to topic '{SETPOINT}'" not in log.read_text():
+        assert time.monotonic() < deadline and rec.poll() is None, log.read_text()
+        time.sleep(0.2)
+    time.sleep(2.0)                          # matching, the history's delivery
     rec.send_signal(signal.SIGINT)
     try:
-        _, err = rec.communicate(timeout=30)
+        rec.wait(timeout=30)
     except subprocess.TimeoutExpired:
         rec.kill()
-        _, err = rec.communicate()
-        raise AssertionError('ros2 bag record did not stop on SIGINT:\n' + err)
+        raise AssertionError('ros2 bag record did not stop on SIGINT:\n' + log.read_text())
+    err = log.read_text()
     assert rec.returncode == 0, err
     store = get_typestore(Stores.ROS2_JAZZY)
     with Reader(bag) as reader:

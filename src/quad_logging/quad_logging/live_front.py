@@ -49,10 +49,12 @@ class WebSocketFront:
 
     def _run(self, host, port):
         asyncio.set_event_loop(self._loop)
+
+        async def listen():
+            return await serve(self._relay, host, port, select_subprotocol=select_subprotocol,
+                               compression=None, max_size=None, ping_interval=None)
         try:
-            self._server = self._loop.run_until_complete(serve(
-                self._relay, host, port, select_subprotocol=select_subprotocol,
-                compression=None, max_size=None, ping_interval=None))
+            self._server = self._loop.run_until_complete(listen())
         except OSError as exc:
             self._error = exc
             self._ready.set()
