@@ -68,6 +68,7 @@ def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
     assert arm.wait_for_service(timeout_sec=30.0), bridge.log()
     assert spin_until(rclpy_node, lambda: rclpy_node.count_publishers('/esc_command') > 0, 60.0)
     _arm(rclpy_node, arm, bridge)
+    armed_at = events.read_text().count('"armed": false')
     bag = tmp_path / 'identify'
     rec = subprocess.Popen([sys.executable, '-m', 'ros2cli_lite', 'bag', 'record', '-o',
                             str(bag), *TOPICS], stdout=subprocess.PIPE,
@@ -80,7 +81,7 @@ def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
     spin_until(rclpy_node, lambda: False, timeout=1.0)
     _, err = _stop(rec)
     assert rec.returncode == 0, err
-    disarmed = events.read_text().count('"armed": false')
+    disarmed = events.read_text().count('"armed": false') - armed_at
     for proc in (player, controller, bridge, board):
         proc.stop()
     return bag, player, done, disarmed
@@ -100,7 +101,7 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
         bag, player, done, disarmed = fly_identification(rclpy_node, start_process, run_dir,
                                                          gains)
         print(f'attempt {attempt}: finished={done} disarms={disarmed}\n{player.log()[-800:]}')
-        if done and player.returncode in (None, 0) and not disarmed:
+        if done and player.proc.returncode in (None, 0) and not disarmed:
             break
     out = tmp_path / 'plant_sim.rt.yaml'
     ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
