@@ -19,7 +19,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 from conftest import executable, PYTHON, ROOT, spin_until
 
@@ -60,8 +59,8 @@ def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
                           link, '--plant-params', str(PLANT_FILE), '--events', str(events))
     assert spin_until(rclpy_node, lambda: os.path.exists(link), timeout=30.0), board.log()
     bridge = start_process(*NICE, executable('quad_serial_bridge', 'serial_bridge'),
-                           '--ros-args', '--params-file', str(ROOT / 'config' / 'serial_bridge.yaml'),
-                           '-p', f'port:={link}')
+                           '--ros-args', '--params-file',
+                           str(ROOT / 'config' / 'serial_bridge.yaml'), '-p', f'port:={link}')
     controller = start_process(*NICE, executable('quad_attitude_control', 'controller'),
                                '--ros-args', '--params-file', str(gains_file))
     arm = rclpy_node.create_client(SetBool, '/serial_bridge/arm')

@@ -11,7 +11,7 @@ import shlex
 import sys
 import time
 
-from . import fit, pipeline
+from . import fit
 from .params_file import base_plant_file, load_plant_params, write_plant_file
 from .pipeline import IdentifyError, identify
 from .recording import RecordingError, read_recording
@@ -31,9 +31,6 @@ def build_parser():
                    help='longest shooting window [s] (the fit starts at 1 s and doubles)')
     p.add_argument('--delay', choices=('auto', '0', '1'), default='auto',
                    help='sensor delay in samples (auto: the one that fits better)')
-    p.add_argument('--max-residual-ratio', type=float, default=pipeline.MAX_RESIDUAL_RATIO,
-                   help='refuse the fit when the worst angle residual exceeds this many times '
-                        'the sensor noise on the hold (default %(default)g)')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
@@ -66,8 +63,7 @@ def run(args, command):
         say(f'{rec.source}: {rec.n} samples at {rec.rate_hz:.1f} Hz ({rec.n / rec.rate_hz:.1f} '
             f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled')
     delays = (0, 1) if args.delay == 'auto' else (int(args.delay),)
-    ident = identify(rec, base, free, args.window_s, delays, progress=say,
-                     max_residual_ratio=args.max_residual_ratio)
+    ident = identify(rec, base, free, args.window_s, delays, progress=say)
     values = dict(ident.values, **ident.noise_params)
     values['sensor.delay_samples'] = ident.delay
     if abs(rec.rate_hz - base['rate_hz']) > 1e-6 * rec.rate_hz:

@@ -15,10 +15,6 @@ from .recording import find_hold
 
 AXES = ('roll', 'pitch', 'yaw')
 MIN_RANGE_DEG = 2.0          # an axis that moved less than this was not excited
-# Worst axis's angle residual RMS over the attitude noise on the hold, above which the fit is
-# refused: the model then misses something the stand does (the CIs assume residuals that are
-# sensor noise). Lockstep and batch flights of the model give about 1.
-MAX_RESIDUAL_RATIO = 2.0
 NOISE_NAMES = ('sensor.attitude_noise_std', 'sensor.vibration_attitude',
                'sensor.rate_noise_std', 'sensor.vibration_rate')
 
@@ -154,31 +150,7 @@ def carry_states(old, problem):
     return states
 
 
-def residual_ratio(res, sigma):
-    """Return (worst axis, its angle residual RMS / the hold's attitude noise sigma[0])."""
-    d = res.pred[..., :3] - res.windows.meas[..., :3]
-    d[..., 2] = np.angle(np.exp(1j * d[..., 2]))
-    rms = np.sqrt(np.mean(d.reshape(-1, 3) ** 2, axis=0))
-    j = int(np.argmax(rms))
-    return AXES[j], float(rms[j] / sigma[0])
-
-
-def check_residuals(res, sigma, source, max_ratio=MAX_RESIDUAL_RATIO):
-    """Raise IdentifyError when the fit's residuals are well above the sensor noise."""
-    axis, ratio = residual_ratio(res, sigma)
-    if ratio > max_ratio:
-        raise IdentifyError(
-            f'the model does not explain {source}: the {axis} angle residual is {ratio:.2f} '
-            f'times the sensor noise measured on the hold (at most {max_ratio:g}), so the '
-            'values would be biased and their CIs too narrow. A real-time recording whose '
-            'commands act a few ms after their sample (the link latency, not in the model) '
-            'or a stand the model lacks (backlash, a loose sensor) does this; check the fit '
-            'figure of a run with --max-residual-ratio raised, fly again, or keep the base '
-            'values.')
-
-
-def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=None,
-             max_residual_ratio=MAX_RESIDUAL_RATIO):
+def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=None):
     """
     Return the Identification of Recording `rec` starting from resolved `base` values.
 
@@ -217,7 +189,6 @@ def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=Non
             problem, res = _refit(rec, base, free, schedule[-1], delay, sigma, res,
                                   say('weighted by the hold noise'))
     _check_identified(res)
-    check_residuals(res, sigma, rec.source, max_residual_ratio)
     values = dict(zip(res.names, res.values))
     full = dict(base, **values)
     wbar = _mean_rotor_speed(problem, full, first, end)

@@ -183,3 +183,22 @@ def test_noise_free_recording_gives_the_stand_exactly(tmp_path):
     assert ident.delay == 1
     for name, value in ident.values.items():
         assert abs(value - t[name]) <= 1e-6 * max(abs(t[name]), 1e-3), (name, value, t[name])
+
+
+def test_a_bag_without_setpoints_is_refused(tmp_path, capsys):
+    # Issue 26: a recorder that missed the setpoint burst gave a wrong twin with exit 0.
+    fly_to_bag(tmp_path / 'full', 'identify', random_stand(6), 'pid')
+    _copy_bag(tmp_path / 'full', tmp_path / 'nosp', lambda topic, i: topic != '/attitude_setpoint')
+    out = tmp_path / 'p.yaml'
+    assert cli.main([str(tmp_path / 'nosp'), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert 'has no /attitude_setpoint messages' in err and not out.exists()
+
+
+def test_missing_commands_are_counted_in_the_refusal(tmp_path):
+    # Issue 26: "most samples have no command" was printed when 9 % lacked one.
+    fly_to_bag(tmp_path / 'full', 'identify', random_stand(5), 'pid')
+    _copy_bag(tmp_path / 'full', tmp_path / 'some',
+              lambda topic, i: not (topic == '/esc_command' and i % 11 == 0))
+    with pytest.raises(ValueError, match=r'273 of 3000 /attitude samples \(9\.1%'):
+        read_recording(tmp_path / 'some')
