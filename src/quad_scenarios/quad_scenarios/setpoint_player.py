@@ -70,7 +70,7 @@ class SetpointPlayer(Node):
         self.pub = self.create_publisher(
             Vector3Stamped, interface.SETPOINT_TOPIC,
             QoSProfile(depth=interface.SETPOINT_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
+                       durability=DurabilityPolicy[interface.SETPOINT_DURABILITY.upper()]))
         self.start_ns = None
         self.next = 0
         self.finished = False

@@ -90,7 +90,7 @@ class GraphSession:
         # transient local as setpoint_player (interface.SETPOINT_DURABILITY): a late recorder
         # gets the schedule; the controller's volatile reader matches it.
         reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                              durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                              durability=DurabilityPolicy[itf.SETPOINT_DURABILITY.upper()],
                               history=HistoryPolicy.KEEP_LAST, depth=itf.SETPOINT_QOS_DEPTH)
         self.setpoint_pub = node.create_publisher(Vector3Stamped, itf.SETPOINT_TOPIC, reliable)
         self._recording = None
