@@ -1,9 +1,9 @@
 """The command path's rules without ROS (issue 23 items 6, 7, 11): command_check and link.py."""
 import math
 
+from quad_attitude_control import command_check as CC
 import pytest
 
-from quad_serial_bridge import command_check as CC
 from quad_serial_bridge import protocol as P
 from quad_serial_bridge.firmware_logic import FirmwareLogic
 from quad_serial_bridge.link import LAND_RATE_US_S, LinkConfig, LinkSupervisor, RESEND_S
@@ -47,6 +47,24 @@ def _armed(**config):
     board.run(0.2, esc=(1400.0,) * 4)
     assert link.armed
     return link, board
+
+
+def test_a_thread_fault_writes_the_stop_frame_and_disarms_latched_until_the_next_arming():
+    # The node calls thread_fault when its tick or serial thread caught an exception.
+    link, board = _armed()
+    frame = link.thread_fault('tick thread: RuntimeError: boom', board.t + 0.001)
+    _, cmd = _command(frame)
+    assert not cmd.arm and cmd.esc_us == (1000,) * 4
+    assert not link.armed
+    assert link.disarm_reason == 'internal fault: tick thread: RuntimeError: boom'
+    board.run(0.1, esc=(1400.0,) * 4)
+    assert not link.armed                       # latched: good commands do not re-arm
+    d = link.counters(board.t)
+    assert d['internal_faults'] == '1' and d['internal_fault'].startswith('tick thread')
+    assert link.request_arm(board.t)[0]
+    board.run(0.1, esc=(1400.0,) * 4)
+    d = link.counters(board.t)
+    assert link.armed and d['internal_fault'] == 'none' and d['internal_faults'] == '1'
 
 
 @pytest.mark.parametrize('bad', [math.nan, 1e30, 65536.7])
