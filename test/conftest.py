@@ -17,6 +17,8 @@ INSTALL = ROOT / 'install'
 
 
 _DOMAIN_LOCK = None
+LOCKED_DOMAIN = None
+"""The ROS domain this pytest process holds the lock of (a string, as ROS_DOMAIN_ID)."""
 
 
 def _pick_domain():
@@ -38,9 +40,20 @@ def _pick_domain():
     return str(20 + start)
 
 
-os.environ.setdefault('ROS_DOMAIN_ID', _pick_domain())
+# A ROS_DOMAIN_ID given by the caller is kept, except in a pytest-xdist worker: the workers
+# inherit the controller's environment (with the domain this file picked there), and workers
+# sharing one domain would see each other's nodes. Each worker holds a domain of its own.
+if 'PYTEST_XDIST_WORKER' in os.environ or 'ROS_DOMAIN_ID' not in os.environ:
+    LOCKED_DOMAIN = _pick_domain()
+    os.environ['ROS_DOMAIN_ID'] = LOCKED_DOMAIN
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        'markers', 'serial: timing-sensitive (stop deadlines, latency bounds, real-time rates) or '
+        'loads the cores itself; `make test` runs these one at a time after the parallel pass')
 
 
 def executable(package, name):
