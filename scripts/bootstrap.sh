@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set up everything `make demo` and `make test` need, reusing what is already there:
 # Debian packages, the project's Python virtual environment (.venv) from requirements.txt,
-# the `ros2` command where ros2cli is missing, and the colcon build of src/.
+# the `ros2` command where ros2cli is missing, the colcon build of src/ and numba's cache of
+# the shared kernels.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -61,4 +62,11 @@ exec python -m ros2cli_lite "\$@"
 WRAP
   chmod +x "$VENV/bin/ros2"
 fi
+# 5. numba's cache of the shared kernels (law, plant, batch evaluator): compiled once per clone
+# here, not by several test processes or demo nodes at the same time (minutes on two cores).
+(
+  # shellcheck disable=SC1091
+  source "$ROOT/scripts/env.sh"
+  python "$ROOT/scripts/warm_numba_cache.py" --quiet
+) || { echo "Compiling the numba kernels failed (scripts/warm_numba_cache.py)." >&2; exit 1; }
 say "ready"

@@ -10,7 +10,6 @@ the episode (not 0 ... 6 s); every log time is its message's sample time; every 
 the QoS its publishers offered.
 """
 import sys
-import time
 
 import yaml
 
@@ -173,10 +172,13 @@ def test_played_demo_bag_reaches_topic_echo_and_the_controller(
         JointState, itf.absolute(itf.STATE_TOPIC),
         lambda m: replayed.setdefault(stamp(m), tuple(m.position[m.name.index(n)]
                                                       for n in names)), 1000)
+    readers = rclpy_node.count_subscribers(itf.absolute(itf.ATTITUDE_TOPIC))
     echo = subprocess.Popen(
         [sys.executable, '-m', 'ros2cli_lite', 'topic', 'echo', '--once', itf.absolute(itf.ATTITUDE_TOPIC),
          itf.ATTITUDE_TYPE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)                      # echo's subscription is up before the first sample
+    # echo's subscription is up before the first sample
+    assert spin_until(rclpy_node, lambda: rclpy_node.count_subscribers(
+        itf.absolute(itf.ATTITUDE_TOPIC)) > readers, timeout=60), 'echo never subscribed'
     play = subprocess.Popen(
         [sys.executable, '-m', 'ros2cli_lite', 'bag', 'play', str(bag), '--clock',
          '--delay', '1', '--topics', itf.absolute(itf.ATTITUDE_TOPIC), itf.absolute(itf.SETPOINT_TOPIC)],

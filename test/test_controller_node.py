@@ -105,6 +105,7 @@ def probe(start_node, rclpy_node):
     return p
 
 
+@pytest.mark.serial
 def test_answers_every_attitude_at_50hz_with_matching_stamps(probe):
     sent = probe.run(3.0)
     stamps = [s for _, s, _ in probe.esc]
@@ -166,6 +167,7 @@ def test_variant_switch_mid_run_is_bumpless(probe):
     assert jumps[switch - 1] <= jumps[switch] + 1.0, jumps[switch - 3:switch + 3]
 
 
+@pytest.mark.serial
 def test_silence_gives_the_stop_command_within_100ms(probe):
     probe.run(0.5)
     last = time.monotonic()

@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 
+import pytest
 from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / 'test'))
@@ -60,6 +61,7 @@ def stamp_ns(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
+@pytest.mark.serial
 def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     port = free_port()
     start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,

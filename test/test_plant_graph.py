@@ -10,6 +10,7 @@ comparison skips grid points that fall in a gap of the recording.
 import sys
 import time
 
+import pytest
 from conftest import ROOT, spin_until
 import numpy as np
 
@@ -88,6 +89,7 @@ def _controller(start_node, mode):
                       PID_FILE, *(SIM[1:] if mode == 'lockstep' else []))
 
 
+@pytest.mark.serial
 def test_realtime_keeps_50_hz(start_node, rclpy_node):
     rec = Recorder(rclpy_node)
     _plant(start_node, 'realtime')
@@ -185,6 +187,7 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     return traj, wall, lat[-1] if lat else 0.0, traj[0][0] % 0.02
 
 
+@pytest.mark.serial
 def test_lockstep_faster_and_matches_realtime(start_node, rclpy_node):
     duration = 30.0
     rec = Recorder(rclpy_node)

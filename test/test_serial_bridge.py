@@ -154,6 +154,7 @@ def graph(rclpy_node, tmp_path):
     return Graph(rclpy_node, tmp_path)
 
 
+@pytest.mark.serial
 def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_process, tmp_path):
     board, bridge = _start_all(start_node, start_process, graph, tmp_path)
     # GIVEN telemetry relayed at ~50 Hz, stamped, with the Imu contract.
@@ -204,6 +205,7 @@ def test_relay_arm_silent_controller_and_reconnect(graph, start_node, start_proc
     assert bridge.alive() and board.alive()
 
 
+@pytest.mark.serial
 def test_faults_are_counted_and_a_dead_link_stops_the_motors(graph, start_node, start_process,
                                                              tmp_path):
     board, bridge = _start_all(start_node, start_process, graph, tmp_path)

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+import pytest
 from conftest import executable, PYTHON, ROOT, spin_until
 
 TOLERANCE = 0.05
@@ -101,6 +102,7 @@ def _fly(session, scenario, params, what, min_coverage=0.95):
     return j, run, coverage
 
 
+@pytest.mark.serial
 def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, tmp_path):
     from quad_tuning.demo_run import load_parameter_file, ros_value, start_graph
     from quad_tuning.graph_processes import GraphProcesses

@@ -161,8 +161,8 @@ def test_boot_handshake_when_the_bridge_waits_for_the_board(graph, start_node, s
     # The bridge first (port missing), then the Uno is plugged in: the open resets it too.
     bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
                         f'port:={graph.link}')
-    graph.spin(2.0)
-    assert bridge.alive() and 'is missing' in bridge.log()
+    assert spin_until(graph.node, lambda: 'is missing' in bridge.log(), timeout=30.0)
+    assert bridge.alive()
     board = _start_board(start_process, graph, '--reset-on-open', '--boot-delay', '0.5')
     assert spin_until(graph.node, lambda: len(graph.attitude) > 10, timeout=30.0), bridge.log()
     d = graph.diagnostics()
@@ -188,6 +188,7 @@ def _rt_refused():
                           text=True).stdout.strip()
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize('sched', ['normal', 'sched_fifo'])
 def test_stop_after_telemetry_loss_and_send_period_with_two_busy_processes(
         sched, graph, start_node, start_process, tmp_path):

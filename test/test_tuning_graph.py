@@ -8,6 +8,7 @@ The batch evaluator flies the same candidates in-process.
 """
 import sys
 
+import pytest
 from conftest import ROOT
 
 for pkg in ('quad_tuning', 'quad_attitude_control', 'quad_plant_sim'):
@@ -56,6 +57,7 @@ def test_batch_and_graph_costs_agree_within_one_percent(start_node, rclpy_node):
     assert graph.episodes == 5
 
 
+@pytest.mark.serial
 def test_lockstep_episode_does_not_depend_on_machine_load(start_node, rclpy_node):
     """
     One candidate flown through the lockstep graph twice, the second time with two busy
