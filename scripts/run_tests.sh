@@ -2,13 +2,13 @@
 # `make test`: every package's tests under colcon, then the integration tests in test/, then one
 # table of totals. Exits non-zero on any failure or error, or if no test ran.
 #
-# Independent tests run at the same time (pytest-xdist): the package tests with TEST_JOBS
-# workers per package, the integration tests not marked `serial` with TEST_JOBS workers (each
-# worker on a ROS domain of its own, test/conftest.py). The integration tests marked `serial`
-# (stop deadlines, latency bounds, real-time rates, or processes that load the cores on
-# purpose) run last, one at a time, with nothing else of the suite running.
-# TEST_JOBS (default: the number of cores, at least 2) sets the workers; TEST_JOBS=1 runs every
-# test one after the other, as before.
+# Independent tests run at the same time (pytest-xdist): the package tests (CPU-bound) with
+# TEST_JOBS workers per package, TEST_JOBS = the number of cores, at least 2; the integration
+# tests not marked `serial` with INTEGRATION_JOBS workers, 2 x TEST_JOBS (they mostly wait on
+# their node processes: about 0.2 CPU-s per second of wall time), each worker on a ROS domain of
+# its own (test/conftest.py). The integration tests marked `serial` (stop deadlines, latency
+# bounds, real-time rates, or processes that load the cores on purpose) run last, one at a time,
+# with nothing else of the suite running. TEST_JOBS=1 runs every test one after the other.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
@@ -17,9 +17,11 @@ mkdir -p log results
 
 cores=$(nproc)
 jobs=${TEST_JOBS:-$((cores > 2 ? cores : 2))}
+ijobs=${INTEGRATION_JOBS:-$((jobs > 1 ? 2 * jobs : 1))}
 xdist=() xdist_pkg=()
 # package tests: a file's tests stay on one worker (their module-scoped fixtures are costly)
-((jobs > 1)) && xdist=(-n "$jobs" --dist worksteal) xdist_pkg=(-n "$jobs" --dist loadfile)
+((jobs > 1)) && xdist_pkg=(-n "$jobs" --dist loadfile)
+((ijobs > 1)) && xdist=(-n "$ijobs" --dist worksteal)
 began=$SECONDS
 phase() { printf '== %s (%d s since the start) ==\n' "$1" $((SECONDS - began)); }
 
@@ -37,7 +39,7 @@ integration() {   # integration NAME PYTEST-ARGS...: one pass over test/, its ow
     2>&1 | tee "log/integration-test-$name.log" | tail -40
   return "${PIPESTATUS[0]}"
 }
-phase "pytest test/ (integration tests, real processes; $jobs workers)"
+phase "pytest test/ (integration tests, real processes; $ijobs workers)"
 integration parallel -m 'not serial' "${xdist[@]}"
 parallel_rc=$?
 phase "pytest test/ -m serial (timing-sensitive integration tests, one at a time)"

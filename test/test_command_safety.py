@@ -119,6 +119,7 @@ BAD = [
 ]
 
 
+@pytest.mark.serial
 def test_a_bad_esc_command_stops_every_motor_at_once_latched_and_reported(
         graph, start_node, start_process):
     # Before: 1e30 and 65536.7 became 2000 us, NaN stopped only that motor, a wrong count was
@@ -183,6 +184,7 @@ def test_a_bad_esc_command_stops_every_motor_at_once_latched_and_reported(
 
 
 # ---- item 11 -----------------------------------------------------------------------------
+@pytest.mark.serial
 def test_a_low_battery_in_flight_warns_at_once_then_lands_the_stand(
         graph, start_node, start_process):
     # Before: already armed, a battery below battery_min_v neither warned nor stopped.

@@ -92,6 +92,7 @@ def test_setpoints_beyond_the_envelope_are_clamped_and_non_finite_ones_refused(p
     assert values['setpoints_queued'] == '0', values
 
 
+@pytest.mark.serial
 def test_20000_far_future_setpoints_do_not_stall_the_answers(probe, start_process):
     flood = start_process(PYTHON, str(ROOT / 'test' / 'setpoint_flood.py'), '--count', FLOOD,
                           '--delay', '1.0')
@@ -112,6 +113,7 @@ def test_20000_far_future_setpoints_do_not_stall_the_answers(probe, start_proces
     assert silence <= STALL_BOUND_MS, (silence, load())
 
 
+@pytest.mark.serial
 def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_node, rclpy_node):
     def plant():
         return start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file',
