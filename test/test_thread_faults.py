@@ -23,6 +23,7 @@ def graph(rclpy_node, tmp_path):
     return Graph(rclpy_node, tmp_path)
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize('thread', ['tick', 'serial'])
 def test_an_exception_in_a_bridge_thread_stops_the_motors_and_the_bridge_goes_on(
         graph, start_node, start_process, tmp_path, thread):
