@@ -2,13 +2,15 @@
 # `make test`: every package's tests under colcon, then the integration tests in test/, then one
 # table of totals. Exits non-zero on any failure or error, or if no test ran.
 #
-# Independent tests run at the same time (pytest-xdist): the package tests (CPU-bound) with
-# TEST_JOBS workers per package, TEST_JOBS = the number of cores, at least 2; the integration
-# tests not marked `serial` with INTEGRATION_JOBS workers, 2 x TEST_JOBS (they mostly wait on
-# their node processes: about 0.2 CPU-s per second of wall time), each worker on a ROS domain of
-# its own (test/conftest.py). The integration tests marked `serial` (stop deadlines, latency
-# bounds, real-time rates, or processes that load the cores on purpose) run last, one at a time,
-# with nothing else of the suite running. TEST_JOBS=1 runs every test one after the other.
+# Independent tests run at the same time: colcon tests two packages at a time (its default,
+# one per core); the integration tests not marked `serial` run on INTEGRATION_JOBS pytest-xdist
+# workers (default 2 x the cores, at least 4: they mostly wait on their node processes, about
+# 0.2 CPU-s per second of wall time), each worker on a ROS domain of its own (test/conftest.py).
+# The integration tests marked `serial` (stop deadlines, latency bounds, real-time rates, or
+# processes that load the cores on purpose) run last, one at a time, with nothing else of the
+# suite running. PACKAGE_JOBS=N gives each package's pytest N xdist workers too (default 1:
+# the package tests are CPU-bound, and workers compiled the same test kernels at once).
+# INTEGRATION_JOBS=1 runs the integration tests one after the other, as before.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck disable=SC1091
@@ -16,16 +18,16 @@ source scripts/env.sh
 mkdir -p log results
 
 cores=$(nproc)
-jobs=${TEST_JOBS:-$((cores > 2 ? cores : 2))}
-ijobs=${INTEGRATION_JOBS:-$((jobs > 1 ? 2 * jobs : 1))}
+pjobs=${PACKAGE_JOBS:-1}
+ijobs=${INTEGRATION_JOBS:-$((cores > 2 ? 2 * cores : 4))}
 xdist=() xdist_pkg=()
 # package tests: a file's tests stay on one worker (their module-scoped fixtures are costly)
-((jobs > 1)) && xdist_pkg=(-n "$jobs" --dist loadfile)
+((pjobs > 1)) && xdist_pkg=(-n "$pjobs" --dist loadfile)
 ((ijobs > 1)) && xdist=(-n "$ijobs" --dist worksteal)
 began=$SECONDS
 phase() { printf '== %s (%d s since the start) ==\n' "$1" $((SECONDS - began)); }
 
-phase "colcon test (package tests, $jobs workers each)"
+phase "colcon test (package tests, $pjobs pytest worker(s) per package)"
 rm -rf build/*/pytest.xml build/integration*
 colcon test --event-handlers console_direct- console_cohesion+ summary+ \
   --pytest-args -p no:cacheprovider "${xdist_pkg[@]}" > log/colcon-test.log 2>&1
