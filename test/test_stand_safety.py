@@ -62,6 +62,7 @@ def _spinning(graph, t0):
                  and e['arm'] and max(e['esc_us']) > 1000), None)
 
 
+@pytest.mark.serial
 def test_motor_test_stops_within_100_ms_of_a_telemetry_loss(graph, start_node, start_process):
     """
     The board drops its telemetry (it still takes commands) while a motor spins in the test.
