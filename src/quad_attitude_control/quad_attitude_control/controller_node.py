@@ -203,12 +203,14 @@ class AttitudeController(NamedParameterErrors, Node):
         GraphSession) never meets a node that stops answering for the minutes a first, uncached
         compilation takes on two busy cores (it made a fresh clone's `make demo` time out).
         """
+        # Said before, so a client waiting for the services can tell what takes the time.
+        self.get_logger().info(f'compiling the control law: numba law_step_t, variant '
+                               f'{self.law.variant} (cached after the first run)')
         start = time.monotonic()
         self.law.step(np.zeros(3), np.zeros(3), np.zeros(3))
         self.law.reset()
         took = time.monotonic() - start
-        if took > 2.0:
-            self.get_logger().info(f'control law compiled in {took:.0f} s (numba caches it)')
+        self.get_logger().info(f'control law compiled in {took:.0f} s (numba caches it)')
 
     def _load_start_gains(self):
         """Load the starting variant's gains file under the values given at start."""

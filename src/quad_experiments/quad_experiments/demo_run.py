@@ -22,11 +22,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from quad_attitude_control.paths import config_dir, results_dir
-from quad_experiments import figures, provenance, report
+from quad_attitude_control.paths import config_dir
+from quad_experiments import demo_inputs, figures, provenance, report
+from quad_experiments.startup_watch import Ticker
+from quad_plant_sim.inputs import InputError, report as input_error
 from quad_scenarios.metrics import axis_metrics
 from quad_tuning.outputs import load_parameter_file  # noqa: F401 (used by the tests)
-from quad_scenarios.scenario import load_scenario
 
 
 def gains_source(gains_file):
@@ -140,20 +141,26 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
     results = {v: run_metrics(run) for v, run in runs.items()}
     for variant, run in runs.items():
         run['bag'].write(out / 'bags' / variant)
+    sc = scenario_name
     figs = {
-        'Attitude tracking (Fig. 7)': figures.attitude_tracking(runs, out / 'fig7_attitude.png'),
-        'Adaptive gains Kp(t), Kd(t) (Fig. 8)': figures.adaptive_gains(
-            runs, out / 'fig8_adaptive_gains.png'),
-        'ESC commands (Fig. 10)': figures.esc_commands(runs, out / 'fig10_esc.png'),
-        'Tracking errors (Fig. 11)': figures.tracking_errors(runs, out / 'fig11_errors.png'),
+        f'Attitude tracking on {sc} (Fig. 7)': figures.attitude_tracking(
+            runs, out / 'fig7_attitude.png', sc),
+        f'Adaptive gains Kp(t), Kd(t) on {sc} (Fig. 8)': figures.adaptive_gains(
+            runs, out / 'fig8_adaptive_gains.png', sc),
+        f'ESC commands on {sc} (Fig. 10)': figures.esc_commands(runs, out / 'fig10_esc.png', sc),
+        f'Tracking errors on {sc} (Fig. 11)': figures.tracking_errors(
+            runs, out / 'fig11_errors.png', sc),
     }
     curves = load_convergence(list(runs))
     if curves:
-        figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png')
+        figs['GWO convergence'] = figures.convergence(curves, out / 'gwo_convergence.png',
+                                                      load_refinement(list(curves)))
     settings['gains'] = sources
     seed = settings.get('sensor_seed', DEMO_SEED)
-    doc = report.write_json(out / 'report.json', results, settings)
-    text = report.table_text(results, f'the graph-flown episode, noise seed {seed}, one sample')
+    paper = scenario_name == demo_inputs.PAPER_SCENARIO
+    doc = report.write_json(out / 'report.json', results, settings, paper=paper)
+    text = report.table_text(results, f'{scenario_name}, the graph-flown episode, noise seed '
+                             f'{seed}, one sample', with_paper=paper)
     md = [f'# Demo report: {scenario_name}', '']
     if study is not None:
         findings = study['findings']
@@ -172,7 +179,7 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
         tables = compare.tables.markdown(study['summary'], compare.gains_labels(study))
         md += [f'- {f}' for f in findings] + ['', '## Seed study', '', tables]
     else:
-        findings = report.ordering_findings(results)
+        findings = report.ordering_findings(results) if paper else []
         md += ['## Findings (one episode: no statistics)', ''] + [f'- {f}' for f in findings]
     md += ['', '## Gains', '']
     md += [f'- {describe_source(v, s)}' for v, s in sources.items()] + ['', '## Figures', '']
@@ -201,6 +208,22 @@ def load_convergence(variants):
     return curves
 
 
+def load_refinement(variants):
+    """Return {variant: {gwo_best, refined}} from config/tuned/summary.json (see convergence)."""
+    path = config_dir() / 'tuned' / 'summary.json'
+    try:
+        summary = json.loads(path.read_text())['variants']
+    except (OSError, ValueError, KeyError):
+        return {}
+    out = {}
+    for variant in variants:
+        s = summary.get(variant, {})
+        refined = (s.get('chosen') or {}).get('train_cost')
+        if refined is not None and s.get('best') is not None:
+            out[variant] = {'gwo_best': float(s['best']), 'refined': float(refined)}
+    return out
+
+
 def wait_for_graph(session, procs, timeout_s=900.0, progress_out=sys.stderr):
     """
     Wait for plant_sim and the controller, saying why when it takes long.
@@ -210,22 +233,27 @@ def wait_for_graph(session, procs, timeout_s=900.0, progress_out=sys.stderr):
     """
     from quad_tuning.graph_session import GraphError
     start = time.monotonic()
-    told = False
-    while True:
-        try:
-            session.wait_for_graph(timeout_s=5.0)
-            return
-        except GraphError:
-            procs.check_alive()
-            waited = time.monotonic() - start
-            if waited > timeout_s:
-                raise
-            if not told:
-                progress_out.write('Waiting for plant_sim and attitude_controller: a first run '
-                                   'compiles their numba kernels (minutes on 2 cores; cached '
-                                   'afterwards).\n')
-                progress_out.flush()
-                told = True
+    ticker = None
+    logs = {'plant_sim': procs.log_dir / 'plant_sim.log',
+            'attitude_controller': procs.log_dir / 'controller.log'}
+    try:
+        while True:
+            try:
+                session.wait_for_graph(timeout_s=2.0)
+                return
+            except GraphError:
+                procs.check_alive()
+                if time.monotonic() - start > timeout_s:
+                    raise
+                if ticker is None:
+                    progress_out.write('Waiting for plant_sim and attitude_controller: a first '
+                                       'run compiles their numba kernels (minutes on 2 cores; '
+                                       'cached afterwards).\n')
+                    ticker = Ticker(progress_out, logs, start=start)
+                ticker.tick()
+    finally:
+        if ticker is not None:
+            ticker.done()
 
 
 def parse_args(argv):
@@ -233,7 +261,9 @@ def parse_args(argv):
     parser = argparse.ArgumentParser(prog='make demo', description=__doc__.splitlines()[0])
     parser.add_argument('--scenario', default='pulse')
     parser.add_argument('--variants', default=','.join(report.ALL_VARIANTS))
-    parser.add_argument('--out', type=Path, default=None, help='default: results/demo')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='default: results/demo for pulse, results/demo-<scenario> for '
+                             'another; what an earlier run wrote there is removed first')
     parser.add_argument('--plant-params', type=Path, default=None,
                         help='default: config/plant_sim.yaml')
     parser.add_argument('--namespace', default='',
@@ -267,11 +297,12 @@ def run_demo(argv):
     from quad_tuning.graph_session import GraphError, GraphSession
 
     args = parse_args(argv)
-    out = args.out or results_dir() / 'demo'
-    out.mkdir(parents=True, exist_ok=True)
-    variants = [v for v in args.variants.split(',') if v]
-    scenario = load_scenario(args.scenario)
-    plant_file = args.plant_params or config_dir() / 'plant_sim.yaml'
+    try:
+        variants, scenario, plant_file, args.namespace = demo_inputs.check(args)
+        out = demo_inputs.clean_out(args.out or demo_inputs.default_out(args.scenario))
+    except InputError as exc:
+        return input_error('make demo', exc)
+    label = demo_inputs.scenario_label(args.scenario)
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     started = time.monotonic()
@@ -300,9 +331,9 @@ def run_demo(argv):
                 'rate_hz': scenario.rate_hz, 'plant_params': str(plant_file),
                 'mode': 'lockstep', 'domain_id': os.environ['ROS_DOMAIN_ID'],
                 'sensor_seed': DEMO_SEED, 'versions': versions(),
-                'machine': platform.platform()}
+                'machine': platform.platform(), 'code': provenance.code_version()}
     study = seed_study(args, variants, plant_file)
-    results, text, findings = write_outputs(out, runs, sources, args.scenario, settings, study)
+    results, text, findings = write_outputs(out, runs, sources, label, settings, study)
     print(text)
     print()
     if study is not None:

@@ -15,6 +15,42 @@ from quad_experiments.report import AXES, LABELS  # noqa: E402
 
 DEG = 180.0 / math.pi
 
+# Figs. 7 and 11: five variants whose curves nearly coincide. Each has its own colour, line
+# style and width, and a marker in the zooms; the wide pale PID is drawn first (underneath) and
+# the thin fuzzy variants over it, so no variant hides another.
+STYLES = {
+    'pid': {'color': '0.6', 'ls': '-', 'lw': 3.2, 'marker': 'o', 'zorder': 2},
+    'it2_fopid': {'color': 'tab:blue', 'ls': '-', 'lw': 1.8, 'marker': 's', 'zorder': 3},
+    'it2_nl_fopid': {'color': 'tab:orange', 'ls': (0, (5, 2)), 'lw': 1.5, 'marker': '^',
+                     'zorder': 4},
+    'adaptive_it2_fopid': {'color': 'tab:green', 'ls': (0, (3, 1, 1, 1)), 'lw': 1.3,
+                           'marker': 'D', 'zorder': 5},
+    'adaptive_it2_nl_fopid': {'color': 'tab:red', 'ls': (0, (1, 1)), 'lw': 1.3, 'marker': 'v',
+                              'zorder': 6},
+}
+DRAW_ORDER = tuple(STYLES)
+
+
+def draw_order(runs):
+    """Return the variants of `runs` in drawing order (PID first, underneath; unknown last)."""
+    return sorted(runs, key=lambda v: DRAW_ORDER.index(v) if v in DRAW_ORDER else len(STYLES))
+
+
+def _line_style(variant, k, zoom, n_samples):
+    """Return plot keywords of a variant; in a zoom, markers offset per variant."""
+    style = dict(STYLES.get(variant, {'lw': 1.0, 'zorder': 7}))
+    marker = style.pop('marker', None)
+    if zoom and marker:
+        every = max(1, n_samples // 12)
+        style.update(marker=marker, markersize=4.5, markevery=(k * every // 5, every),
+                     markerfacecolor='none' if variant == 'pid' else style.get('color'))
+    return style
+
+
+def _on(scenario):
+    """Return ' on the <scenario> scenario' (or '' when unknown) for a title."""
+    return f' on the {scenario} scenario' if scenario else ''
+
 
 def _save(fig, path):
     fig.tight_layout()
@@ -34,9 +70,9 @@ def _zoom_window(run, axis, before=0.2, after=1.3):
     return tc - before, tc + after
 
 
-def _legend_below(fig, axes, ncol=3):
-    """One legend for the figure, below the plots (never over the data)."""
-    handles, labels = axes.flat[0].get_legend_handles_labels()
+def _legend_below(fig, axes, ncol=3, source=None):
+    """One legend for the figure, below the plots (never over the data), from `source`."""
+    handles, labels = (axes.flat[0] if source is None else source).get_legend_handles_labels()
     fig.legend(handles, labels, loc='lower center', ncol=ncol, fontsize=8, frameon=False)
 
 
@@ -61,8 +97,11 @@ def full_and_zoom_figure(runs, title, ylabel, series, setpoint):
         for j, ax in enumerate(axes[i]):
             if setpoint:
                 ax.plot(first['t'], first['r'][:, i] * DEG, 'k--', lw=1.2, label='setpoint')
-            for variant, run in runs.items():
-                ax.plot(run['t'], series(run, i), lw=1.0, label=LABELS[variant])
+            n_zoom = int(np.count_nonzero((first['t'] >= t0) & (first['t'] <= t1)))
+            for k, variant in enumerate(draw_order(runs)):
+                run = runs[variant]
+                ax.plot(run['t'], series(run, i), label=LABELS.get(variant, variant),
+                        **_line_style(variant, k, j == 1, n_zoom))
             ax.grid(alpha=0.3)
             if j == 1:
                 ax.set_xlim(t0, t1)
@@ -72,7 +111,7 @@ def full_and_zoom_figure(runs, title, ylabel, series, setpoint):
     axes[0, 0].set_title(title)
     for ax in axes[-1]:
         ax.set_xlabel('time [s]')
-    _legend_below(fig, axes)
+    _legend_below(fig, axes, source=axes[0, 1])        # the zoom's lines carry the markers
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     return fig
 
@@ -93,26 +132,26 @@ def _fit_y(ax, runs, series, i, t0, t1, setpoint_run):
         ax.set_ylim(lo - pad, hi + pad)
 
 
-def attitude_tracking(runs, path):
+def attitude_tracking(runs, path, scenario=None):
     """Fig. 7: roll, pitch, yaw of every variant against the setpoint [deg], with zooms."""
-    return _full_and_zoom(runs, path, 'Attitude tracking on the pulse scenario (cf. paper Fig. 7)',
+    return _full_and_zoom(runs, path, f'Attitude tracking{_on(scenario)} (cf. paper Fig. 7)',
                           '[deg]', lambda run, i: run['y'][:, i] * DEG, True)
 
 
-def tracking_errors(runs, path):
+def tracking_errors(runs, path, scenario=None):
     """Fig. 11: tracking error e = r - y per axis for every variant [deg], with zooms."""
     def err(run, i):
         return np.angle(np.exp(1j * (run['r'][:, i] - run['y'][:, i]))) * DEG
-    return _full_and_zoom(runs, path, 'Attitude tracking errors (cf. paper Fig. 11)',
-                          'error [deg]', err, False)
+    return _full_and_zoom(runs, path, f'Attitude tracking errors{_on(scenario)} (cf. paper '
+                          'Fig. 11)', 'error [deg]', err, False)
 
 
-def esc_commands(runs, path):
-    """Fig. 10: the four ESC pulse widths [us], one panel per variant (small multiples)."""
-    return _saved(esc_figure(runs), path)
+def esc_commands(runs, path, scenario=None):
+    """Fig. 10: the four ESC pulse widths [µs], one panel per variant (small multiples)."""
+    return _saved(esc_figure(runs, scenario), path)
 
 
-def esc_figure(runs):
+def esc_figure(runs, scenario=None):
     """Return the Fig. 10 figure without saving it."""
     n = max(1, len(runs))
     fig, axes = plt.subplots(n, 1, figsize=(10, 1.9 * n + 1.2), sharex=True, sharey=True,
@@ -121,28 +160,31 @@ def esc_figure(runs):
         for m in range(4):
             ax.plot(run['t'], run['esc'][:, m], lw=0.8, label=f'ESC {m + 1}')
         ax.set_title(LABELS[variant], fontsize=9, loc='left')
-        ax.set_ylabel('[us]')
+        ax.set_ylabel('ESC pulse width [µs]')
         ax.grid(alpha=0.3)
-    fig.suptitle('ESC commands of all motors (cf. paper Fig. 10)', fontsize=11)
+    fig.suptitle(f'ESC commands of all motors{_on(scenario)} (cf. paper Fig. 10)', fontsize=11)
     axes[-1, 0].set_xlabel('time [s]')
     _legend_below(fig, axes, ncol=4)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 
-GAIN_UNITS = {'kp': ('Kp', '1/rad'), 'kd': ('Kd', 's/rad'), 'lam': ('λ', '-')}
+# `<axis>.lam` on /controller/state is the sliding-surface slope λ(t) of S = ė + λ e
+# (Eq. 20, fuzzy-adapted [I-8]), not the fractional order (also named lam in the gains).
+GAIN_UNITS = {'kp': ('Kp', '1/rad'), 'kd': ('Kd', 's/rad'), 'lam': ('λ', '1/s')}
 
 
-def adaptive_gains(runs, path):
+def adaptive_gains(runs, path, scenario=None):
     """
     Fig. 8: the adaptive input scalings Kp(t) [1/rad], Kd(t) [s/rad] per axis.
 
-    A third column shows the fractional order λ(t) [-] when the runs carry `<axis>.lam`.
+    A third column shows the sliding-surface slope λ(t) [1/s] (Eq. 20) when the runs carry
+    `<axis>.lam`.
     """
-    return _saved(adaptive_gains_figure(runs), path)
+    return _saved(adaptive_gains_figure(runs, scenario), path)
 
 
-def adaptive_gains_figure(runs):
+def adaptive_gains_figure(runs, scenario=None):
     """Return the Fig. 8 figure (see adaptive_gains) without saving it."""
     adaptive = {v: r for v, r in runs.items() if v.startswith('adaptive')}
     gains = ['kp', 'kd']
@@ -160,10 +202,10 @@ def adaptive_gains_figure(runs):
             label, unit = GAIN_UNITS[gain]
             ax.set_ylabel(f'{name} {label}(t) [{unit}]')
             ax.grid(alpha=0.3)
-    axes[0, 0].set_title('Adaptive Kp(t) (cf. paper Fig. 8)')
+    axes[0, 0].set_title(f'Adaptive Kp(t){_on(scenario)} (cf. paper Fig. 8)', fontsize=10)
     axes[0, 1].set_title('Adaptive Kd(t)')
     if 'lam' in gains:
-        axes[0, 2].set_title('Fractional order λ(t)')
+        axes[0, 2].set_title('Sliding-surface slope λ(t), Eq. (20)')
     if adaptive:
         _legend_below(fig, axes, ncol=2)
     else:
@@ -175,23 +217,51 @@ def adaptive_gains_figure(runs):
     return fig
 
 
-def convergence(curves, path):
+def convergence(curves, path, refined=None):
     """
-    GWO convergence: median best-so-far cost per iteration with its IQR band per variant.
+    GWO convergence and the refinement after it, per variant.
 
-    `curves` maps variant -> (iterations [T], median [T], q25 [T], q75 [T]).
+    `curves` maps variant -> (iterations [T], median [T], q25 [T], q75 [T]) of the GWO runs'
+    best-so-far cost (median, IQR band). `refined` maps variant -> {'gwo_best': the best run's
+    final GWO cost, 'refined': the training cost of the set the tuner chose after its
+    refinement stage}; drawn after the last iteration (the stage that makes the table's
+    numbers), so a variant's curve ends where the table has it.
     """
-    fig, ax = plt.subplots(figsize=(9, 5))
-    for variant, (it, med, q25, q75) in curves.items():
-        line, = ax.plot(it, med, lw=1.4, label=LABELS.get(variant, variant))
-        ax.fill_between(it, q25, q75, color=line.get_color(), alpha=0.2)
+    return _save(convergence_figure(curves, refined), path)
+
+
+def convergence_figure(curves, refined=None):
+    """Return the figure of `convergence` without saving it."""
+    refined = refined or {}
+    fig, ax = plt.subplots(figsize=(9.5, 5.2))
+    t_end = max((float(c[0][-1]) for c in curves.values()), default=1.0)
+    stage = max(3.0, 0.15 * t_end)
+    for variant in draw_order(curves):
+        it, med, q25, q75 = curves[variant]
+        style = STYLES.get(variant, {})
+        color, ls = style.get('color'), style.get('ls', '-')
+        line, = ax.plot(it, med, lw=1.6, ls=ls, color=color, label=LABELS.get(variant, variant))
+        ax.fill_between(it, q25, q75, color=line.get_color(), alpha=0.15)
+        if variant in refined:
+            r = refined[variant]
+            x = [float(it[-1]), t_end + 0.2 * stage, t_end + stage]
+            ax.plot(x, [float(med[-1]), r['gwo_best'], r['refined']], ls=':', lw=1.4,
+                    color=line.get_color())
+            ax.plot(x[1], r['gwo_best'], 'o', mfc='none', color=line.get_color())
+            ax.plot(x[2], r['refined'], style.get('marker', 'o'), ms=7, color=line.get_color())
+    if refined:
+        ax.axvspan(t_end, t_end + 1.1 * stage, color='0.92', zorder=0)
+        ax.text(t_end + 0.55 * stage, 0.97, 'refinement', transform=ax.get_xaxis_transform(),
+                ha='center', va='top', fontsize=8)
+        ax.plot([], [], 'o', mfc='none', color='0.3', label="best run's GWO end")
+        ax.plot([], [], 's', color='0.3', label='after refinement (the chosen set)')
     ax.set_yscale('log')
-    ax.set_xlabel('GWO iteration')
-    ax.set_ylabel('best cost J, Eq. (38) [deg s]')
-    ax.set_title('GWO convergence over the runs (median, IQR band)')
+    ax.set_xlabel('GWO iteration, then the refinement stage')
+    ax.set_ylabel('best cost J, Eq. (38) [deg s] (training seeds)')
+    ax.set_title('GWO convergence over the runs (median, IQR band) and the refinement')
     ax.grid(alpha=0.3, which='both')
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return fig
 
 
 def cost_boxplot(costs, path, title):

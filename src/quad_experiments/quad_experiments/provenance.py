@@ -38,6 +38,22 @@ def git_source(path):
     return {'file': rel, 'commit': commit, 'state': state}
 
 
+def code_version(root=None):
+    """
+    Return {'commit', 'dirty'} of the project's code (git HEAD, full hash).
+
+    dirty: whether tracked files differ from HEAD (untracked results and caches do not count);
+    both None outside a git work tree.
+    """
+    root = Path(root or __file__).resolve()
+    root = root if root.is_dir() else root.parent
+    commit = _git(root, 'rev-parse', 'HEAD')
+    if commit is None:
+        return {'commit': None, 'dirty': None}
+    status = _git(root, 'status', '--porcelain', '--untracked-files=no')
+    return {'commit': commit, 'dirty': None if status is None else bool(status)}
+
+
 def describe(source):
     """Return one sentence naming a file's origin (`git_source`), warning when it differs."""
     f, c, s = source['file'], source['commit'], source['state']

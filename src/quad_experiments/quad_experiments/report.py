@@ -66,8 +66,13 @@ def _fmt(x, digits=2):
     return 'n/a' if x is None else f'{x:.{digits}f}'
 
 
-def table_text(results, title='simulated stand, lockstep graph'):
-    """Return the Table 5 analog as fixed-width text with units (ours, then the paper's)."""
+def table_text(results, title='simulated stand, lockstep graph', with_paper=True):
+    """
+    Return the Table 5 analog as fixed-width text with units (ours, then the paper's).
+
+    with_paper False (a scenario other than the paper's pulse test): ours and the change against
+    it2_fopid only, without the paper's columns, which belong to its pulse test.
+    """
     ours = changes(results)
     paper = changes({v: paper_metrics(v) for v in FUZZY_VARIANTS})
     lines = []
@@ -77,6 +82,8 @@ def table_text(results, title='simulated stand, lockstep graph'):
     for variant in [v for v in ALL_VARIANTS if v in results]:
         lines.append(f'{LABELS[variant]:<34}' + ''.join(
             f'{results[variant][axis][m]:>20.3f}' for axis in AXES for m in METRICS))
+    if not with_paper:
+        return '\n'.join(lines + ['', _ours_changes(ours)])
     lines += ['', 'Paper Table 5 (HIL test):', head]
     for variant in FUZZY_VARIANTS:
         pm = paper_metrics(variant)
@@ -100,6 +107,17 @@ def table_text(results, title='simulated stand, lockstep graph'):
     return '\n'.join(lines)
 
 
+def _ours_changes(ours):
+    """Return the change against the baseline [%] of IAE and RMSE, ours only."""
+    lines = [f'Change against {LABELS[BASELINE]} [%] of IAE [deg s] and RMSE [deg]:',
+             f"{'controller':<34}" + ''.join(f'{axis + " " + m:>14}' for m in ('IAE', 'RMSE')
+                                             for axis in AXES)]
+    for variant in [v for v in ALL_VARIANTS if v in ours]:
+        lines.append(f'{LABELS[variant]:<34}' + ''.join(
+            f'{_fmt(ours[variant][axis][m], 1):>14}' for m in ('iae', 'rmse') for axis in AXES))
+    return '\n'.join(lines)
+
+
 def ordering_findings(results):
     """Return sentences on whether our runs reproduce the paper's ordering, per axis."""
     ours = changes(results)
@@ -116,15 +134,20 @@ def ordering_findings(results):
     return found
 
 
-def write_json(path, results, settings):
-    """Write report.json: variants.<name>.<axis>.{iae,mae,rmse}, changes, paper, settings."""
+def write_json(path, results, settings, paper=True):
+    """
+    Write report.json: variants.<name>.<axis>.{iae,mae,rmse}, changes, paper, settings.
+
+    paper False leaves out the paper's Table 5 and text changes (another scenario).
+    """
     doc = {
         'variants': results,
         'change_vs_it2_fopid_percent': changes(results),
-        'paper_table5': {v: paper_metrics(v) for v in FUZZY_VARIANTS},
-        'paper_text_iae_change_percent': PAPER_TEXT_IAE_CHANGE,
         'units': UNITS,
         'settings': settings,
     }
+    if paper:
+        doc['paper_table5'] = {v: paper_metrics(v) for v in FUZZY_VARIANTS}
+        doc['paper_text_iae_change_percent'] = PAPER_TEXT_IAE_CHANGE
     Path(path).write_text(json.dumps(doc, indent=2, sort_keys=True) + '\n')
     return doc

@@ -222,6 +222,9 @@ class PlantSim(NamedParameterErrors, Node):
         takes minutes on two busy cores, and inside the first command's callback it kept
         ~/pause and ~/reset from answering (a fresh clone's `make demo` timed out on it).
         """
+        # Said before, so a client waiting for the services can tell what takes the time.
+        self.get_logger().info(f'compiling the stand model: numba plant_advance, {self.mode} '
+                               'mode (cached after the first run)')
         start = time.monotonic()
         esc = np.full(4, self.esc_min)
         if self.mode == 'lockstep':
@@ -231,8 +234,7 @@ class PlantSim(NamedParameterErrors, Node):
             self.stand.measure()
         self.stand.reset()
         took = time.monotonic() - start
-        if took > 2.0:
-            self.get_logger().info(f'stand model compiled in {took:.0f} s (numba caches it)')
+        self.get_logger().info(f'stand model compiled in {took:.0f} s (numba caches it)')
 
     # --- parameters -------------------------------------------------------------------------
     def _build_stand(self):
