@@ -9,6 +9,7 @@ node processes behind.
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -131,3 +132,19 @@ def test_interrupted_demo_leaves_no_processes(tmp_path):
     while time.monotonic() < deadline and tagged_processes(tag):
         time.sleep(0.1)
     assert tagged_processes(tag) == []
+
+
+@pytest.mark.parametrize('args,message', [
+    (['--scenario', 'pulsee'], "--scenario: Scenario 'pulsee' not found"),
+    (['--variants', 'it2_fopid,pdi'], r'--variants: unknown variant\(s\) pdi'),
+    (['--plant-params', 'config/tuned/pid.yaml'], 'no `plant_sim: ros__parameters:`'),
+    (['--namespace', 'stand-2'], 'not a ROS namespace'),
+])
+def test_wrong_input_one_line_before_anything_flies(tmp_path, args, message):
+    proc = subprocess.run([sys.executable, '-m', 'quad_experiments.demo', '--out',
+                           str(tmp_path / 'out'), *args], capture_output=True, text=True,
+                          timeout=120, env=demo_env('wrong-input'))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and re.search(message, lines[0]), proc.stderr
+    assert not (tmp_path / 'out').exists()                  # nothing started, nothing written

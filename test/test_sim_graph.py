@@ -7,6 +7,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import time
 
 from conftest import ROOT, spin_until
@@ -71,3 +72,44 @@ def test_sigint_stops_every_node_also_when_started_in_the_background(tmp_path):
                 os.kill(pid, signal.SIGKILL)
         if shell.poll() is None:
             shell.kill()
+
+
+@pytest.mark.parametrize('args,message', [
+    (['--variant', 'pdi'], r"--variant: unknown variant\(s\) pdi"),
+    (['--scenario', 'pulsee'], "--scenario: scenario 'pulsee' not found"),
+    (['--params-file', 'config/plant_sim.yaml'], 'no `attitude_controller: ros__parameters:`'),
+    (['--plant-file', 'config/tuned/pid.yaml'], 'no `plant_sim: ros__parameters:`'),
+    (['--namespace', '2stand'], 'not a ROS namespace'),
+])
+def test_wrong_input_one_line_exit_2_nothing_started(args, message):
+    proc = subprocess.run([sys.executable, '-m', 'quad_plant_sim.sim_graph', *args],
+                          capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stderr and 'started' not in proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and re.search(message, lines[0]), proc.stderr
+
+
+def test_a_node_that_dies_stops_the_others_and_exits_non_zero():
+    proc = subprocess.Popen([sys.executable, '-m', 'quad_plant_sim.sim_graph', '--mode',
+                             'lockstep', '--no-player'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    pids = {}
+    try:
+        for line in proc.stdout:
+            found = re.search(r'started (\w+) \(pid (\d+)\)', line)
+            if found:
+                pids[found.group(1)] = int(found.group(2))
+            if len(pids) == 2:
+                break
+        os.kill(pids['attitude_controller'], signal.SIGKILL)
+        rest = proc.stdout.read()
+        assert proc.wait(timeout=30) == 1, rest
+        assert not _alive(pids['plant_sim']), rest
+        assert 'attitude_controller (code -9) failed' in rest, rest
+    finally:
+        for pid in pids.values():
+            if _alive(pid):
+                os.killpg(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

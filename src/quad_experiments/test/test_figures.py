@@ -59,6 +59,7 @@ def test_fig7_11_five_variants_told_apart_pid_underneath():
     full, zoom = fig.axes[0], fig.axes[1]
     lines = {ln.get_label(): ln for ln in full.get_lines() if ln.get_label() != 'setpoint'}
     assert len(lines) == 5
+
     def dash(ln):        # matplotlib keeps the on/off pattern of a line style here
         offset, pattern = ln._unscaled_dash_pattern
         return tuple(pattern) if pattern else None

@@ -31,6 +31,7 @@ import time
 import yaml
 
 from quad_attitude_control.paths import config_dir
+from quad_plant_sim import inputs
 
 
 def _executable(package, name):
@@ -151,26 +152,55 @@ def _stop(procs):
             p.wait()
 
 
+def check_inputs(args):
+    """Return the plant file after checking every option (InputError: one sentence)."""
+    plant_file = inputs.plant_file(args.plant_file or config_dir() / 'plant_sim.yaml',
+                                   '--plant-file')
+    if args.params_file:
+        inputs.gains_file(args.params_file, '--params-file')
+    if args.variant is not None:
+        inputs.variants(args.variant, '--variant', minimum=1)
+        if ',' in args.variant:
+            raise inputs.InputError('--variant takes one variant, not a list.')
+    if not args.no_player:
+        inputs.scenario_file(args.scenario, config_dir() / 'scenarios')
+    inputs.namespace(args.namespace)
+    if not 0 <= args.rt_priority <= 99:
+        raise inputs.InputError(f'--rt-priority must be 0-99, got {args.rt_priority}.')
+    return plant_file
+
+
+def summary(procs, started, interrupted):
+    """Return (exit status, the closing line): 0 after Ctrl-C with every node running."""
+    died = [(label, p.returncode) for label, p in procs if p.returncode not in (None, 0)
+            and not (interrupted and p.returncode in (-signal.SIGINT, -signal.SIGKILL))]
+    minutes, seconds = divmod(int(time.monotonic() - started), 60)
+    ran = f'sim_graph: the graph ran {minutes}:{seconds:02d} wall'
+    if died and not interrupted:
+        names = ', '.join(f'{label} (code {code})' for label, code in died)
+        return 1, f'{ran}; {names} failed, so the others were stopped: exit 1 (see its log above).'
+    if not interrupted:
+        return 1, f'{ran}; a node exited on its own, so the others were stopped: exit 1.'
+    return 0, f'{ran}; stopped on request, {len(procs)} nodes ended.'
+
+
 def main(argv=None):
     """Start the graph, wait until Ctrl-C or a process exits, then stop everything."""
     args = _parse(sys.argv[1:] if argv is None else argv)
-    plant_file = Path(args.plant_file) if args.plant_file else config_dir() / 'plant_sim.yaml'
-    for f in (plant_file, args.params_file):
-        if f and not Path(f).is_file():
-            print(f'sim_graph: {f} does not exist; pass an existing parameter file.')
-            return 2
     try:
+        plant_file = check_inputs(args)
         commands = build_commands(args.mode, args.variant, args.scenario, args.params_file,
                                   plant_file, player=not args.no_player,
                                   namespace=args.namespace)
+    except inputs.InputError as exc:
+        return inputs.report('sim_graph', exc)
     except FileNotFoundError as exc:
-        print(f'sim_graph: {exc}')
-        return 2
-    if not 0 <= args.rt_priority <= 99:
-        print(f'sim_graph: --rt-priority must be 0-99, got {args.rt_priority}.')
+        print(f'sim_graph: {exc}', file=sys.stderr)
         return 2
     rt_env = dict(os.environ, QUAD_RT_PRIORITY=str(args.rt_priority))
     procs = []
+    started = time.monotonic()
+    interrupted = False
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     # A shell starts a background job with SIGINT ignored, and Python keeps it so: take it back,
     # or `kill -INT` would leave the three nodes running once this process is killed.
@@ -185,12 +215,16 @@ def main(argv=None):
             time.sleep(0.2)
         for label, p in procs:
             if p.poll() is not None:
-                print(f'sim_graph: {label} exited with code {p.returncode}; stopping the rest.')
+                print(f'sim_graph: {label} exited with code {p.returncode}; stopping the rest.',
+                      flush=True)
     except KeyboardInterrupt:
+        interrupted = True
         print('sim_graph: stopping', flush=True)
     finally:
         _stop(procs)
-    return 0
+    status, line = summary(procs, started, interrupted)
+    print(line, flush=True)
+    return status
 
 
 if __name__ == '__main__':
