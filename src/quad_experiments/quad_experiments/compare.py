@@ -16,6 +16,8 @@ from pathlib import Path
 
 from quad_attitude_control.paths import results_dir
 from quad_experiments import report
+from quad_plant_sim import inputs
+from quad_scenarios.scenario import ScenarioError, load_scenario
 
 from . import comparison, findings, seed_study, tables
 from . import floor as floor_mod
@@ -88,18 +90,30 @@ def parse_args(argv):
                              'config/plant_profiles/noisy.yaml)')
     parser.add_argument('--no-floor', action='store_true', help='skip the floor')
     parser.add_argument('--out', type=Path, default=None, help='default: results/compare')
-    args = parser.parse_args(argv)
-    args.variants = [v for v in args.variants.split(',') if v]
-    unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
-    if unknown or len(args.variants) < 2:
-        parser.error(f'--variants needs two or more of {", ".join(report.ALL_VARIANTS)} '
-                     f'(unknown: {", ".join(unknown) or "none"}).')
+    return parser.parse_args(argv)
+
+
+def check_inputs(args):
+    """Check the variants, scenario and plant file before anything flies (InputError)."""
+    args.variants = inputs.variants(args.variants, minimum=2)
+    try:
+        load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise inputs.InputError(f'--scenario: {exc}') from None
+    if args.plant_params is not None:
+        inputs.plant_file(args.plant_params)
+    if args.seeds < 2:
+        raise inputs.InputError(f'--seeds must be 2 or more (30 recommended), got {args.seeds}.')
     return args
 
 
 def main(argv=None):
     """Run the comparison, write it and print the tables and findings."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        check_inputs(args)
+    except inputs.InputError as exc:
+        return inputs.report('compare', exc)
     try:
         result = run(args.scenario, args.variants, args.seeds, args.first_seed,
                      args.plant_params, not args.no_floor)

@@ -19,7 +19,8 @@ import numpy as np
 from quad_attitude_control import packing
 from quad_attitude_control.paths import results_dir
 from quad_experiments import figures, report
-from quad_plant_sim import disturbance, model, sensor
+from quad_plant_sim import disturbance, inputs, model, sensor
+from quad_scenarios.scenario import ScenarioError, load_scenario
 from quad_tuning.batch_eval import (BLOCK, ST_DONE, ST_NONFINITE, ST_PINNED, Episodes,
                                     episode_costs)
 from quad_experiments.gains import gains_file
@@ -101,16 +102,30 @@ def parse_args(argv):
     return args
 
 
+def check_inputs(args):
+    """Return the variants after checking them and the scenario (InputError: one sentence)."""
+    variants = inputs.variants(args.variants)
+    try:
+        load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise inputs.InputError(f'--scenario: {exc}') from None
+    return variants
+
+
 def main(argv=None):
     """Run the Monte Carlo and write its table, JSON and box plot."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        variants = check_inputs(args)
+    except inputs.InputError as exc:
+        return inputs.report('make robustness', exc)
     out = results_dir() / 'robustness' if args.out is None else __import__('pathlib').Path(
         args.out)
     out.mkdir(parents=True, exist_ok=True)
     episodes = Episodes(args.scenario, noise=True)
     plants = trial_plants(episodes, args.trials, args.uncertainty, args.gust, args.seed)
     rows, costs = {}, {}
-    for i, variant in enumerate(v for v in args.variants.split(',') if v):
+    for i, variant in enumerate(variants):
         start = time.monotonic()
         J, status = variant_costs(episodes, variant, plants)
         rows[variant] = dict(summarise(J, status), gains='tuned' if gains_file(variant)[1]

@@ -10,6 +10,9 @@ import argparse
 import shlex
 import sys
 import time
+from pathlib import Path
+
+from quad_plant_sim import inputs
 
 from . import fit
 from .params_file import base_plant_file, load_plant_params, write_plant_file
@@ -79,12 +82,26 @@ def run(args, command):
     return rep
 
 
+def check_inputs(args):
+    """Check the bag folder, --base and --out before anything is read (InputError)."""
+    if not Path(args.bag).is_dir():
+        raise inputs.InputError(f'{args.bag} is not a rosbag2 folder; pass the folder `ros2 bag '
+                                'record -o` (or the demo, under bags/) wrote.')
+    if args.base is not None:
+        inputs.plant_file(args.base, '--base')
+    if Path(args.out).is_dir():
+        raise inputs.InputError(f'--out: {args.out} is a folder; pass the plant file to write '
+                                '(e.g. config/plant_sim.mystand.yaml).')
+    _free(args.fix)
+
+
 def main(argv=None):
     """Parse, identify, print the parameters; 0 on success, 2 with one sentence on error."""
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
     command = 'python -m quad_identification ' + ' '.join(shlex.quote(a) for a in argv)
     try:
+        check_inputs(args)
         rep = run(args, command)
     except (RecordingError, IdentifyError, ValueError) as exc:
         print(f'error: {exc}', file=sys.stderr)

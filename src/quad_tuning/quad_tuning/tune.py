@@ -667,6 +667,17 @@ def build_parser():
     return p
 
 
+def check_inputs(args):
+    """Check the plant file's content, the scenario and the bounds file before any flight."""
+    from quad_plant_sim import inputs
+    from quad_scenarios.scenario import load_scenario
+    if args.plant_params:
+        inputs.plant_file(args.plant_params)
+    if args.bounds:
+        inputs.existing_file(args.bounds, '--bounds')
+    load_scenario(args.scenario)          # ScenarioError (a ValueError): one sentence
+
+
 def main(argv=None):
     """Parse the command line, run the study, print where the outputs went."""
     argv = sys.argv[1:] if argv is None else argv
@@ -691,6 +702,7 @@ def main(argv=None):
                              'flies the running plant_sim (start it with --params-file).')
         if args.plant_params and not Path(args.plant_params).is_file():
             raise ValueError(f'--plant-params: {args.plant_params} not found.')
+        check_inputs(args)
         command = 'python -m quad_tuning.tune ' + ' '.join(shlex.quote(a) for a in argv)
         if args.merge:
             if not args.out:
