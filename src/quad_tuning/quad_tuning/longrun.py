@@ -126,8 +126,35 @@ def acceptance(variant, params, scenario='pulse_10min', plant_params=None, max_g
     return summary(fly(variant, params, scenario, plant_params, seed=seed), params, max_growth)
 
 
+def human(out, variant, scenario):
+    """Return the few lines a person reads of summary(): IAE growth, gain drift, the verdict."""
+    iae = out['cycle_iae_deg_s']
+    first, last = (iae[0], iae[-1]) if iae else (float('nan'), float('nan'))
+    lines = [f'longrun: {variant} on {scenario}, {out["cycles"]} cycles',
+             f'  cycle IAE: first {first:.2f}, last {last:.2f} deg s '
+             f'({100 * out["last_vs_first"]:+.1f} %; accepted up to '
+             f'{100 * out["max_growth"]:+.0f} %)']
+    for axis, a in out['axes'].items():
+        bounds = [g for g, hit in a['bound_reached'].items() if hit]
+        lines.append(f'  {axis:<5} Kp {a["kp_start"]:.3g} -> {a["kp_end"]:.3g}, Kd '
+                     f'{a["kd_start"]:.3g} -> {a["kd_end"]:.3g}; last-minute drift Kp '
+                     f'{a["kp_last_minute_drift"]:+.2g}, Kd {a["kd_last_minute_drift"]:+.2g}'
+                     + (f'; bound reached: {", ".join(bounds)}' if bounds else ''))
+    if out['accepted']:
+        verdict = 'ACCEPTED'
+    else:
+        why = []
+        if not out['last_vs_first'] <= out['max_growth']:
+            why.append('the cycle IAE grew past the limit')
+        if out['projection_bound_reached']:
+            why.append('an adaptive gain reached its projection bound')
+        verdict = 'NOT ACCEPTED (' + '; '.join(why or ['not finite']) + ')'
+    lines.append(f'  verdict: {verdict}')
+    return '\n'.join(lines)
+
+
 def main(argv=None):
-    """Fly one controller for the scenario and print its long-run figures as JSON."""
+    """Fly one controller for the scenario; print a short summary (JSON with --json)."""
     from .outputs import load_parameter_file
     p = argparse.ArgumentParser(prog='python -m quad_tuning.longrun',
                                 description=__doc__.split('\n\n')[0].strip())
@@ -138,6 +165,8 @@ def main(argv=None):
     p.add_argument('--noise', choices=('on', 'off'), default=None)
     p.add_argument('--set', nargs='*', default=[], metavar='NAME=VALUE',
                    help='override controller parameters, e.g. roll.sigma_p=0')
+    p.add_argument('--json', default=None, metavar='FILE',
+                   help="also write the full figures as JSON to FILE ('-': standard output)")
     args = p.parse_args(argv)
     params = load_parameter_file(args.params, 'attitude_controller') if args.params else {}
     for item in args.set:
@@ -146,8 +175,16 @@ def main(argv=None):
     noise = None if args.noise is None else args.noise == 'on'
     run = fly(args.variant, params, args.scenario, noise=noise, seed=args.seed)
     out = summary(run, params)
-    json.dump(out, sys.stdout, indent=1)
-    print()
+    if args.json == '-':
+        json.dump(out, sys.stdout, indent=1)
+        print()
+    elif args.json:
+        with open(args.json, 'w') as f:
+            json.dump(out, f, indent=1)
+            f.write('\n')
+    print(human(out, args.variant, args.scenario))
+    if args.json and args.json != '-':
+        print(f'  figures of every cycle: {args.json}')
     return 0
 
 
