@@ -25,7 +25,7 @@ CASES = [
     ('quad_tuning.tune', ['--variant', 'pid', '--plant-params', 'config/tuned/pid.yaml'],
      'no `plant_sim: ros__parameters:`'),
     ('quad_identification', ['results/no_such_bag', '--out', '/tmp/never.yaml'],
-     'not a rosbag2 folder'),
+     'results/no_such_bag does not exist'),
     ('quad_identification', ['config', '--out', '/tmp/never.yaml', '--base',
                              'config/tuned/pid.yaml'], 'no `plant_sim: ros__parameters:`'),
 ]

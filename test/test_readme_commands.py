@@ -76,12 +76,12 @@ def _declared_parameters(package, exe):
     return None
 
 
-def check_ros_args(package, exe, args):
-    """Check `--params-file F` exists and every `-p name:=v` is declared by the node."""
+def check_ros_args(package, exe, args, cwd=ROOT):
+    """Check `--params-file F` exists (from where the block stands) and every `-p` is declared."""
     declared = _declared_parameters(package, exe)
     for i, a in enumerate(args):
         if a == '--params-file':
-            assert (ROOT / args[i + 1]).is_file(), f'{args[i + 1]} does not exist'
+            assert (cwd / args[i + 1]).is_file(), f'{args[i + 1]} does not exist in {cwd}'
         if a == '-p' and declared is not None:
             name = args[i + 1].split(':=')[0]
             assert name in declared, f'{package}/{exe} declares no parameter {name!r}'
@@ -95,7 +95,12 @@ def check(cwd, argv):
     elif head == 'source':
         assert (cwd / argv[1]).is_file(), f'{argv[1]} does not exist'
     elif head == 'make':
-        for target in argv[1:]:
+        rest = list(argv[1:])
+        if rest[:1] == ['-C']:                 # make -C DIR: the block's folder stays put
+            cwd = cwd / rest[1]
+            assert cwd.is_dir(), f'make -C {rest[1]}: no such folder'
+            rest = rest[2:]
+        for target in rest:
             if '=' in target:
                 continue
             res = _run(['make', '-n', target, 'OBJDIR=/tmp/readme_make_n'], cwd=cwd)
@@ -111,7 +116,7 @@ def check(cwd, argv):
             res = _run([str(path), *args, '--help'])
             assert res.returncode == 0, f'{" ".join(argv)} --help: {res.stderr[-800:]}'
         if '--ros-args' in args:
-            check_ros_args(package, exe, args[args.index('--ros-args') + 1:])
+            check_ros_args(package, exe, args[args.index('--ros-args') + 1:], cwd)
     elif head == 'ros2':
         verb = [a for a in argv[1:3] if not a.startswith('-')]
         res = _run(['ros2', *verb, '--help'])

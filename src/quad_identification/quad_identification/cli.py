@@ -83,10 +83,7 @@ def run(args, command):
 
 
 def check_inputs(args):
-    """Check the bag folder, --base and --out before anything is read (InputError)."""
-    if not Path(args.bag).is_dir():
-        raise inputs.InputError(f'{args.bag} is not a rosbag2 folder; pass the folder `ros2 bag '
-                                'record -o` (or the demo, under bags/) wrote.')
+    """Check --base, --out and --fix before anything is read (the bag: read_recording)."""
     if args.base is not None:
         inputs.plant_file(args.base, '--base')
     if Path(args.out).is_dir():
