@@ -17,6 +17,7 @@
   <exec_depend>quad_plant_sim</exec_depend>
   <exec_depend>quad_scenarios</exec_depend>
   <exec_depend>quad_tuning</exec_depend>
+  <exec_depend>quad_logging</exec_depend>
   <!-- pip (requirements.txt): numba -->
 
   <test_depend>ament_flake8</test_depend>

@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'serial_bridge = quad_serial_bridge.bridge_node:main',
             'virtual_arduino = quad_serial_bridge.virtual_arduino:main',
+            'fil_board = quad_serial_bridge.fil_board:main',
         ],
     },
 )

@@ -40,10 +40,14 @@ def _legend_below(fig, axes, ncol=3):
     fig.legend(handles, labels, loc='lower center', ncol=ncol, fontsize=8, frameon=False)
 
 
-def _saved(fig, path):
+def save(fig, path):
+    """Save a figure at `path` (110 dpi), close it and return the path."""
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+_saved = save
 
 
 def _full_and_zoom(runs, path, title, ylabel, series, setpoint):

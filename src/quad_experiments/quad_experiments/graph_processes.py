@@ -51,13 +51,21 @@ class GraphProcesses:
         self.procs.append((proc, log))
         return proc
 
+    def start_argv(self, name, argv, env=None):
+        """Start any command line (e.g. a board process, `nice` in front); log <name>.log."""
+        log = open(self.log_dir / f'{name}.log', 'w')
+        proc = subprocess.Popen([str(a) for a in argv], stdout=log, stderr=subprocess.STDOUT,
+                                env=env or os.environ.copy(), start_new_session=True)
+        self.procs.append((proc, log))
+        return proc
+
     def check_alive(self):
         """Raise RuntimeError naming the first node that has exited, with its log's tail."""
         for proc, log in self.procs:
             if proc.poll() is not None:
                 log.flush()
                 tail = Path(log.name).read_text().strip().splitlines()[-5:]
-                raise RuntimeError(f'{Path(proc.args[0]).name} exited with {proc.returncode}: '
+                raise RuntimeError(f'{Path(log.name).stem} exited with {proc.returncode}: '
                                    + ' | '.join(tail))
 
     def stop(self, timeout_s=5.0):

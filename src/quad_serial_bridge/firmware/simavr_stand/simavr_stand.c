@@ -3,7 +3,7 @@
  *
  *   simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] [--mpu-off-ms T]
  *                [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV]
- *                [--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule
+ *                [--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] [--live] < schedule
  *
  * schedule (stdin), one line per burst of bytes the PC writes to the board:
  *   <t_us> <hex bytes>      written onto the board's RX line from t_us on, at 115200 baud 8N1
@@ -17,6 +17,12 @@
  *   R <cycle>               the MCU was reset (the AVR watchdog, or power-up at cycle 0)
  *   Z <cycle> <state>       end of the run and simavr's CPU state
  *
+ * --live (firmware in the loop, quad_serial_bridge/fil_board.py): no schedule; stdin carries
+ * commands and the harness runs in lockstep with the process that sends them:
+ *   M <ax> <ay> <az> <gx> <gy> <gz>   the MPU6050's output registers from now on (int16 LSB)
+ *   W <hex bytes>                     bytes onto the board's RX line from now on (115200 baud)
+ *   S <cycles>                        run that many CPU cycles, then print "K <cycle>", flush
+ * and the record lines above (U, E, R, ...) are printed as they happen; end of input ends it.
  * The simulated MPU6050 (--mpu) sits at I2C address 0x68, at rest at the given tilt: the
  * accelerometer reads gravity (+-4 g, 8192 LSB/g) as Eq. (1)'s ZYX angles give it, the gyro a
  * constant bias (+-500 deg/s, 65.5 LSB per deg/s). --mpu-off-ms makes it stop answering (NACK),
@@ -74,6 +80,7 @@ static int was_reset;
  * so they are registered again after each one. */
 static avr_cycle_count_t at_mpu_off, at_stuck0, at_stuck1, at_kill;
 static int mpu_wobble_lsb;
+static int wire_idle = 1;          /* no feed_wire timer pending (--live appends bursts) */
 static double vbat_mv = -1;
 
 /* ---- simulated MPU6050 ------------------------------------------------------------------ */
@@ -218,6 +225,7 @@ static avr_cycle_count_t feed_wire(struct avr_t *a, avr_cycle_count_t when, void
   const double cycles_per_byte = F_CPU_HZ * 10.0 / WIRE_BAUD;
   (void)param;
   if (i_burst >= n_bursts) {
+    wire_idle = 1;
     return 0;
   }
   if (a->cycle < bursts[i_burst].at) {
@@ -299,6 +307,7 @@ static void register_timers(void)
       next_byte_cycle = (double)avr->cycle + 1;
     }
     register_at((avr_cycle_count_t)next_byte_cycle, feed_wire, NULL);
+    wire_idle = 0;
   }
   avr_cycle_timer_register(avr, 1, sample_wdtcsr, NULL);
 }
@@ -334,11 +343,94 @@ static void read_schedule(void)
   }
 }
 
+/* ---- --live: lockstep with fil_board.py ------------------------------------------------- */
+static void add_burst(avr_cycle_count_t at, const char *hex)
+{
+  static int cap;
+  int k, n = (int)strlen(hex) / 2;
+  if (n <= 0) {
+    return;
+  }
+  if (n_bursts == cap) {
+    cap = cap ? 2 * cap : 256;
+    bursts = realloc(bursts, (size_t)cap * sizeof *bursts);
+  }
+  bursts[n_bursts].at = at;
+  bursts[n_bursts].n = n;
+  bursts[n_bursts].bytes = malloc((size_t)n + 1);
+  for (k = 0; k < n; k++) {
+    unsigned v;
+    sscanf(hex + 2 * k, "%2x", &v);
+    bursts[n_bursts].bytes[k] = (uint8_t)v;
+  }
+  n_bursts++;
+}
+
+static void set_mpu_outputs(const int v[6])
+{
+  int i;
+  for (i = 0; i < 3; i++) {
+    int16_t a = (int16_t)v[i], g = (int16_t)v[3 + i];
+    mpu.regs[0x3B + 2 * i] = (uint8_t)((uint16_t)a >> 8);
+    mpu.regs[0x3C + 2 * i] = (uint8_t)(a & 0xFF);
+    mpu.regs[0x43 + 2 * i] = (uint8_t)((uint16_t)g >> 8);
+    mpu.regs[0x44 + 2 * i] = (uint8_t)(g & 0xFF);
+  }
+}
+
+static int run_live(void)
+{
+  static char line[1 << 16];
+  int state = cpu_Running;
+  while (fgets(line, sizeof line, stdin)) {
+    if (line[0] == 'M') {
+      int v[6];
+      if (sscanf(line + 1, "%d %d %d %d %d %d", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5]) == 6) {
+        set_mpu_outputs(v);
+      }
+    } else if (line[0] == 'W') {
+      char *hex = line + 1;
+      hex[strcspn(hex, "\r\n")] = 0;
+      while (*hex == ' ') {
+        hex++;
+      }
+      add_burst(avr->cycle, hex);
+      /* bursts arrive in order: i_burst never passes n_bursts, the timer restarts if idle */
+      if (wire_idle) {
+        if (next_byte_cycle < (double)avr->cycle + 1) {
+          next_byte_cycle = (double)avr->cycle + 1;
+        }
+        register_at((avr_cycle_count_t)next_byte_cycle, feed_wire, NULL);
+        wire_idle = 0;
+      }
+    } else if (line[0] == 'S') {
+      avr_cycle_count_t target = avr->cycle + strtoull(line + 1, NULL, 10);
+      while (avr->cycle < target) {
+        state = avr_run(avr);
+        if (was_reset) {
+          was_reset = 0;
+          register_timers();
+        }
+        if (state == cpu_Done || state == cpu_Crashed) {
+          printf("Z %llu %d\n", (unsigned long long)avr->cycle, state);
+          fflush(stdout);
+          return state == cpu_Crashed ? 3 : 0;
+        }
+      }
+      printf("K %llu\n", (unsigned long long)avr->cycle);
+      fflush(stdout);
+    }
+  }
+  printf("Z %llu %d\n", (unsigned long long)avr->cycle, state);
+  fflush(stdout);
+  return 0;
+}
+
 static void usage(void)
 {
   fprintf(stderr, "usage: simavr_stand FIRMWARE.elf DURATION_MS [--mpu ROLL_RAD PITCH_RAD] "
                   "[--mpu-off-ms T] [--i2c-stuck-ms T0 T1] [--kill-ms T] [--vbat-mv MV] "
-                  "[--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] < schedule\n");
+                  "[--mpu-wobble-lsb A] [--eeprom-in F] [--eeprom-out F] [--live] < schedule\n");
   exit(2);
 }
 
@@ -351,7 +443,7 @@ int main(int argc, char **argv)
   uint8_t eeprom[EEPROM_BYTES];
   avr_cycle_count_t end;
   uint32_t uart_flags = 0;
-  int i, state = cpu_Running;
+  int i, live = 0, state = cpu_Running;
 
   if (argc < 3) {
     usage();
@@ -377,6 +469,9 @@ int main(int argc, char **argv)
       eeprom_in = argv[++i];
     } else if (!strcmp(argv[i], "--eeprom-out") && i + 1 < argc) {
       eeprom_out = argv[++i];
+    } else if (!strcmp(argv[i], "--live")) {
+      live = 1;
+      mpu.present = 1;
     } else {
       usage();
     }
@@ -414,7 +509,9 @@ int main(int argc, char **argv)
   mcu_reset = avr->reset;
   avr->reset = on_reset;
   printf("R 0\n");
-  read_schedule();
+  if (!live) {
+    read_schedule();
+  }
 
   /* Raw bytes, no console echo and no usleep() when the firmware polls the UART. */
   avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &uart_flags);
@@ -452,6 +549,9 @@ int main(int argc, char **argv)
     next_byte_cycle = (double)bursts[0].at;
   }
   register_timers();
+  if (live) {
+    return run_live();
+  }
 
   end = (avr_cycle_count_t)(duration_ms * 1000.0 * CYCLES_PER_US);
   while (avr->cycle < end) {

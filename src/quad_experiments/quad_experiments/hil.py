@@ -1,0 +1,437 @@
+"""
+`make hil` / `python -m quad_experiments.hil`: the paper's HIL experiment through the serial link.
+
+Every variant flies the demo's scenario (pulse) on held-out noise seeds (1000.., the demo's
+graph seed first) through the stand's whole software path, in real time:
+controller -> serial_bridge -> pseudo-terminal at 115200 baud -> the board -> telemetry ->
+serial_bridge -> /attitude. The board is (--path):
+  hil  the virtual Arduino (quad_serial_bridge.virtual_arduino: the firmware's rules in Python
+       and the stand model of plant_sim, one noise seed per process);
+  fil  the compiled firmware quad_stand.elf in simavr (quad_serial_bridge.fil_board), its
+       simulated MPU6050 fed by the same stand model, its D4..D7 pulse widths driving it.
+Each episode: the controller is set to the variant, the stand reset (SIM_RESET), the bridge
+armed, the spin-up ramp (1 s) waited out, the scenario played; /attitude, /attitude_setpoint,
+/esc_command, /controller/state and /esc_applied (the pulses the board applied) go into one
+MCAP rosbag2 per variant and seed. An episode the loaded machine starved (the bridge or the
+board's comms watchdog disarmed, or under 95 % of the samples) is flown again (3 attempts).
+Writes <out>/report.md and report.json (the Table 5 analog with 95 % CIs over the seeds, beside
+the batch simulation on the same seeds), fig9_attitude.png (attitude tracking, first seed),
+fig10_esc_applied.png (pulses the board applied, first seed) and bags/<variant>_s<seed>/.
+"""
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from quad_attitude_control.paths import config_dir, results_dir
+from quad_experiments import figures, report, stats
+from quad_experiments.demo_run import DEMO_SEED, ros_value, versions
+from quad_scenarios.metrics import axis_metrics
+from quad_scenarios.scenario import load_scenario
+
+ATTEMPTS = 3
+MIN_COVERAGE = 0.95
+RAMP_WAIT_S = 1.2           # the board's spin-up ramp (1 s) after arming, and a margin
+NICE = ('nice', '-n', '-10')    # the real-time chain at a raised priority where permitted
+BOARDS = {'hil': 'virtual_arduino', 'fil': 'fil_board'}
+
+
+def episode_metrics(run, scenario):
+    """
+    Return {axis: {iae, mae, rmse}} and 'J' [deg s] of one real-time episode.
+
+    IAE over the episode T = K dt is the mean |e| over the recorded samples times T, so a
+    sample lost on the way (best-effort link) does not count as zero error.
+    """
+    err = np.angle(np.exp(1j * (run['r'] - run['y'])))
+    dt = 1.0 / scenario.rate_hz
+    coverage = len(err) / scenario.n_samples
+    m = axis_metrics(err, dt)
+    out = {axis: {'iae': float(m['iae_deg_s'][i] / coverage), 'mae': float(m['mae_deg'][i]),
+                  'rmse': float(m['rmse_deg'][i])} for i, axis in enumerate(report.AXES)}
+    out['J'] = float(sum(out[a]['iae'] for a in report.AXES))
+    out['coverage'] = float(coverage)
+    return out
+
+
+class Stand:
+    """The board process, serial_bridge and the controller of one noise seed (real time)."""
+
+    def __init__(self, path, out, plant_file, scenario, seed, sim_time=False):
+        """
+        Start the three processes (logs in out/logs/<path>_s<seed>/).
+
+        sim_time: the board publishes its simulated time on /clock and the bridge and the
+        controller run on it (FIL where simavr cannot keep real time).
+        """
+        from quad_experiments.graph_processes import executable, GraphProcesses
+        self.procs = GraphProcesses(out / 'logs' / f'{path}_s{seed}')
+        self.link = str(Path(self.procs.log_dir) / 'stand')
+        self.events = Path(self.procs.log_dir) / 'events.jsonl'
+        if self.events.exists():
+            self.events.unlink()
+        plant = dict(scenario.plant, **{'sensor.seed': int(seed)})
+        overrides = [a for k, v in plant.items() for a in ('--plant', f'{k}={ros_value(v)}')]
+        board = [str(executable('quad_serial_bridge', BOARDS[path])), '--link', self.link,
+                 '--plant-params', str(plant_file), *overrides, '--events', str(self.events),
+                 *(['--clock'] if sim_time else [])]
+        sim = ['-p', 'use_sim_time:=true'] if sim_time else []
+        # The bridge's own fail-safes count wall time: on simulated time running at 0.1-0.4x
+        # real time, 50 Hz telemetry comes every 50-200 ms of wall time, so they are widened
+        # to their ceiling (2 s); the firmware's comms watchdog (100 ms) runs on simulated time.
+        slack = ['-p', 'telemetry_timeout_s:=2.0', '-p', 'command_timeout_s:=2.0'] \
+            if sim_time else []
+        self.procs.start_argv('board', [*NICE, *board])
+        deadline = time.monotonic() + 120.0
+        while not os.path.exists(self.link):
+            self.procs.check_alive()
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'the board made no serial port {self.link} in 120 s.')
+            time.sleep(0.1)
+        self.procs.start_argv('serial_bridge', [
+            *NICE, str(executable('quad_serial_bridge', 'serial_bridge')), '--ros-args',
+            '-p', f'port:={self.link}', *sim, *slack])
+        self.procs.start_argv('controller', [
+            *NICE, str(executable('quad_attitude_control', 'controller')), '--ros-args', *sim])
+
+    def disarms(self):
+        """Return how often the board's outputs went disarmed (watchdog trip or stop)."""
+        return self.events.read_text().count('"armed": false') if self.events.exists() else 0
+
+    def speed(self):
+        """Return {'realtime_factor': the board's median per-second factor} (FIL), else {}."""
+        if not self.events.exists():
+            return {}
+        f = [json.loads(line).get('realtime_factor') for line in
+             self.events.read_text().splitlines() if '"speed"' in line]
+        f = [x for x in f if x is not None]
+        return {'realtime_factor': float(np.median(f)), 'realtime_factor_min': float(min(f))} \
+            if f else {}
+
+    def stop(self):
+        """Stop the three processes."""
+        self.procs.stop()
+
+
+class Flight:
+    """This process's node: a GraphSession on /serial_bridge, the arm client, /esc_applied."""
+
+    def __init__(self, node, executor):
+        """Create the session (5 % of samples may be missing: a real-time link) and clients."""
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from std_srvs.srv import SetBool
+        from quad_attitude_control import interface as itf
+        from quad_tuning.graph_session import GraphSession
+        self.node, self.executor = node, executor
+        self.session = GraphSession(node, executor, plant='/serial_bridge')
+        self.session.max_missing_fraction = 1.0 - MIN_COVERAGE
+        self.arm_client = node.create_client(SetBool, '/serial_bridge/arm')
+        self.topic = itf.absolute(itf.ESC_APPLIED_TOPIC, node.get_namespace())
+        self.applied = []       # (stamp [ns], CDR bytes) while recording
+        self.recording = False
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        node.create_subscription(JointState, self.topic, self._on_applied, qos, raw=True)
+
+    def _on_applied(self, data):
+        if self.recording:
+            sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+            self.applied.append((sec * 1_000_000_000 + nanosec, bytes(data)))
+
+    def spin(self, seconds):
+        """Spin this node for `seconds`."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+
+    def spin_node_time(self, seconds, timeout_s=120.0):
+        """Spin for `seconds` of this node's clock (simulated time under use_sim_time)."""
+        clock = self.node.get_clock()
+        end = clock.now().nanoseconds + int(seconds * 1e9)
+        deadline = time.monotonic() + timeout_s
+        while clock.now().nanoseconds < end and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def arm(self, on, attempts=20):
+        """Arm (on) or disarm the bridge; return its answer (arming retried while refused)."""
+        from std_srvs.srv import SetBool
+        response = None
+        for _ in range(attempts if on else 1):
+            future = self.arm_client.call_async(SetBool.Request(data=on))
+            self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            response = future.result()
+            if response is not None and response.success:
+                return response
+            self.spin(0.5)
+        if on:
+            raise RuntimeError('serial_bridge refused arming: '
+                               + (response.message if response else 'no answer'))
+        return response
+
+    def fly(self, stand, scenario, variant, log=sys.stderr, timeout_s=None):
+        """Fly one episode of `variant`; return (run, metrics, attempts used)."""
+        timeout_s = timeout_s or scenario.duration_s + 60.0
+        from quad_tuning.graph_session import GraphError
+        deadline = time.monotonic() + 180.0
+        while True:     # the first set compiles the variant's law: a loaded machine answers late
+            try:
+                self.session.set_parameters({'variant': variant})
+                break
+            except GraphError:
+                if time.monotonic() > deadline:
+                    raise
+        for attempt in range(1, ATTEMPTS + 1):
+            self.session.reset()
+            self.arm(True)
+            self.spin_node_time(RAMP_WAIT_S)
+            before = stand.disarms()
+            self.applied, self.recording = [], True
+            try:
+                run = self.session.run_episode(scenario, timeout_s=timeout_s, attempts=1)
+                error = None
+            except GraphError as exc:
+                run, error = None, str(exc)
+            self.recording = False
+            disarmed = stand.disarms() != before
+            self.arm(False)
+            if run is not None and not disarmed:
+                m = episode_metrics(run, scenario)
+                self._attach_applied(run)
+                armed = float(np.mean(run['applied']['armed'])) if len(
+                    run['applied']['t']) else 0.0
+                m['armed_fraction'] = armed
+                if m['coverage'] >= MIN_COVERAGE and armed >= MIN_COVERAGE:
+                    return run, m, attempt
+                error = (f'{100 * m["coverage"]:.1f} % of the samples, armed in '
+                         f'{100 * armed:.1f} % of the board\'s frames')
+            log.write(f'  attempt {attempt}: '
+                      + ('disarmed in flight' if disarmed else error)
+                      + ' (the chain was starved); flying it again.\n')
+            stand.procs.check_alive()
+        raise RuntimeError(f'{variant}: no complete episode in {ATTEMPTS} attempts.')
+
+    def _attach_applied(self, run):
+        """Put /esc_applied into the run's bag and as run['applied'] (t [s], esc [K,4] us)."""
+        from rclpy.serialization import deserialize_message
+        from sensor_msgs.msg import JointState
+        from quad_attitude_control import interface as itf
+        t0 = run['t0_ns']
+        end = t0 + round(run['t'][-1] * 1e9)
+        t, esc, armed = [], [], []
+        for stamp, data in self.applied:
+            if t0 <= stamp <= end:
+                run['bag'].add(self.topic, 'sensor_msgs/msg/JointState', stamp, data)
+                msg = deserialize_message(data, JointState)
+                t.append((stamp - t0) / 1e9)
+                esc.append(tuple(msg.effort[:len(itf.ESC_NAMES)]))
+                armed.append(bool(msg.effort[len(itf.ESC_NAMES)]))
+        run['applied'] = {'t': np.array(t), 'esc': np.array(esc).reshape(-1, 4),
+                          'armed': np.array(armed, dtype=bool)}
+        from quad_logging.bag import bag_qos
+        run['bag'].qos[self.topic] = [bag_qos(info.qos_profile) for info in
+                                      self.node.get_publishers_info_by_topic(self.topic)]
+
+
+def sim_costs(scenario_name, variants, seeds, plant_file):
+    """Return {variant: J [S] deg s} of the batch simulation (= the DDS graph) on `seeds`."""
+    from quad_experiments import seed_study
+    from quad_experiments.gains import gains
+    study = seed_study.SeedStudy(scenario_name, seed_study.plant_file_params(plant_file), seeds)
+    return {v: np.asarray(study.run(v, gains(v)[0])['J'], dtype=float) for v in variants}
+
+
+def summarise(metrics, sim=None):
+    """Return {variant: {'J': CI, axis: {m: CI}, 'sim_J': CI, 'diff_J': paired}} over seeds."""
+    out = {}
+    for variant, rows in metrics.items():
+        s = {'J': stats.mean_ci([r['J'] for r in rows]),
+             'J_per_seed': [r['J'] for r in rows],
+             'attempts': [r['attempts'] for r in rows]}
+        for axis in report.AXES:
+            s[axis] = {m: stats.mean_ci([r[axis][m] for r in rows]) for m in report.METRICS}
+        if sim is not None and variant in sim and len(rows) >= 2:
+            s['sim_J'] = stats.mean_ci(sim[variant])
+            s['sim_J_per_seed'] = [float(x) for x in sim[variant]]
+            s['diff_J'] = stats.paired(np.array(s['J_per_seed']), sim[variant])
+        elif sim is not None and variant in sim:
+            s['sim_J_per_seed'] = [float(x) for x in sim[variant]]
+        out[variant] = s
+    return out
+
+
+def _ci(c, digits=2):
+    if c['n'] < 2:
+        return f"{c['mean']:.{digits}f}"
+    return f"{c['mean']:.{digits}f} ± {c['half']:.{digits}f}"
+
+
+def markdown_table(summary, path_name):
+    """Return the Table 5 analog (mean ± 95 % CI over the seeds) as Markdown."""
+    head = ['controller', f'J {path_name} [deg s]', 'J sim [deg s]'] + [
+        f'{a} {m.upper()} [{report.UNITS[m]}]' for a in report.AXES for m in report.METRICS]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for variant in [v for v in report.ALL_VARIANTS if v in summary]:
+        s = summary[variant]
+        sim = _ci(s['sim_J']) if 'sim_J' in s else ', '.join(
+            f'{x:.2f}' for x in s.get('sim_J_per_seed', [])) or 'n/a'
+        cells = [report.LABELS[variant], _ci(s['J']), sim] + [
+            _ci(s[a][m], 3) for a in report.AXES for m in report.METRICS]
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def write_outputs(out, path_name, runs, metrics, sim, settings):
+    """Write bags, Fig. 9, Fig. 10 (applied pulses), report.json and report.md; return summary."""
+    for (variant, seed), run in runs.items():
+        run['bag'].write(out / 'bags' / f'{variant}_s{seed}')
+    first = settings['seeds'][0]
+    shown = {v: run for (v, s), run in runs.items() if s == first}
+    label = 'HIL, virtual board' if path_name == 'hil' else 'FIL, firmware in simavr'
+    fig9 = figures.save(figures.full_and_zoom_figure(
+        shown, f'Attitude tracking, {label} (cf. paper Fig. 9)', '[deg]',
+        lambda run, i: run['y'][:, i] * figures.DEG, True), out / 'fig9_attitude.png')
+    applied = {v: run['applied'] for v, run in shown.items()}
+    fig10 = figures.esc_figure(applied)
+    fig10.suptitle(f'Pulses the board applied, /esc_applied, {label} (cf. paper Fig. 10)',
+                   fontsize=11)
+    fig10 = figures.save(fig10, out / 'fig10_esc_applied.png')
+    summary = summarise(metrics, sim)
+    doc = {'path': path_name, 'settings': settings, 'summary': summary,
+           'episodes': {f'{v}_s{s}': m for (v, s), m in
+                        ((k, dict(m)) for k, m in _flat(metrics))}}
+    (out / 'report.json').write_text(json.dumps(doc, indent=2, sort_keys=True, default=float)
+                                     + '\n')
+    n = len(settings['seeds'])
+    md = [f'# {label}: {settings["scenario"]}, {n} held-out noise seed(s) '
+          f'{settings["seeds"][0]}..{settings["seeds"][-1]}', '',
+          f'Real-time flights through serial_bridge and a pseudo-terminal at 115200 baud '
+          f'({settings["board"]}). Mean ± 95 % CI (t) over the seeds; J = IAE roll + pitch + '
+          'yaw (Eq. 38); "sim" is the batch simulation (bit-identical to the DDS graph) on the '
+          'same seeds.', '', markdown_table(summary, path_name), '',
+          f'Machine load at the start: {settings["load_start"]}; at the end: '
+          f'{settings["load_end"]}. Attempts per episode (a starved chain is flown again): '
+          + ', '.join(f'{v} {summary[v]["attempts"]}' for v in summary), '',
+          '## Figures', '', f'![Fig. 9]({Path(fig9).name})', '',
+          f'![Fig. 10]({Path(fig10).name})', '', '## Settings', '', '```json',
+          json.dumps(settings, indent=2, default=str), '```']
+    (out / 'report.md').write_text('\n'.join(md) + '\n')
+    return summary
+
+
+def _flat(metrics):
+    for variant, rows in metrics.items():
+        for row in rows:
+            yield (variant, row['seed']), row
+
+
+def parse_args(argv):
+    """Parse the runner's options."""
+    parser = argparse.ArgumentParser(prog='python -m quad_experiments.hil',
+                                     description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--path', choices=sorted(BOARDS), default='hil')
+    parser.add_argument('--scenario', default='pulse')
+    parser.add_argument('--variants', default=','.join(report.ALL_VARIANTS))
+    parser.add_argument('--seeds', type=int, default=3,
+                        help='held-out noise seeds from 1000 (each seed: 30 s per variant)')
+    parser.add_argument('--duration', type=float, default=None,
+                        help='fly only the first S seconds of the scenario (a short check)')
+    parser.add_argument('--realtime', action='store_true',
+                        help='fil: pace the firmware to the wall clock (default: simulated time)')
+    parser.add_argument('--no-sim', action='store_true', help='skip the batch simulation column')
+    parser.add_argument('--plant-params', type=Path, default=None,
+                        help='default: config/plant_sim.yaml')
+    parser.add_argument('--out', type=Path, default=None, help='default: results/<path>')
+    args = parser.parse_args(argv)
+    args.variants = [v for v in args.variants.split(',') if v]
+    unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
+    if unknown or not args.variants:
+        parser.error(f'--variants takes some of {", ".join(report.ALL_VARIANTS)}.')
+    if args.seeds < 1:
+        parser.error('--seeds must be at least 1.')
+    return args
+
+
+def load():
+    """Return the machine's load averages as `uptime` prints them."""
+    return subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip()
+
+
+def run(argv=None):
+    """Fly every variant on every seed through the chosen path; return the exit status."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    from rclpy.executors import SingleThreadedExecutor
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    out = args.out or results_dir() / args.path
+    out.mkdir(parents=True, exist_ok=True)
+    scenario = load_scenario(args.scenario)
+    if args.duration:
+        scenario = dataclasses.replace(scenario, duration_s=min(args.duration,
+                                                                scenario.duration_s))
+    plant_file = args.plant_params or config_dir() / 'plant_sim.yaml'
+    seeds = list(range(DEMO_SEED, DEMO_SEED + args.seeds))
+    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    settings = {'path': args.path, 'board': BOARDS[args.path], 'scenario': args.scenario,
+                'duration_s': scenario.duration_s, 'seeds': seeds,
+                'plant_params': str(plant_file), 'variants': args.variants,
+                'load_start': load(), 'versions': versions(), 'machine': platform.platform()}
+    started = time.monotonic()
+    runs, metrics = {}, {v: [] for v in args.variants}
+    sim_time = args.path == 'fil' and not args.realtime
+    settings['clock'] = 'simulated (/clock of fil_board)' if sim_time else 'wall (real time)'
+    rclpy.init()
+    node = rclpy.create_node(f'{args.path}_runner', parameter_overrides=[
+        Parameter('use_sim_time', value=sim_time)])
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    flight = Flight(node, executor)
+    try:
+        for seed in seeds:
+            stand = Stand(args.path, out, plant_file, scenario, seed, sim_time)
+            try:
+                from quad_experiments.demo_run import wait_for_graph
+                wait_for_graph(flight.session, stand.procs)
+                for variant in args.variants:
+                    t = time.monotonic()
+                    run_, m, attempts = flight.fly(
+                        stand, scenario, variant,
+                        timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
+                    m.update(stand.speed())
+                    m.update(seed=seed, attempts=attempts)
+                    runs[(variant, seed)], _ = run_, metrics[variant].append(m)
+                    sys.stderr.write(f'[{args.path} seed {seed}] {variant:<24} J = '
+                                     f'{m["J"]:7.2f} deg s, {100 * m["coverage"]:.1f} % of '
+                                     f'samples, {attempts} attempt(s), '
+                                     f'{time.monotonic() - t:.0f} s wall\n')
+                stand.procs.check_alive()
+            finally:
+                stand.stop()
+    except (RuntimeError, FileNotFoundError, ValueError) as exc:
+        print(f'{args.path} failed: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    settings['load_end'] = load()
+    settings['wall_s'] = time.monotonic() - started
+    sim = None if args.no_sim else sim_costs(scenario if args.duration else args.scenario,
+                                             args.variants, seeds, plant_file)
+    summary = write_outputs(out, args.path, runs, metrics, sim, settings)
+    print(markdown_table(summary, args.path))
+    print(f'\nWrote {out}/report.md, report.json, fig9_attitude.png, fig10_esc_applied.png and '
+          f'bags/ in {settings["wall_s"]:.0f} s.')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(run())
