@@ -21,7 +21,13 @@ cannot go faster than simavr and this process manage, so on a loaded machine it 
 (0.4x real time at load 13 on this 2-core machine). With --clock it does not pace and
 publishes its simulated time on /clock (every 2 ms) instead: serial_bridge and the controller
 then run with use_sim_time, so the whole loop runs on the board's simulated time, as fast as
-simavr goes (the link's wall-clock delays then count at the real-time factor). Every second it
+simavr goes (the link's wall-clock delays then count at the real-time factor). With --clock the
+loop is also in lockstep with the controller, as plant_sim's lockstep is: while the firmware
+is armed, after each telemetry frame it goes out the simulation waits at --link-delay (4 ms of
+simulated time by default: the telemetry frame's 2.9 ms on the wire and the command's 1.2 ms)
+until the bridge's next COMMAND frame has arrived, so a starved process delays the loop and
+never the command (up to 2 s of wall time; after that the firmware's comms watchdog decides).
+Every second it
 logs the real-time factor (simulated / wall time over the last second) to --events, and at the
 end the factor of the whole run.
 
@@ -147,7 +153,8 @@ class Firmware:
 class FilBoard:
     """The lockstep loop: pty <-> firmware <-> stand model."""
 
-    def __init__(self, port, stand, firmware, events=None, realtime=True, clock=None):
+    def __init__(self, port, stand, firmware, events=None, realtime=True, clock=None,
+                 link_delay_s=0.004):
         """Wire the pty, the stand and the firmware; clock(sim_s) publishes simulated time."""
         self.port, self.stand, self.fw = port, stand, firmware
         self.events = events
@@ -160,6 +167,10 @@ class FilBoard:
         self.rx_parser, self.tx_parser = P.Parser(), P.Parser()
         self.armed = False
         self.sim_s = 0.0
+        self.link_delay_s = link_delay_s
+        self.awaiting = None        # lockstep: simulated time of a telemetry frame not answered
+        self.pending_rx = b''
+        self.waits_s = []           # wall time the loop waited for a command, per frame
 
     def log(self, event, **fields):
         """Append one JSON event line (monotonic time)."""
@@ -170,6 +181,8 @@ class FilBoard:
 
     def _from_host(self, data):
         for frame in self.rx_parser.feed(data):
+            if frame.type == P.TYPE_COMMAND:
+                self.awaiting = None
             if frame.type == P.TYPE_SIM_RESET and not frame.payload:
                 self.stand.reset()
                 self.log('sim_reset')
@@ -181,9 +194,23 @@ class FilBoard:
                 self.log('hello', fw=[msg.fw_major, msg.fw_minor])
             elif isinstance(msg, P.Telemetry):
                 armed = bool(msg.flags & P.FLAG_ARMED)
+                if armed and self.clock is not None and self.awaiting is None:
+                    self.awaiting = self.sim_s
                 if armed != self.armed:
                     self.armed = armed
                     self.log('outputs', armed=armed, esc_us=list(msg.esc_us), sim_t=self.sim_s)
+
+    def _await_command(self, timeout_s=2.0):
+        """Lockstep: read the pty until a COMMAND frame arrived (or `timeout_s` of wall time)."""
+        start = time.monotonic()
+        while self.awaiting is not None and time.monotonic() - start < timeout_s:
+            select.select([self.port.master], [], [], 0.05)
+            data = self.port.read()
+            if data:
+                self.pending_rx += data
+                self._from_host(data)
+        self.waits_s.append(time.monotonic() - start)
+        self.awaiting = None
 
     def run(self, duration_s=math.inf):
         """Run until interrupted (or `duration_s` of simulated time); return the RT factor."""
@@ -202,9 +229,12 @@ class FilBoard:
         start = last = self.start
         last_sim, k = 0.0, 0
         while self.sim_s < duration_s:
-            rx = self.port.read()
-            if rx:
-                self._from_host(rx)
+            if self.awaiting is not None and self.sim_s >= self.awaiting + self.link_delay_s:
+                self._await_command()
+            new = self.port.read()
+            if new:
+                self._from_host(new)
+            rx, self.pending_rx = self.pending_rx + new, b''
             mpu = None
             if k % self.mpu_every == 0:
                 mpu = mpu_registers(*self.stand.measure())
@@ -245,6 +275,8 @@ def parse_args(argv):
                     help='stop after S seconds of simulated time (default: until Ctrl-C)')
     ap.add_argument('--free-run', action='store_true',
                     help='do not pace to the wall clock (as fast as simavr runs)')
+    ap.add_argument('--link-delay', type=float, default=0.004, metavar='S',
+                    help='--clock: simulated time from a telemetry frame to its command')
     ap.add_argument('--clock', action='store_true',
                     help='publish the simulated time on /clock (implies --free-run); run the '
                     'bridge and the controller with use_sim_time:=true')
@@ -267,7 +299,7 @@ def main(argv=None):
     fw = Firmware(harness, elf)
     clock, node = (None, None) if not args.clock else _clock_publisher()
     board = FilBoard(PtyPort(args.link), StandAdapter(args.plant_values), fw, events,
-                     realtime=not args.free_run, clock=clock)
+                     realtime=not args.free_run, clock=clock, link_delay_s=args.link_delay)
     try:
         factor = board.run(args.duration)
         print(f'fil_board: real-time factor {factor:.2f}', flush=True)
