@@ -1,6 +1,6 @@
 # The project's commands. `make demo` and `make test` set everything up on their own.
 SHELL := /bin/bash
-.PHONY: setup build demo test bench robustness clean
+.PHONY: setup build demo test bench robustness hil fil clean
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -21,3 +21,9 @@ robustness: setup
 
 clean:
 	rm -rf build install log results
+
+hil: setup
+	@source scripts/env.sh && python -m quad_experiments.hil --path hil
+
+fil: setup
+	@source scripts/env.sh && python -m quad_experiments.hil --path fil

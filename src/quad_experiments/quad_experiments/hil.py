@@ -106,6 +106,27 @@ class Stand:
         """Return how often the board's outputs went disarmed (watchdog trip or stop)."""
         return self.events.read_text().count('"armed": false') if self.events.exists() else 0
 
+    def command_latency_ms(self, stamps_ns):
+        """
+        Return [ms] from each /attitude stamp to the board reading the command that followed.
+
+        The board's events carry time.monotonic(); the stamps are ROS wall time (CLOCK_REALTIME
+        on this machine): the offset between the two clocks is read here, once.
+        """
+        if not self.events.exists() or not len(stamps_ns):
+            return []
+        offset_ns = time.time_ns() - time.monotonic_ns()
+        stamps = np.sort(np.asarray(stamps_ns, dtype=np.int64))
+        out = []
+        for line in self.events.read_text().splitlines():
+            if '"command"' not in line:
+                continue
+            t_ns = int(json.loads(line)['t'] * 1e9) + offset_ns
+            i = np.searchsorted(stamps, t_ns) - 1
+            if 0 <= i < len(stamps) and t_ns - stamps[i] < 20_000_000 * 5:
+                out.append((t_ns - stamps[i]) * 1e-6)
+        return out
+
     def speed(self):
         """Return {'realtime_factor': the board's median per-second factor} (FIL), else {}."""
         if not self.events.exists():
@@ -132,6 +153,7 @@ class Flight:
         from quad_attitude_control import interface as itf
         from quad_tuning.graph_session import GraphSession
         self.node, self.executor = node, executor
+        self.sim_time = node.get_parameter('use_sim_time').value
         self.session = GraphSession(node, executor, plant='/serial_bridge')
         self.session.max_missing_fraction = 1.0 - MIN_COVERAGE
         self.arm_client = node.create_client(SetBool, '/serial_bridge/arm')
@@ -140,6 +162,21 @@ class Flight:
         self.recording = False
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(JointState, self.topic, self._on_applied, qos, raw=True)
+        # Latency per hop (wall clock; the bridge stamps /attitude with the frame's start):
+        # board frame -> /attitude here, and /attitude stamp -> /esc_command here.
+        from sensor_msgs.msg import Imu
+        self.hops = {'frame_to_attitude_ms': [], 'attitude_to_esc_command_ms': []}
+        for msgtype, topic, key in ((Imu, itf.ATTITUDE_TOPIC, 'frame_to_attitude_ms'),
+                                    (JointState, itf.ESC_TOPIC, 'attitude_to_esc_command_ms')):
+            node.create_subscription(msgtype, itf.absolute(topic, node.get_namespace()),
+                                     self._hop(key), qos, raw=True)
+
+    def _hop(self, key):
+        def record(data):
+            if self.recording and not self.sim_time:
+                sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+                self.hops[key].append((time.time_ns() - sec * 1_000_000_000 - nanosec) * 1e-6)
+        return record
 
     def _on_applied(self, data):
         if self.recording:
@@ -209,6 +246,9 @@ class Flight:
                     run['applied']['t']) else 0.0
                 m['armed_fraction'] = armed
                 if m['coverage'] >= MIN_COVERAGE and armed >= MIN_COVERAGE:
+                    if not self.sim_time:
+                        self.hops.setdefault('attitude_to_board_command_ms', []).extend(
+                            stand.command_latency_ms(run['t0_ns'] + np.round(run['t'] * 1e9)))
                     return run, m, attempt
                 error = (f'{100 * m["coverage"]:.1f} % of the samples, armed in '
                          f'{100 * armed:.1f} % of the board\'s frames')
@@ -312,16 +352,21 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
     n = len(settings['seeds'])
     md = [f'# {label}: {settings["scenario"]}, {n} held-out noise seed(s) '
           f'{settings["seeds"][0]}..{settings["seeds"][-1]}', '',
-          f'Real-time flights through serial_bridge and a pseudo-terminal at 115200 baud '
-          f'({settings["board"]}). Mean ± 95 % CI (t) over the seeds; J = IAE roll + pitch + '
-          'yaw (Eq. 38); "sim" is the batch simulation (bit-identical to the DDS graph) on the '
-          'same seeds.', '', markdown_table(summary, path_name), '',
+          f'Flights through serial_bridge and a pseudo-terminal at 115200 baud '
+          f'({settings["board"]}), on the {settings.get("clock", "wall")} clock. Mean ± 95 % '
+          'CI (t) over the seeds; J = IAE roll + pitch + yaw (Eq. 38); "sim" is the batch '
+          'simulation (bit-identical to the DDS graph) on the same seeds.', '',
+          markdown_table(summary, path_name), '',
           f'Machine load at the start: {settings["load_start"]}; at the end: '
           f'{settings["load_end"]}. Attempts per episode (a starved chain is flown again): '
           + ', '.join(f'{v} {summary[v]["attempts"]}' for v in summary), '',
-          '## Figures', '', f'![Fig. 9]({Path(fig9).name})', '',
-          f'![Fig. 10]({Path(fig10).name})', '', '## Settings', '', '```json',
-          json.dumps(settings, indent=2, default=str), '```']
+          '## Latency per hop (wall clock, all episodes)', '',
+          '| hop | p50 [ms] | p99 [ms] | n |', '|---|---|---|---|']
+    md += [f'| {k} | {v["p50"]:.2f} | {v["p99"]:.2f} | {v["n"]} |'
+           for k, v in settings.get('latency_ms', {}).items()]
+    md += ['', '## Figures', '', f'![Fig. 9]({Path(fig9).name})', '',
+           f'![Fig. 10]({Path(fig10).name})', '', '## Settings', '', '```json',
+           json.dumps(settings, indent=2, default=str), '```']
     (out / 'report.md').write_text('\n'.join(md) + '\n')
     return summary
 
@@ -423,6 +468,9 @@ def run(argv=None):
         node.destroy_node()
         rclpy.try_shutdown()
     settings['load_end'] = load()
+    settings['latency_ms'] = {k: {'p50': float(np.percentile(v, 50)),
+                                  'p99': float(np.percentile(v, 99)), 'n': len(v)}
+                              for k, v in flight.hops.items() if v}
     settings['wall_s'] = time.monotonic() - started
     sim = None if args.no_sim else sim_costs(scenario if args.duration else args.scenario,
                                              args.variants, seeds, plant_file)
