@@ -164,12 +164,13 @@ class Flight:
         node.create_subscription(JointState, self.topic, self._on_applied, qos, raw=True)
         # Latency per hop (wall clock; the bridge stamps /attitude with the frame's start):
         # board frame -> /attitude here, and /attitude stamp -> /esc_command here.
+        from rclpy.qos import qos_profile_sensor_data
         from sensor_msgs.msg import Imu
         self.hops = {'frame_to_attitude_ms': [], 'attitude_to_esc_command_ms': []}
         for msgtype, topic, key in ((Imu, itf.ATTITUDE_TOPIC, 'frame_to_attitude_ms'),
                                     (JointState, itf.ESC_TOPIC, 'attitude_to_esc_command_ms')):
             node.create_subscription(msgtype, itf.absolute(topic, node.get_namespace()),
-                                     self._hop(key), qos, raw=True)
+                                     self._hop(key), qos_profile_sensor_data, raw=True)
 
     def _hop(self, key):
         def record(data):
@@ -332,7 +333,7 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
     """Write bags, Fig. 9, Fig. 10 (applied pulses), report.json and report.md; return summary."""
     for (variant, seed), run in runs.items():
         run['bag'].write(out / 'bags' / f'{variant}_s{seed}')
-    first = settings['seeds'][0]
+    first = min(s for _, s in runs)
     shown = {v: run for (v, s), run in runs.items() if s == first}
     label = 'HIL, virtual board' if path_name == 'hil' else 'FIL, firmware in simavr'
     fig9 = figures.save(figures.full_and_zoom_figure(
@@ -359,7 +360,8 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
           markdown_table(summary, path_name), '',
           f'Machine load at the start: {settings["load_start"]}; at the end: '
           f'{settings["load_end"]}. Attempts per episode (a starved chain is flown again): '
-          + ', '.join(f'{v} {summary[v]["attempts"]}' for v in summary), '',
+          + ', '.join(f'{v} {summary[v]["attempts"]}' for v in summary) + '. Not flown (every '
+          'attempt starved): ' + ('; '.join(settings.get('not_flown', [])) or 'none') + '.', '',
           '## Latency per hop (wall clock, all episodes)', '',
           '| hop | p50 [ms] | p99 [ms] | n |', '|---|---|---|---|']
     md += [f'| {k} | {v["p50"]:.2f} | {v["p99"]:.2f} | {v["n"]} |'
@@ -430,7 +432,7 @@ def run(argv=None):
                 'plant_params': str(plant_file), 'variants': args.variants,
                 'load_start': load(), 'versions': versions(), 'machine': platform.platform()}
     started = time.monotonic()
-    runs, metrics = {}, {v: [] for v in args.variants}
+    runs, metrics, failed = {}, {v: [] for v in args.variants}, []
     sim_time = args.path == 'fil' and not args.realtime
     settings['clock'] = 'simulated (/clock of fil_board)' if sim_time else 'wall (real time)'
     rclpy.init()
@@ -447,9 +449,15 @@ def run(argv=None):
                 wait_for_graph(flight.session, stand.procs)
                 for variant in args.variants:
                     t = time.monotonic()
-                    run_, m, attempts = flight.fly(
-                        stand, scenario, variant,
-                        timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
+                    try:
+                        run_, m, attempts = flight.fly(
+                            stand, scenario, variant,
+                            timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
+                    except RuntimeError as exc:     # starved in every attempt: say so, go on
+                        stand.procs.check_alive()
+                        failed.append(f'{variant} seed {seed}: {exc}')
+                        sys.stderr.write(f'[{args.path} seed {seed}] {variant}: {exc}\n')
+                        continue
                     m.update(stand.speed())
                     m.update(seed=seed, attempts=attempts)
                     runs[(variant, seed)], _ = run_, metrics[variant].append(m)
@@ -468,12 +476,17 @@ def run(argv=None):
         node.destroy_node()
         rclpy.try_shutdown()
     settings['load_end'] = load()
+    settings['not_flown'] = failed
+    metrics = {v: rows for v, rows in metrics.items() if rows}
+    if not metrics:
+        print(f'{args.path} failed: no episode completed: {failed}', file=sys.stderr)
+        return 1
     settings['latency_ms'] = {k: {'p50': float(np.percentile(v, 50)),
                                   'p99': float(np.percentile(v, 99)), 'n': len(v)}
                               for k, v in flight.hops.items() if v}
     settings['wall_s'] = time.monotonic() - started
     sim = None if args.no_sim else sim_costs(scenario if args.duration else args.scenario,
-                                             args.variants, seeds, plant_file)
+                                             list(metrics), seeds, plant_file)
     summary = write_outputs(out, args.path, runs, metrics, sim, settings)
     print(markdown_table(summary, args.path))
     print(f'\nWrote {out}/report.md, report.json, fig9_attitude.png, fig10_esc_applied.png and '
