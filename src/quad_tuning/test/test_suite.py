@@ -142,8 +142,12 @@ def test_robust_protocol_trains_on_the_suite_and_names_it(tmp_path):
 # The paper's protocol on main before the suites (commit e4840a3): pid and it2_fopid, 2 runs x
 # 4 agents x 2 iterations, seed 3, the best cost of each run. A change of the law or plant
 # kernels that moves these numbers must say so (and update them).
-PAPER_GOLDEN = {'pid': [54.15513747909001, 44.83988470182964],
-                'it2_fopid': [396.29956881796136, 761.1771687564253]}
+# From `python -m quad_tuning.tune --variant pid,it2_fopid --agents 4 --iterations 2 --runs 2
+# --seed 3 --protocol paper --scenario pulse` at a08501b (anti-windup against the actuator
+# limits: these random-start candidates saturate, so their costs moved from the values of
+# e4840a3: pid run 1 44.8399 -> 44.5461, it2_fopid 396.30 / 761.18 -> 345.68 / 874.47).
+PAPER_GOLDEN = {'pid': [54.15513747909001, 44.54609053846025],
+                'it2_fopid': [345.68281046540903, 874.4705428250427]}
 
 
 def test_paper_protocol_is_unchanged_and_bit_reproducible(tmp_path):
