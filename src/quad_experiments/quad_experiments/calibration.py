@@ -129,6 +129,50 @@ def figure(scales, curves, f, path):
     return path
 
 
+def default_scale(ref=None):
+    """Return the default stand's noise scale: config/plant_sim.yaml's terms / the reference."""
+    ref = reference_profile() if ref is None else ref
+    default = seed_study.plant_file_params(config_dir() / 'plant_sim.yaml')
+    ratios = {k: default[k] / ref[k] for k in NOISE_TERMS}
+    return ratios[NOISE_TERMS[0]], ratios
+
+
+def doc_inputs():
+    """Return the files the calibration's docs table depends on (their sha256 is checked)."""
+    config = config_dir()
+    return (sorted((config / 'tuned').glob('*.yaml'))
+            + [config / 'plant_profiles' / 'noisy.yaml', config / 'plant_sim.yaml',
+               config / 'scenarios' / 'pulse.yaml'])
+
+
+def doc_blocks(doc):
+    """Return {'noise_calibration.md': {block: Markdown}} from a calibration.json record."""
+    scales, curves, chosen = doc['scales'], doc['yaw_deg'], doc['chosen_scale']
+    head = ['f [-]'] + [report.LABELS[v].replace(' (not in the paper)', '') for v in curves]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for n, f in enumerate(scales):
+        cells = [f"{c['mae'][n]['mean']:.3f} / {c['rmse'][n]['mean']:.3f}"
+                 for c in curves.values()]
+        label = f'{f:g}' + (' (noisy.yaml)' if f == 1.0 else '')
+        if f == chosen:
+            cells, label = [f'**{c}**' for c in cells], f'**{label}**'
+        lines.append('| ' + ' | '.join([label] + cells) + ' |')
+    paper = doc['paper_yaw_deg']
+    lines.append('| paper | ' + ' | '.join(
+        f'{paper[v][0]:.2f} / {paper[v][1]:.2f}' if v in paper else '–' for v in curves) + ' |')
+    table = '\n'.join(lines)
+    d = doc['default_scale']
+    same = abs(d - chosen) <= 1e-9 * max(1.0, chosen)
+    choice = (f"**The rule picks f = {chosen:g}** (margin {doc['margin']:.3f} in log inside the "
+              f"paper's ranges), over {len(doc['seeds'])} held-out seeds with the gains of "
+              f"config/tuned at commit {doc['commit'][:12]}. **The default stand "
+              f"(config/plant_sim.yaml) is at f = {d:g}**: "
+              + ('the rule and the default agree.' if same else
+                 'the rule and the default differ; the default is not changed by this command '
+                 '(a change of the stand\'s noise is a decision, with a re-tune after it).'))
+    return {'noise_calibration.md': {'calibration-table': table, 'calibration-choice': choice}}
+
+
 def main(argv=None):
     """Run the sweep, pick f, write calibration.json and the figure; print the table."""
     parser = argparse.ArgumentParser(prog='python -m quad_experiments.calibration',
@@ -137,7 +181,13 @@ def main(argv=None):
     parser.add_argument('--out', type=Path, default=None,
                         help='default: results/calibration (docs/figures holds the committed '
                              'figure)')
+    parser.add_argument('--update-docs', action='store_true',
+                        help='rewrite the generated blocks of docs/noise_calibration.md and '
+                             'docs/figures/noise_calibration.png (needs the default --seeds)')
     args = parser.parse_args(argv)
+    if args.update_docs and args.seeds != seed_study.DEFAULT_SEEDS:
+        parser.error(f'--update-docs writes the documented run: keep --seeds '
+                     f'{seed_study.DEFAULT_SEEDS}.')
     out = args.out or results_dir() / 'calibration'
     out.mkdir(parents=True, exist_ok=True)
     curves = sweep(n_seeds=args.seeds)
@@ -147,14 +197,23 @@ def main(argv=None):
     doc = {'scales': SCALES, 'chosen_scale': f, 'paper_yaw_range_deg': PAPER_YAW,
            'paper_yaw_deg': paper_yaw(), 'seeds': seed_study.held_out_seeds(args.seeds),
            'reference': {k: ref[k] for k in NOISE_TERMS},
-           'chosen': {k: ref[k] * f for k in NOISE_TERMS}, 'yaw_deg': curves}
+           'chosen': {k: ref[k] * f for k in NOISE_TERMS}, 'yaw_deg': curves,
+           'margin': margin(curves, i), 'default_scale': default_scale(ref)[0]}
+    from . import doc_tables
+    doc['commit'] = doc_tables.commit()
     (out / 'calibration.json').write_text(json.dumps(doc, indent=2) + '\n')
+    if args.update_docs:
+        import shutil
+        shutil.copyfile(png, doc_tables.docs_dir() / 'figures' / 'noise_calibration.png')
+        for path in doc_tables.write('noise_calibration', doc, doc_inputs()):
+            print(f'Updated {path}.')
     print(f"{'f [-]':>6}" + ''.join(f'{v[:22]:>24}' for v in curves))
     for n, s in enumerate(SCALES):
         print(f'{s:>6.2f}' + ''.join(
             f"{c['mae'][n]['mean']:>11.3f} /{c['rmse'][n]['mean']:>6.3f} deg " for c in
             curves.values()))
-    print(f'\nchosen f = {f:g}, margin {margin(curves, i):.3f} in log inside the range '
+    print(f'\ndefault stand (config/plant_sim.yaml): f = {doc["default_scale"]:g}')
+    print(f'chosen f = {f:g}, margin {margin(curves, i):.3f} in log inside the range '
           '(yaw MAE / RMSE [deg], mean over held-out seeds, per variant; '
           f'paper: MAE {PAPER_YAW["mae"]}, RMSE {PAPER_YAW["rmse"]} deg)')
     for k in NOISE_TERMS:

@@ -5,8 +5,12 @@ Each variant's gains (config/tuned/, else its preset) fly the scenario once per 
 (1000.., never used by the tuner) through the batch evaluator's kernels
 (quad_experiments.episode_metrics): mean ± 95 % CI of the cost and of IAE/MAE/RMSE per axis on the
 measured signal and on the true attitude, the noise-free cost, the floor and × floor, and the
-paired Wilcoxon signed-rank test between every pair of variants. Writes compare.json and
-compare.md (default results/compare/) and prints the tables and the findings.
+paired Wilcoxon signed-rank test between every pair of variants: the Table 5 analog on
+`--scenario`. Then the scope study (quad_experiments.scope): the same on every member of the
+training and of the validation suite, reported per group with the ordering each paired test
+states, what each mechanism adds (the same set with γ = 0, and as the linear FOPID of the same
+parameters) and each cut per axis beside the paper's (`--no-scope` skips it). Writes
+compare.json and compare.md (default results/compare/) and prints the tables and findings.
 """
 import argparse
 import json
@@ -17,15 +21,21 @@ from pathlib import Path
 from quad_attitude_control.paths import results_dir
 from quad_experiments import report
 
-from . import comparison, findings, seed_study, tables
+from . import comparison, findings, scope, scope_report, seed_study, tables
 from . import floor as floor_mod
 from .gains import gains
 
 
 def run(scenario='pulse', variants=report.ALL_VARIANTS, n_seeds=seed_study.DEFAULT_SEEDS,
         first_seed=seed_study.HELD_OUT_FIRST, plant_file=None, with_floor=True,
-        progress=sys.stderr):
-    """Return the comparison: {'summary', 'findings', 'settings'} (see comparison.summarise)."""
+        progress=sys.stderr, with_scope=True):
+    """
+    Return the comparison: {'summary', 'findings', 'settings', 'scope'}.
+
+    summary (comparison.summarise) is `scenario` on the stand of `plant_file`: the Table 5
+    analog. scope (scope.run, unless with_scope is False) is every variant and its
+    mechanism-off sets on every member of the training and validation suites.
+    """
     seeds = seed_study.held_out_seeds(n_seeds, first_seed)
     study = seed_study.SeedStudy(scenario, seed_study.plant_file_params(plant_file), seeds)
     start = time.monotonic()
@@ -47,7 +57,13 @@ def run(scenario='pulse', variants=report.ALL_VARIANTS, n_seeds=seed_study.DEFAU
                 'plant_params': str(plant_file or 'config/plant_sim.yaml'),
                 'noise': study.noisy, 'gains': sources,
                 'evaluator': 'batch kernels (experiments.episode_metrics)'}
-    return {'summary': summary, 'findings': findings.findings(summary), 'settings': settings}
+    where = f"{study.scenario.name} on {settings['plant_params']}"
+    result = {'summary': summary, 'findings': findings.findings(summary, scope=where),
+              'settings': settings, 'scope': None}
+    if with_scope:
+        result['scope'] = scope.run(variants, n_seeds, first_seed, plant_file,
+                                    with_floor=with_floor, progress=progress)
+    return result
 
 
 def gains_labels(result):
@@ -61,6 +77,8 @@ def markdown(result):
     md = [tables.markdown(result['summary'], gains_labels(result)), '### Findings (paired tests)',
           '']
     md += [f'- {f}' for f in result['findings']]
+    if result.get('scope'):
+        md += ['', scope_report.markdown(result['scope'])]
     return '\n'.join(md) + '\n'
 
 
@@ -72,6 +90,46 @@ def write(out, result):
     md.write_text(f"# Comparison on {result['settings']['scenario']} "
                   f"({len(result['settings']['seeds'])} held-out seeds)\n\n" + markdown(result))
     return js, md
+
+
+def doc_inputs():
+    """Return the files the docs' floor block depends on (their sha256 is checked)."""
+    from quad_attitude_control.paths import config_dir
+    config = config_dir()
+    return (sorted((config / 'tuned').glob('*.yaml')) + sorted((config / 'floor').glob('*.npz'))
+            + [config / 'plant_sim.yaml', config / 'scenarios' / 'pulse.yaml'])
+
+
+def doc_data(result):
+    """Return what the docs' floor block shows: the floor and each variant's x floor."""
+    from . import doc_tables
+    fl = result['summary']['floor']
+    return {'scenario': result['settings']['scenario'], 'seeds': len(result['settings']['seeds']),
+            'commit': doc_tables.commit(),
+            'floor': {'true': fl['true'], 'noise_free': fl['noise_free'],
+                      'measured': fl['measured']['mean'], 'measured_half': fl['measured']['half']},
+            'x_floor': {v: {'noise_free': s['x_floor']['noise_free'],
+                            'true': s['x_floor']['true']['mean'],
+                            'measured': s['x_floor']['measured']['mean']}
+                        for v, s in result['summary']['variants'].items()}}
+
+
+def doc_blocks(data):
+    """Return {'experiments.md': {'floor': Markdown}} from doc_data's record."""
+    fl, xf = data['floor'], data['x_floor']
+    lines = [f"On `{data['scenario']}` with the default stand, commit {data['commit'][:12]}: "
+             f"floor {fl['true']:.2f} deg s on the true attitude, {fl['noise_free']:.2f} deg s "
+             f"noise-free, {fl['measured']:.2f} ± {fl['measured_half']:.2f} deg s measured "
+             f"({data['seeds']} held-out seeds). The gains of config/tuned as × this floor:", '',
+             '| variant | × floor noise-free [-] | × floor true attitude [-] | '
+             '× floor measured [-] |', '|---|---|---|---|']
+    lines += [f"| {v} | {x['noise_free']:.3f} | {x['true']:.3f} | {x['measured']:.3f} |"
+              for v, x in xf.items()]
+    nf = [x['noise_free'] for x in xf.values()]
+    tr = [x['true'] for x in xf.values()]
+    lines += ['', f'Range: {min(nf):.2f}–{max(nf):.2f} × noise-free, {min(tr):.2f}–{max(tr):.2f} '
+                  '× on the true attitude.']
+    return {'experiments.md': {'floor': '\n'.join(lines)}}
 
 
 def parse_args(argv):
@@ -87,8 +145,19 @@ def parse_args(argv):
                         help='plant_sim parameter file (default config/plant_sim.yaml; e.g. '
                              'config/plant_profiles/noisy.yaml)')
     parser.add_argument('--no-floor', action='store_true', help='skip the floor')
+    parser.add_argument('--no-scope', action='store_true',
+                        help='skip the suite members and the attribution (scope.run)')
     parser.add_argument('--out', type=Path, default=None, help='default: results/compare')
+    parser.add_argument('--update-docs', action='store_true',
+                        help="rewrite docs/experiments.md's generated floor block (the default "
+                             'scenario, stand, variants and seeds only)')
     args = parser.parse_args(argv)
+    if args.update_docs and (args.scenario != 'pulse' or args.plant_params or args.no_floor
+                             or args.seeds != seed_study.DEFAULT_SEEDS
+                             or args.first_seed != seed_study.HELD_OUT_FIRST
+                             or args.variants != list(report.ALL_VARIANTS)):
+        parser.error('--update-docs writes the documented run: pulse, the default stand, every '
+                     'variant, the default seeds, with the floor.')
     args.variants = [v for v in args.variants.split(',') if v]
     unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
     if unknown or len(args.variants) < 2:
@@ -102,12 +171,16 @@ def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
         result = run(args.scenario, args.variants, args.seeds, args.first_seed,
-                     args.plant_params, not args.no_floor)
+                     args.plant_params, not args.no_floor, with_scope=not args.no_scope)
     except (ValueError, FileNotFoundError) as exc:
         print(f'compare: {exc}', file=sys.stderr)
         return 2
     js, md = write(args.out or results_dir() / 'compare', result)
     print(markdown(result))
+    if args.update_docs:
+        from . import doc_tables
+        for path in doc_tables.write('floor', doc_data(result), doc_inputs()):
+            print(f'Updated {path}.')
     print(f'Wrote {md} and {js}.')
     return 0
 

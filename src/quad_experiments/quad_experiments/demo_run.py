@@ -171,6 +171,8 @@ def write_outputs(out, runs, sources, scenario_name, settings, study=None):
                '', '## Findings (paired Wilcoxon signed-rank tests, p < 0.05)', '']
         tables = compare.tables.markdown(study['summary'], compare.gains_labels(study))
         md += [f'- {f}' for f in findings] + ['', '## Seed study', '', tables]
+        if study.get('scope'):
+            md += ['', compare.scope_report.markdown(study['scope'])]
     else:
         findings = report.ordering_findings(results)
         md += ['## Findings (one episode: no statistics)', ''] + [f'- {f}' for f in findings]

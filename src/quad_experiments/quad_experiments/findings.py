@@ -38,8 +38,13 @@ def ordering(summary, score):
     return f'{text[0].upper() + text[1:]}, over {n} held-out seeds: ' + '; '.join(parts) + '.'
 
 
-def paper_ordering(summary, score='measured'):
-    """Return one sentence per neighbour pair of the paper's order: reproduced or not."""
+def paper_ordering(summary, score='measured', scope=None):
+    """
+    Return one sentence per neighbour pair of the paper's order: reproduced or not.
+
+    `scope` names the scenario and stand the summary was flown on; every verdict holds there
+    only (DESIGN §6), and the sentence says so.
+    """
     variants = [v for v in FUZZY_VARIANTS if v in summary['variants']]
     if len(variants) < 2:
         return []
@@ -54,8 +59,9 @@ def paper_ordering(summary, score='measured'):
             verdict = f'reproduced ({_p(row["p"])})'
         else:
             verdict = f'reversed: {b} is better here ({_p(row["p"])})'
+        where = f' on {scope} only' if scope else ''
         out.append(f'Paper: {a} ({paper_cost[a]:.1f} deg s) better than {b} '
-                   f'({paper_cost[b]:.1f} deg s): {verdict}.')
+                   f'({paper_cost[b]:.1f} deg s): {verdict}{where}.')
     return out
 
 
@@ -108,10 +114,10 @@ def search_caveat(summary, tuned_dir=None):
             "search's, not the law's (docs/tuning.md).")
 
 
-def findings(summary):
-    """Return the findings sentences of a comparison summary."""
+def findings(summary, scope=None):
+    """Return the findings sentences of a comparison summary (flown on `scope`)."""
     out = [ordering(summary, score) for score in ('measured', 'true')]
-    out += paper_ordering(summary)
+    out += paper_ordering(summary, scope=scope)
     caveat = search_caveat(summary)
     if caveat:
         out.append(caveat)

@@ -323,9 +323,12 @@ def cache_key(scenario, params):
     return h.hexdigest()[:16]
 
 
-def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr, refresh=False):
+def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr, refresh=False,
+          only_cached=False):
     """
     Return the floor of a scenario + stand (flat params as seed_study.scenario_stand_params).
+
+    only_cached: return None instead of computing a floor that is in no cache (minutes).
 
     {'scenario', 'true', 'noise_free', 'measured' (mean_ci over seeds), 'measured_per_seed',
     'seeds', 'method', 'note', 'key', 'cache', 'cached'}; all J in deg s.
@@ -337,6 +340,8 @@ def floor(scenario, params, seeds, cache_dir=None, progress=sys.stderr, refresh=
     shipped = config_dir() / 'floor' / name
     path = shipped if shipped.exists() and not refresh else cache_dir / name
     cached = path.exists() and not refresh
+    if only_cached and not cached:
+        return None
     if cached:
         with np.load(path) as doc:
             U, info = doc['U'], json.loads(str(doc['info']))
