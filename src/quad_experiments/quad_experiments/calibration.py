@@ -147,7 +147,8 @@ def doc_inputs():
 
 def doc_blocks(doc):
     """Return {'noise_calibration.md': {block: Markdown}} from a calibration.json record."""
-    scales, curves, chosen = doc['scales'], doc['yaw_deg'], doc['chosen_scale']
+    scales, chosen = doc['scales'], doc['chosen_scale']
+    curves = {v: doc['yaw_deg'][v] for v in report.ALL_VARIANTS if v in doc['yaw_deg']}
     head = ['f [-]'] + [report.LABELS[v].replace(' (not in the paper)', '') for v in curves]
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for n, f in enumerate(scales):

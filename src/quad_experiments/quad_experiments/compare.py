@@ -116,7 +116,8 @@ def doc_data(result):
 
 def doc_blocks(data):
     """Return {'experiments.md': {'floor': Markdown}} from doc_data's record."""
-    fl, xf = data['floor'], data['x_floor']
+    fl = data['floor']
+    xf = {v: data['x_floor'][v] for v in report.ALL_VARIANTS if v in data['x_floor']}
     lines = [f"On `{data['scenario']}` with the default stand, commit {data['commit'][:12]}: "
              f"floor {fl['true']:.2f} deg s on the true attitude, {fl['noise_free']:.2f} deg s "
              f"noise-free, {fl['measured']:.2f} ± {fl['measured_half']:.2f} deg s measured "
@@ -152,17 +153,17 @@ def parse_args(argv):
                         help="rewrite docs/experiments.md's generated floor block (the default "
                              'scenario, stand, variants and seeds only)')
     args = parser.parse_args(argv)
+    args.variants = [v for v in args.variants.split(',') if v]
+    unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
+    if unknown or len(args.variants) < 2:
+        parser.error(f'--variants needs two or more of {", ".join(report.ALL_VARIANTS)} '
+                     f'(unknown: {", ".join(unknown) or "none"}).')
     if args.update_docs and (args.scenario != 'pulse' or args.plant_params or args.no_floor
                              or args.seeds != seed_study.DEFAULT_SEEDS
                              or args.first_seed != seed_study.HELD_OUT_FIRST
                              or args.variants != list(report.ALL_VARIANTS)):
         parser.error('--update-docs writes the documented run: pulse, the default stand, every '
                      'variant, the default seeds, with the floor.')
-    args.variants = [v for v in args.variants.split(',') if v]
-    unknown = [v for v in args.variants if v not in report.ALL_VARIANTS]
-    if unknown or len(args.variants) < 2:
-        parser.error(f'--variants needs two or more of {", ".join(report.ALL_VARIANTS)} '
-                     f'(unknown: {", ".join(unknown) or "none"}).')
     return args
 
 
