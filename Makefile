@@ -1,6 +1,6 @@
 # The project's commands. `make demo` and `make test` set everything up on their own.
 SHELL := /bin/bash
-.PHONY: setup build demo test bench robustness clean
+.PHONY: setup build demo test bench robustness docs-tables clean
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -18,6 +18,10 @@ bench: setup
 
 robustness: setup
 	@source scripts/env.sh && python -m quad_experiments.robustness
+
+# Rerun every command whose tables docs/ shows (after a re-tune: one command; issue 22 item 5).
+docs-tables: setup
+	@source scripts/env.sh && python -m quad_experiments.doc_tables
 
 clean:
 	rm -rf build install log results
