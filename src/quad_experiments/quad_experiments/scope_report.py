@@ -156,12 +156,12 @@ def claim_findings(doc, variant='adaptive_it2_nl_fopid'):
         if 'ad_off' not in by or 'nl_off' not in by:
             return []
         nl, ad = by['nl_off'], by['ad_off']
-        ok = (nl['separated'] and nl['better'] == 'a' and ad['diff']['mean'] < 0
-              and nl['diff']['mean'] < ad['diff']['mean'])
+        ok = (nl['separated'] and nl['better'] == 'a' and ad['separated']
+              and ad['better'] == 'a' and nl['diff']['mean'] < ad['diff']['mean'])
         (holds if ok else fails).append(m['label'])
     return [f"The paper's claim on {variant} (its nonlinear gain lowers the cost, by more than "
-            f'its adaptation, which lowers it too) holds on {len(holds)} of '
-            f"{len(doc['members'])} members ({_members(holds)})."]
+            'its adaptation, which lowers it too; both paired-separated) holds on '
+            f"{len(holds)} of {len(doc['members'])} members ({_members(holds)})."]
 
 
 def findings(doc):

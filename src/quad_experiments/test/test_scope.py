@@ -76,8 +76,8 @@ def test_every_member_has_its_own_ordering_attribution_and_cuts(study):
     assert {m['group'] for m in study['members']} == set(suites.GROUPS)
     for m in study['members']:
         assert set(m['ordering']['order']) == {'it2_fopid', 'adaptive_it2_nl_fopid', 'pid'}
-        assert {r['cut'] for r in m['attribution']} == {'ad_off', 'nl_off', 'nl_off_k1',
-                                                       'both_off'}
+        cuts = {r['cut'] for r in m['attribution']}
+        assert cuts == {'ad_off', 'nl_off', 'nl_off_k1', 'both_off'}
         for r in m['attribution']:
             assert r['cost']['seeds'] == 3 and set(r['axes']) == {'roll', 'pitch', 'yaw'}
         cut = m['cuts']['adaptive_it2_nl_fopid']
@@ -97,3 +97,18 @@ def test_the_report_states_each_verdict_with_its_scope(study):
     for f in scope_report.paper_findings(study):
         assert 'training suite' in f or 'members' in f
     assert not any(f.endswith('reproduced.') for f in study['findings'])
+
+
+def test_a_members_stand_is_the_one_flown(study):
+    # the same scenario on two plants of a suite (e.g. pulse@nominal and pulse@late2, two more
+    # samples of loop delay) must not cost the same: the member's perturbation reaches the
+    # kernels (a stale numba cache of episode_metrics once flew the nominal delay for both)
+    by = {}
+    for m in study['members']:
+        by.setdefault(m['scenario'], []).append(m)
+    pairs = [ms for ms in by.values() if len(ms) > 1]
+    assert pairs
+    for ms in pairs:
+        costs = {m['plant']: m['summary']['variants']['it2_fopid']['cost']['measured']['mean']
+                 for m in ms}
+        assert len(set(costs.values())) == len(costs), costs
