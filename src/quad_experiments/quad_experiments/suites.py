@@ -5,19 +5,13 @@ An ordering holds on a scenario and a stand, never in general (DESIGN §6, "Scop
 attribution"), so the scope study flies every variant on each member of the training suite
 (config/suites/train.yaml, what the default protocol tunes on) and of the validation suite
 (config/suites/validation.yaml, what it never sees), and reports the two groups separately.
-The suites are quad_tuning.suite's data; until that loader is installed, FALLBACK names the
-scenarios of config/scenarios on the nominal stand (the training group is then `pulse`, the
-scenario the committed gains were tuned on).
+The suites are quad_tuning.suite's data, read with its loader.
 """
 from dataclasses import dataclass, field
 
+from quad_tuning import suite
+
 GROUPS = ('train', 'validation')
-# Used only where quad_tuning.suite is missing: (scenario, plant name, flat plant overrides).
-FALLBACK = {
-    'train': (('pulse', 'nominal', {}),),
-    'validation': (('yaw_step', 'nominal', {}), ('disturbance_step', 'nominal', {}),
-                   ('hold', 'nominal', {}), ('perturbed', 'nominal', {})),
-}
 
 
 @dataclass
@@ -35,30 +29,15 @@ class Member:
         return f'{self.scenario}@{self.plant_name}'
 
 
-def suite_module():
-    """Return quad_tuning.suite, or None where that loader is not installed yet."""
-    try:
-        from quad_tuning import suite
-    except ImportError:
-        return None
-    return suite
-
-
 def load_group(group, base, source=None):
     """
     Return (members, identity) of one group on the stand `base` (flat plant parameters).
 
     `source`: a suite name or YAML path for quad_tuning.suite (default: the group's name);
-    identity is the suite's describe() (name, file, sha256, members), or the fallback's names.
+    identity is the suite's describe() (name, file, sha256, members).
     """
     if group not in GROUPS:
         raise ValueError(f'unknown suite group {group!r}; use one of {", ".join(GROUPS)}.')
-    suite = suite_module()
-    if suite is None:
-        rows = FALLBACK[group]
-        members = [Member(group, s, p, dict(base, **o)) for s, p, o in rows]
-        return members, {'name': f'{group} (fallback: quad_tuning.suite not installed)',
-                         'members': [m.label for m in members]}
     loaded = suite.load_suite(source or group)
     members = [Member(group, m.scenario.name, m.plant_name, m.plant_params(base))
                for m in loaded.members]
