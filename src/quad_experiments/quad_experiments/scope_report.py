@@ -33,6 +33,13 @@ def variants_of(doc):
     return [k for k in doc['settings']['sets'] if '/' not in k]
 
 
+def _cell(summary, score):
+    """Return 'm ± h', with the episodes lost (non-finite or pinned: the penalty) if any."""
+    ci = summary['cost'][score]
+    lost = ci['n'] - summary['completed']
+    return _pm(ci) + (f" (lost {lost}/{ci['n']})" if lost else '')
+
+
 def matrix_table(doc, group, score='measured'):
     """Return the member x variant table of one group: J mean ± CI, the ordering, the paper's."""
     variants = variants_of(doc)
@@ -45,7 +52,7 @@ def matrix_table(doc, group, score='measured'):
         cost = m['summary']['variants']
         order = m['ordering'] if score == 'measured' else m['ordering_true']
         paper = ', '.join(SIGN[p['verdict']] for p in m['paper'])
-        rows.append([m['label']] + [_pm(cost[v]['cost'][score]) for v in variants]
+        rows.append([m['label']] + [_cell(cost[v], score) for v in variants]
                     + [order['text'], paper])
     return _table(head, rows)
 
