@@ -11,5 +11,9 @@ if [[ -f "$_qac_root/install/local_setup.bash" ]]; then
   [[ $_qac_u == 1 ]] && set -u
   unset _qac_u
 fi
+# shellcheck disable=SC1091
+source "$_qac_root/scripts/numba_cache_guard.sh"
+_qac_numba_cache_guard "$_qac_root"
+unset -f _qac_numba_cache_guard
 export ROS_AUTOMATIC_DISCOVERY_RANGE=${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}
 unset _qac_root
