@@ -248,6 +248,9 @@ def test_live_view_accepts_each_foxglove_subprotocol(start_node, tmp_path):
             client.close()
 
 
+# serial: lost 1 of 100 replayed messages beside 3 other workers (the replay now waits
+# live_replay.SUBSCRIBE_GRACE_S after the first subscription, too).
+@pytest.mark.serial
 def test_a_replay_waits_for_the_first_subscription(start_node, tmp_path):
     """
     Issue 26: the replay started with the node, so a viewer connecting 10 s later missed 10 s

@@ -14,6 +14,9 @@ import foxglove
 from rosbags.rosbag2 import Reader
 
 TIME_EVERY_NS = 50_000_000          # how often clients are told the server time [ns of bag]
+# A client subscribes to its channels one message each: the replay starts this long after the
+# first, so the others are in place (one of 100 messages was lost without it, under load).
+SUBSCRIBE_GRACE_S = 0.5
 
 
 def replay(feed, server, path, rate, loop, stop, log=print, started=None):
@@ -29,7 +32,7 @@ def replay(feed, server, path, rate, loop, stop, log=print, started=None):
             log('replay waits for a client to subscribe')
             while not (started.wait(0.1) or stop.is_set()):
                 pass
-            if stop.is_set():
+            if stop.wait(SUBSCRIBE_GRACE_S):
                 return
             log('a client subscribed: replay starts')
         while not stop.is_set():

@@ -324,7 +324,7 @@ class VirtualArduino:
             self.logic = FirmwareLogic(now)     # in reset the ESC pins float: motors stop
             self._mark(now)
             self._boot_at = now + self.boot_delay_s
-            self.log('dtr_reset', boot_at=self._boot_at)
+            self.log('dtr_reset', t=now, boot_at=self._boot_at)
         self._host_open = is_open
         if self._boot_at is not None and now >= self._boot_at:
             self._boot_at = None
