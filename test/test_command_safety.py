@@ -19,6 +19,11 @@ import pytest
 from test_serial_bridge import Graph
 from test_serial_safety import _set, _start
 
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
+
 
 class Probe:
     """The probe as the controller: `names` and `efforts` published at 50 Hz."""

@@ -8,6 +8,12 @@ subscribes what, and every /standN/esc_command answers (carries the stamp of) a
 /standN/attitude sample and none of the other stand's. Nothing is left in the root namespace.
 """
 from conftest import executable, ROOT, spin_until
+import pytest
+
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 
 def _names(infos):

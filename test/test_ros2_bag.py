@@ -18,6 +18,12 @@ from pathlib import Path
 import yaml
 
 from conftest import spin_until
+import pytest
+
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = HERE / 'counting_publisher.py'

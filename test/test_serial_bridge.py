@@ -16,6 +16,11 @@ import pytest
 
 from conftest import PYTHON, spin_until
 
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
+
 CONTROLLER = textwrap.dedent('''
     """Plain-rclpy PD around hover: enough to hold the stand level through the bridge."""
     import math

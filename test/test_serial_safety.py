@@ -14,6 +14,11 @@ from conftest import executable, PYTHON, spin_until
 import pytest
 from test_serial_bridge import _first, _start_board, CONTROLLER, Graph
 
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
+
 
 class Publisher:
     """The probe as the controller: /esc_command at 50 Hz, esc2 tagged with the command index."""

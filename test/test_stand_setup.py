@@ -15,6 +15,11 @@ import pytest
 from conftest import PYTHON, spin_until
 from test_serial_bridge import CONTROLLER, Graph
 
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
+
 
 class SetupGraph(Graph):
     """Graph plus /esc_applied and the bridge's set-up services."""

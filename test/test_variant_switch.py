@@ -15,6 +15,11 @@ import yaml
 from quad_attitude_control.params import SPECS
 from test_controller_node import _double, _string, NODE, Probe
 
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
+
 
 def _tuned(variant, name):
     doc = yaml.safe_load((ROOT / 'config' / 'tuned' / f'{variant}.yaml').read_text())
