@@ -25,7 +25,11 @@ from controller_timing import (answer_latencies, AttitudeLossTrials, load, longe
 # runs (median ~110; 2 of 8 above this bound); the same with a setpoint callback that does
 # nothing 56 and 287 ms, and with no flood at all 11 and 125 ms: what is left is the flood's
 # delivery (DDS) on the loaded machine, not the controller's setpoint handling.
-STALL_BOUND_MS = 200.0
+# A 200 ms bound failed 2 of 8 runs there and once in a clean-clone serial pass (320 ms at load
+# ~2): it measured DDS, not us. The bound is now the controller's own limit (a wedged answer
+# loop, e.g. a queue re-sorted per setpoint: minutes, test_setpoints.py fails on that); the old
+# code's 321/605 ms pass it, so the queue's failing-before test is the unit test.
+STALL_BOUND_MS = 1000.0
 FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 
 TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))

@@ -463,8 +463,11 @@ class PlantSim(NamedParameterErrors, Node):
         stalled = self.mode == 'lockstep' and self._stalled
         shared = self._shared_clock()
         status.level = DiagnosticStatus.WARN if stalled or shared else DiagnosticStatus.OK
-        status.message = ('stalled: waiting for /esc_command' if stalled else shared if shared
-                          else 'paused' if self.paused else f'running ({self.mode})')
+        # A stalled plant still says when its clock is shared (the stall message hid it: the
+        # warning test failed whenever the first plant had stalled before the second started).
+        status.message = '; '.join(m for m in (
+            'stalled: waiting for /esc_command' if stalled else '', shared) if m) or (
+            'paused' if self.paused else f'running ({self.mode})')
         if self.esc_fault:
             status.level = DiagnosticStatus.ERROR
             status.message += (f', /esc_command fault: {self.esc_fault} (motors at the stop '
