@@ -21,24 +21,12 @@ import subprocess
 import sys
 
 from conftest import executable, PYTHON, ROOT, spin_until
+from test_serial_e2e import _arm
 
 ATTEMPTS = 2
 NICE = ('nice', '-n', '-10')
 PLANT_FILE = ROOT / 'config' / 'plant_sim.yaml'
 TOPICS = ('/attitude', '/esc_command', '/attitude_setpoint', '/controller/state')
-
-
-def _arm(node, client, bridge):
-    from std_srvs.srv import SetBool
-    response = None
-    for _ in range(20):
-        future = client.call_async(SetBool.Request(data=True))
-        assert spin_until(node, future.done, timeout=5.0)
-        response = future.result()
-        if response.success:
-            return
-        spin_until(node, lambda: False, timeout=0.5)
-    raise AssertionError(f'arming refused: {response.message}\n{bridge.log()}')
 
 
 def _stop(proc, timeout=30):

@@ -154,6 +154,18 @@ def _first(events, after, pred):
     return next((e for e in events if e['t'] > after and pred(e)), None)
 
 
+def _drop_and_stop(events, t_fault):
+    """Return (the `drop` fault injected at t_fault, the board's first stop after its last frame).
+
+    The stop is the first disarmed output or watchdog trip after the last telemetry frame the
+    board sent before the drop (None if there was none).
+    """
+    fault = _first(events, t_fault, lambda e: e['event'] == 'fault' and e['kind'] == 'drop')
+    stop = _first(events, fault['last_telemetry_t'],
+                  lambda e: e['event'] in ('outputs', 'watchdog_trip') and not e['armed'])
+    return fault, stop
+
+
 @pytest.fixture
 def graph(rclpy_node, tmp_path):
     return Graph(rclpy_node, tmp_path)

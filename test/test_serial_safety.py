@@ -12,7 +12,7 @@ import time
 
 from conftest import executable, PYTHON, spin_until
 import pytest
-from test_serial_bridge import _first, _start_board, CONTROLLER, Graph
+from test_serial_bridge import _drop_and_stop, _first, _start_board, CONTROLLER, Graph
 
 # The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
 # on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
@@ -232,11 +232,7 @@ def test_stop_after_telemetry_loss_and_send_period_with_two_busy_processes(
             t_fault = graph.fault('drop 25')
             graph.spin(1.0)
             events = graph.read_events()
-            fault = _first(events, t_fault, lambda e: e['event'] == 'fault'
-                           and e['kind'] == 'drop')
-            stop = _first(events, fault['last_telemetry_t'],
-                          lambda e: e['event'] in ('outputs', 'watchdog_trip')
-                          and not e['armed'])
+            fault, stop = _drop_and_stop(events, t_fault)
             assert stop is not None
             latencies.append((stop['t'] - fault['last_telemetry_t']) * 1e3)
             print(f'stop {latencies[-1]:.1f} ms after the last good frame ({stop["event"]}); '

@@ -16,7 +16,7 @@ import time
 import pytest
 
 from conftest import PYTHON, spin_until
-from test_serial_bridge import _first, CONTROLLER
+from test_serial_bridge import _drop_and_stop, _first, CONTROLLER
 from test_serial_safety import _set
 from test_stand_setup import _start, SetupGraph
 
@@ -94,11 +94,7 @@ def test_motor_test_stops_within_100_ms_of_a_telemetry_loss(graph, start_node, s
             result = future.result()
             assert not result.success and 'telemetry' in result.message, result.message
             events = graph.read_events()
-            fault = _first(events, t_fault, lambda e: e['event'] == 'fault'
-                           and e['kind'] == 'drop')
-            stop = _first(events, fault['last_telemetry_t'],
-                          lambda e: e['event'] in ('outputs', 'watchdog_trip')
-                          and not e['armed'])
+            fault, stop = _drop_and_stop(events, t_fault)
             assert stop is not None and stop['event'] == 'outputs', stop
             assert stop['t'] <= t_reply
             latencies.append((stop['t'] - fault['last_telemetry_t']) * 1e3)

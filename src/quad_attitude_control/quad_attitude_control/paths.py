@@ -19,3 +19,11 @@ def config_dir():
 def results_dir():
     """Return results/ beside config/ (created on demand by the writers)."""
     return config_dir().parent / 'results'
+
+
+def named_config(folder, name_or_path):
+    """Return config/<folder>/<name>.yaml for a bare name, or `name_or_path` itself as a Path."""
+    p = Path(name_or_path)
+    if p.suffix in ('.yaml', '.yml') or p.exists():
+        return p
+    return config_dir() / folder / f'{name_or_path}.yaml'

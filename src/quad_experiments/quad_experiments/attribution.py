@@ -24,6 +24,7 @@ J(set) - J(set with the mechanism off) per seed is what the mechanism adds (nega
 lowers the cost), with a paired 95 % CI and the Wilcoxon signed-rank p. Pure: no ROS, no files.
 """
 from quad_attitude_control.params import AXES
+from quad_tuning.acceptance import adaptation_off
 
 TERMS = (1, 2, 3)           # the P, I^lambda and D^mu nonlinear terms (Eq. 23)
 CUTS = {
@@ -42,15 +43,6 @@ def has_adaptation(variant):
 def has_nonlinear_gain(variant):
     """Return whether a variant has the nonlinear FOPID terms (K_i1, K_i2, alpha_i, beta_i)."""
     return 'nl' in variant.split('_')
-
-
-def adaptation_off(params):
-    """Return a copy of a set with gamma_p = gamma_d = 0 on every axis."""
-    out = dict(params)
-    for axis in AXES:
-        out[f'{axis}.gamma_p'] = 0.0
-        out[f'{axis}.gamma_d'] = 0.0
-    return out
 
 
 def nonlinear_off(params, keep_small_signal=True):

@@ -26,13 +26,12 @@ unchanged. Pure: no rclpy.
 """
 from dataclasses import dataclass, field
 import math
-from pathlib import Path
 
 import numpy as np
 import yaml
 
 from quad_attitude_control.interface import AXES
-from quad_attitude_control.paths import config_dir
+from quad_attitude_control.paths import config_dir, named_config
 from quad_plant_sim.params import resolve
 
 
@@ -96,10 +95,7 @@ class Scenario:
 
 def scenario_path(name_or_path):
     """Return the file of a scenario name (config/scenarios/<name>.yaml) or a path."""
-    p = Path(name_or_path)
-    if p.suffix in ('.yaml', '.yml') or p.exists():
-        return p
-    return config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+    return named_config('scenarios', name_or_path)
 
 
 def load_scenario(name_or_path='pulse'):
@@ -211,27 +207,15 @@ def _excitation(entry, path, rate=50.0):
     if not isinstance(entry, dict) or entry.get('kind') != 'prbs':
         raise ScenarioError(f'{path}: each excitation entry needs kind: prbs or sine '
                             f'(got {entry!r}).')
-    unknown = set(entry) - set(EXCITATION_KEYS)
-    if unknown:
-        raise ScenarioError(f'{path}: excitation has unknown key(s) {sorted(unknown)}; '
-                            f'allowed: {", ".join(EXCITATION_KEYS)}.')
-    axis = entry.get('axis')
-    if axis not in AXES:
-        raise ScenarioError(f'{path}: excitation axis must be one of {AXES}, got {axis!r}.')
-    start = _number(entry, 'start_s', path, positive=False)
-    duration = _number(entry, 'duration_s', path)
-    amplitude = _number(entry, 'amplitude_deg', path)
+    axis, start, duration, amplitude = _excitation_common(entry, path, EXCITATION_KEYS,
+                                                          'excitation')
     bit = _number(entry, 'bit_s', path)
     levels = entry.get('levels', 2)
     seed = entry.get('seed', 0)
-    if start < 0:
-        raise ScenarioError(f'{path}: excitation start_s must be >= 0, got {start}.')
     if not isinstance(levels, int) or isinstance(levels, bool) or levels < 2:
         raise ScenarioError(f'{path}: excitation levels must be an integer >= 2, got {levels!r}.')
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ScenarioError(f'{path}: excitation seed must be an integer >= 0, got {seed!r}.')
-    if axis != 'yaw' and amplitude > 35.0:
-        raise ScenarioError(f'{path}: excitation on {axis} exceeds the stand limit of 35 deg.')
     n_bits = max(1, int(math.ceil(duration / bit - 1e-9)))
     grid = np.linspace(-amplitude, amplitude, levels)
     draws = grid[np.random.default_rng(seed).integers(0, levels, n_bits)]
@@ -240,23 +224,30 @@ def _excitation(entry, path, rate=50.0):
     return axis, times[keep], np.radians(draws[keep]), start + duration
 
 
-def _sine(entry, path, rate):
-    """Return (axis, times, values, end) of a `kind: sine` entry: one breakpoint per sample."""
-    unknown = set(entry) - set(SINE_KEYS)
+def _excitation_common(entry, path, keys, what):
+    """Return (axis, start [s], duration [s], amplitude [deg]) of an entry, checked."""
+    unknown = set(entry) - set(keys)
     if unknown:
-        raise ScenarioError(f'{path}: sine excitation has unknown key(s) {sorted(unknown)}; '
-                            f'allowed: {", ".join(SINE_KEYS)}.')
+        raise ScenarioError(f'{path}: {what} has unknown key(s) {sorted(unknown)}; '
+                            f'allowed: {", ".join(keys)}.')
     axis = entry.get('axis')
     if axis not in AXES:
         raise ScenarioError(f'{path}: excitation axis must be one of {AXES}, got {axis!r}.')
     start = _number(entry, 'start_s', path, positive=False)
     duration = _number(entry, 'duration_s', path)
     amplitude = _number(entry, 'amplitude_deg', path)
-    period = _number(entry, 'period_s', path)
     if start < 0:
         raise ScenarioError(f'{path}: excitation start_s must be >= 0, got {start}.')
     if axis != 'yaw' and amplitude > 35.0:
         raise ScenarioError(f'{path}: excitation on {axis} exceeds the stand limit of 35 deg.')
+    return axis, start, duration, amplitude
+
+
+def _sine(entry, path, rate):
+    """Return (axis, times, values, end) of a `kind: sine` entry: one breakpoint per sample."""
+    axis, start, duration, amplitude = _excitation_common(entry, path, SINE_KEYS,
+                                                          'sine excitation')
+    period = _number(entry, 'period_s', path)
     times = start + np.arange(int(round(duration * rate))) / rate
     values = amplitude * np.sin(2.0 * math.pi * (times - start) / period)
     return axis, times, np.radians(values), start + duration

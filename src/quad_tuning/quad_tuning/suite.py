@@ -26,7 +26,7 @@ from pathlib import Path
 
 import yaml
 
-from quad_attitude_control.paths import config_dir
+from quad_attitude_control.paths import config_dir, named_config
 from quad_plant_sim.params import resolve
 from quad_scenarios.scenario import load_scenario, scenario_path
 
@@ -96,10 +96,7 @@ def perturbed(base, plant):
 
 def suite_path(name_or_path):
     """Return the file of a suite name (config/suites/<name>.yaml) or a path."""
-    p = Path(name_or_path)
-    if p.suffix in ('.yaml', '.yml') or p.exists():
-        return p
-    return config_dir() / 'suites' / f'{name_or_path}.yaml'
+    return named_config('suites', name_or_path)
 
 
 def load_suite(name_or_path):
