@@ -21,7 +21,8 @@ which answers no sample):
   published it). Both stamps are on the one system clock of this machine, so neither the probe's
   own reading delay nor its load enters the figure.
 The plant is started again for the next trial; the controller stays up (it clears its memories
-when attitude comes back).
+when attitude comes back). `details` keeps, per trial, the first stops' source timestamps and
+the probe's reading times from the last sample, to tell a late watchdog from a lost stop.
 """
 import os
 import time
@@ -44,6 +45,8 @@ class AttitudeLossTrials:
         self.attitude = []          # header stamps [ns]
         self.answered = []          # stamps the controller answered [ns]
         self.stops = []             # source timestamps of zero-stamped /esc_command [ns]
+        self.received = []          # when the probe read each of them (system clock) [ns]
+        self.details = []           # per trial: where its time went (`trial`)
         deep = QoSProfile(depth=200, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_subscription(Imu, f'{ns}/attitude',
                                  lambda m: self.attitude.append(_ns(m.header.stamp)), deep)
@@ -56,6 +59,7 @@ class AttitudeLossTrials:
     def _on_esc(self, msg, info):
         if _ns(msg.header.stamp) == 0:
             self.stops.append(int(info['source_timestamp']))
+            self.received.append(time.time_ns())
 
     def trial(self):
         """Run one trial; return the stop latency [ms] (None: no stop within STOP_WAIT_S)."""
@@ -69,9 +73,15 @@ class AttitudeLossTrials:
         plant.kill()                    # SIGKILL: the process vanishes mid-period
         plant.wait()
         self.spin(lambda: len(self.stops) > stops, STOP_WAIT_S)
+        last = max(self.answered[-1], max(self.attitude[-50:], default=0))
+        # For a slow stop: a watchdog that fired late leaves a first stop off the grid
+        # (arrival + 85 ms + k * 100 ms); stops lost on the way leave it on the grid, k > 0.
+        self.details.append({
+            'last_answered_ms': round((self.answered[-1] - last) * 1e-6, 2),
+            'stops_ms': [round((t - last) * 1e-6, 2) for t in self.stops[stops:stops + 3]],
+            'read_ms': [round((t - last) * 1e-6, 2) for t in self.received[stops:stops + 3]]})
         if len(self.stops) == stops:
             return None
-        last = max(self.answered[-1], max(self.attitude[-50:], default=0))
         return (self.stops[stops] - last) * 1e-6
 
 

@@ -7,11 +7,14 @@ The controller's safety edges as real processes (issue 23, items 10 and 12).
   /attitude sample waits, the answers are never silent longer than STALL_BOUND_MS (a re-sorted
   queue stalled them 223 ms).
 - kill -9 of the real-time plant_sim: the controller's own stop command goes out within 100 ms
-  of the last /attitude sample, at p99 over repeated trials (test/controller_timing.py says
+  of the last /attitude sample, in every one of repeated trials (test/controller_timing.py says
   how it is timed; benchmarks/bench_controller_safety.py measures it beside two busy processes).
+- a last sample that was LATE_MS on the way (its stamp that much before its publication): the
+  stop still within 100 ms of its stamp (counted from its arrival it left ~110 ms after it).
 """
 import math
 import os
+import time
 
 from conftest import PYTHON, ROOT, spin_until
 import numpy as np
@@ -33,6 +36,7 @@ STALL_BOUND_MS = 1000.0
 FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 
 TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))
+LATE_MS = 25        # plant_sim beside two busy processes, load ~10: the last sample 12-23 ms late
 
 
 @pytest.fixture
@@ -129,8 +133,37 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     p50, p99, worst = percentiles(latencies)
     print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
           f'over {len(latencies)} kills, load {load()}')
-    # One of 12 kills took 982 ms in a clean-clone serial pass at load 1.4 (the other 11: 86-88
-    # ms); cause not found (open, issue 23 note). All but one within 100 ms, none past 1.5 s.
-    ordered = sorted(latencies)
-    assert ordered[-2] <= 100.0 and ordered[-1] <= 1500.0, ([round(x, 1) for x in ordered],
-                                                          load())
+    # Counted from the last sample's arrival, its transport delay (12-23 ms beside two busy
+    # processes at load ~10) put 3 of 60 kills at 98-109 ms; the watchdog now counts from its
+    # stamp. One kill of 12 took 982 ms in a clean-clone serial pass (load 1.4), not seen again
+    # in 200+ kills here: a slow one says where its time went (test/controller_timing.py).
+    slow = [(round(ms, 1), d) for ms, d in zip(latencies, trials.details) if ms > 100.0]
+    watchdog = [line.split(']: ')[-1] for line in controller.log().splitlines()
+                if 'no /attitude for' in line]
+    assert not slow, (slow, sorted(round(x, 1) for x in latencies), watchdog, load())
+
+
+@pytest.mark.serial
+def test_a_late_last_sample_stops_within_100ms_of_its_stamp(probe):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import Imu, JointState
+    stops = []
+    probe.node.create_subscription(
+        JointState, 'esc_command', lambda m, info: stops.append(info['source_timestamp'])
+        if (m.header.stamp.sec, m.header.stamp.nanosec) == (0, 0) else None,
+        QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+    latencies = []
+    for _ in range(5):
+        for _ in range(25):         # 0.5 s at 50 Hz, each sample stamped LATE_MS ago
+            msg = Imu()
+            stamp = time.time_ns() - LATE_MS * 1_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            msg.orientation.w = 1.0
+            n = len(stops)
+            probe.att_pub.publish(msg)
+            spin_until(probe.node, lambda: False, 0.02)
+        assert spin_until(probe.node, lambda: len(stops) > n, 1.5), 'no stop'
+        latencies.append((stops[n] - stamp) * 1e-6)
+    print(f'stop after a last sample {LATE_MS} ms late: {[round(x, 1) for x in latencies]} ms '
+          f'after its stamp, load {load()}')
+    assert max(latencies) <= 100.0, (latencies, load())

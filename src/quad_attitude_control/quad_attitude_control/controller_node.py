@@ -14,7 +14,8 @@ config/controller presets), within the same parameter request, so a per-gain val
 request or set afterwards wins; a variant with no gains file is refused. At start the gains of
 the starting variant are loaded the same way, under the values given on the command line.
 A watchdog thread publishes the stop command watchdog.STOP_LEAD_S (15 ms) before watchdog_s
-(0.1 s) has passed since the last attitude arrived, and every watchdog_s while none comes, so
+(0.1 s) has passed since the last attitude was taken (its arrival less its transport delay,
+from its header stamp: watchdog.transport_delay), and every watchdog_s while none comes, so
 the stop leaves within watchdog_s of the last sample (watchdog.py); any non-finite input gives
 the stop command too. The mixer's supply voltage is the stand's measured
 battery (/battery, from serial_bridge with the battery sense on) while a fresh, plausible reading
@@ -53,7 +54,7 @@ from .law import AttitudeLaw
 from .param_names import NamedParameterErrors
 from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
-from .watchdog import STOP_LEAD_S, Watchdog
+from .watchdog import STOP_LEAD_S, transport_delay, Watchdog
 
 # At most one warning about refused, clamped or dropped setpoints per this long [s].
 SETPOINT_WARN_S = 5.0
@@ -380,10 +381,11 @@ class AttitudeController(NamedParameterErrors, Node):
             self.get_logger().info('attitude back after the watchdog stop; memories cleared')
         self._stale = False
         self._last_rx = time.monotonic()
-        self._watchdog.feed()
+        stamp_ns = stamp[0] * 1_000_000_000 + stamp[1]
+        # The watchdog counts from the sample's stamp (its delay on the way is in the 100 ms).
+        self._watchdog.feed(transport_delay((time.time_ns() - stamp_ns) * 1e-9))
         y = itf.quaternion_to_euler(*q) if all(
             math.isfinite(c) for c in q) else (math.nan,) * 3
-        stamp_ns = stamp[0] * 1_000_000_000 + stamp[1]
         if stamp_ns == self._last_stamp and self._last_esc is not None:
             # A re-sent sample (lockstep retry over best effort): answer it again, do not step
             # the law twice on one sample.

@@ -8,13 +8,37 @@ timer's period, the sample's transport delay and the executor's wake-up all came
 100 ms. Here a thread of its own sleeps until the exact deadline and fires `STOP_LEAD_S` early
 (as serial_bridge's supervisor, quad_serial_bridge.link), then again every timeout while no
 sample comes. Pure Python: no rclpy import.
+
+The count starts when the sample was taken, not when it arrived: `feed(delay_s)` moves the
+start back by the sample's transport delay (`transport_delay`, from its header stamp). Counted
+from the arrival, a last sample delayed 12-23 ms on the way (plant_sim and the controller beside
+two busy processes, load ~10) put the stop 98-109 ms after the sample's stamp: the lead covers
+the thread's wake-up, not the transport as well.
 """
 import threading
 import time
 
-# The stop goes out this long before the timeout has passed since the last sample arrived [s]:
-# the sample's transport delay and the thread's wake-up under load fit in it.
+# The stop goes out this long before the timeout has passed since the last sample was taken
+# [s]: the thread's wake-up under load and a delay beyond MAX_DELAY_S fit in it.
 STOP_LEAD_S = 0.015
+# A sample's transport delay is counted up to this [s] (a later one is taken as this late).
+MAX_DELAY_S = 0.03
+# A stamp older than this on arrival [s] (or in the future) is on another clock (a test's
+# stamps, a bag played again, a host not synchronised): its sample counts from its arrival.
+SAME_CLOCK_AGE_S = 0.1
+
+
+def transport_delay(age_s):
+    """
+    Return how long [s] a sample took to arrive, from `age_s`: arrival minus its header stamp.
+
+    Both on the system clock (plant_sim in real time and serial_bridge stamp with it): the age,
+    at most MAX_DELAY_S; 0 for a stamp that is not on this clock (age outside
+    [0, SAME_CLOCK_AGE_S]), so such a sample counts from its arrival as before.
+    """
+    if not 0.0 <= age_s <= SAME_CLOCK_AGE_S:
+        return 0.0
+    return min(age_s, MAX_DELAY_S)
 
 
 class Watchdog:
@@ -43,12 +67,14 @@ class Watchdog:
             self._timeout_s = float(timeout_s)
             self._cond.notify()
 
-    def feed(self):
-        """Restart the count: a sample arrived now."""
+    def feed(self, delay_s=0.0):
+        """Restart the count: a sample arrived now, taken delay_s [s] ago."""
         with self._cond:
-            first = self._last is None
-            self._last, self._fired = self._clock(), None
-            if first:
+            before = None if self._last is None else self._due()
+            self._last, self._fired = self._clock() - delay_s, None
+            if before is None or self._due() < before:
+                # The thread sleeps until a later deadline: after an expiry (the next one in a
+                # whole timeout), or for a sample that left before the last one did.
                 self._cond.notify()
 
     def expired(self):

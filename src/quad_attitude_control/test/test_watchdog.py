@@ -2,7 +2,7 @@
 import threading
 import time
 
-from quad_attitude_control.watchdog import Watchdog
+from quad_attitude_control.watchdog import MAX_DELAY_S, transport_delay, Watchdog
 
 
 def _expiries(timeout_s, lead_s, run):
@@ -57,3 +57,38 @@ def test_close_ends_the_thread_and_nothing_fires_after():
     w.close()
     time.sleep(0.1)
     assert not fired and not w._thread.is_alive()
+
+
+def test_transport_delay_is_the_age_of_a_stamp_on_this_clock_and_bounded():
+    assert transport_delay(0.012) == 0.012
+    assert transport_delay(0.0) == 0.0
+    assert transport_delay(0.05) == MAX_DELAY_S
+    # Not this clock (future, a test's stamps from 1 s after the epoch, a bag played again).
+    assert transport_delay(-0.001) == 0.0
+    assert transport_delay(5.0) == 0.0
+    assert transport_delay(1.8e9) == 0.0
+
+
+def test_a_delayed_sample_counts_from_when_it_was_taken():
+    # Issue 23: the last /attitude 12-23 ms late on the way put the stop 98-109 ms after it.
+    def run(w, fired, done):
+        w.feed(delay_s=0.15)
+        t_feed = time.monotonic()
+        assert done.wait(1.0)
+        assert fired[0][0] - t_feed < 0.15          # 0.05 s after the arrival, not 0.2 s
+        assert fired[0][1] >= 0.2 - 1e-3            # `since` counts from the sample's time
+    _expiries(0.3, 0.1, run)
+
+
+def test_a_sample_right_after_an_expiry_rearms_the_first_deadline():
+    # The thread slept a whole timeout after an expiry: a sample that came back at once and
+    # stopped again was stopped a timeout after the expiry, not timeout - lead after itself.
+    def run(w, fired, done):
+        w.feed()
+        assert done.wait(1.0)
+        w.feed()
+        t_feed = time.monotonic()
+        done.clear()
+        assert done.wait(1.0)
+        assert fired[1][0] - t_feed < 0.3           # 0.1 s after the sample, not 0.4 s
+    _expiries(0.4, 0.3, run)
