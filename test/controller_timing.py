@@ -18,11 +18,13 @@ which answers no sample):
   reliable) and the last /attitude the probe read; its header stamp is plant_sim's system clock
   when it published the sample;
 - the stop: the DDS source timestamp of that /esc_command (the controller's system clock when it
-  published it). Both stamps are on the one system clock of this machine, so neither the probe's
-  own reading delay nor its load enters the figure.
+  published it), the first one later than the last sample, read before or after the kill (a
+  plant silent before its kill was stopped before it). Both stamps are on the one system clock
+  of this machine, so neither the probe's own reading delay nor its load enters the figure.
 The plant is started again for the next trial; the controller stays up (it clears its memories
 when attitude comes back). `details` keeps, per trial, the first stops' source timestamps and
-the probe's reading times from the last sample, to tell a late watchdog from a lost stop.
+the probe's reading times from the last sample, to tell a late watchdog from a lost stop, and
+how long the plant had been silent when it was killed.
 """
 import os
 import time
@@ -63,6 +65,7 @@ class AttitudeLossTrials:
 
     def trial(self):
         """Run one trial; return the stop latency [ms] (None: no stop within STOP_WAIT_S)."""
+        begin = len(self.stops)
         plant = self.start_plant()
         n = len(self.answered)
         if not self.spin(lambda: len(self.answered) > n + 25, 60.0):
@@ -70,19 +73,24 @@ class AttitudeLossTrials:
             raise RuntimeError('the controller never answered the restarted plant_sim')
         self.spin(lambda: False, SETTLE_S)
         stops = len(self.stops)
+        killed = time.time_ns()
         plant.kill()                    # SIGKILL: the process vanishes mid-period
         plant.wait()
         self.spin(lambda: len(self.stops) > stops, STOP_WAIT_S)
         last = max(self.answered[-1], max(self.attitude[-50:], default=0))
-        # For a slow stop: a watchdog that fired late leaves a first stop off the grid
-        # (arrival + 85 ms + k * 100 ms); stops lost on the way leave it on the grid, k > 0.
+        # The first stop sent after the last sample, even if it came before the kill: a plant
+        # silent for a while before it (a stall, or its samples lost on the way) was stopped
+        # then, and counting from the first stop after the kill gave 305 ms for a stop that
+        # left 86 ms after the last sample (it went quiet ~250 ms before the kill).
+        after = [i for i in range(begin, len(self.stops)) if self.stops[i] > last]
         self.details.append({
+            'silent_before_kill_ms': round((killed - last) * 1e-6, 1),
             'last_answered_ms': round((self.answered[-1] - last) * 1e-6, 2),
-            'stops_ms': [round((t - last) * 1e-6, 2) for t in self.stops[stops:stops + 3]],
-            'read_ms': [round((t - last) * 1e-6, 2) for t in self.received[stops:stops + 3]]})
-        if len(self.stops) == stops:
+            'stops_ms': [round((self.stops[i] - last) * 1e-6, 2) for i in after[:3]],
+            'read_ms': [round((self.received[i] - last) * 1e-6, 2) for i in after[:3]]})
+        if not after:
             return None
-        return (self.stops[stops] - last) * 1e-6
+        return (self.stops[after[0]] - last) * 1e-6
 
 
 def answer_latencies(probe, seconds):

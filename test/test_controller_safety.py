@@ -133,10 +133,12 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     p50, p99, worst = percentiles(latencies)
     print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
           f'over {len(latencies)} kills, load {load()}')
-    # Counted from the last sample's arrival, its transport delay (12-23 ms beside two busy
-    # processes at load ~10) put 3 of 60 kills at 98-109 ms; the watchdog now counts from its
-    # stamp. One kill of 12 took 982 ms in a clean-clone serial pass (load 1.4), not seen again
-    # in 200+ kills here: a slow one says where its time went (test/controller_timing.py).
+    # Two causes of slow stops (issue 23, 231 kills traced stage by stage): counted from the
+    # last sample's arrival, its transport delay (12-23 ms beside two busy processes, load ~10)
+    # put 3 of 60 kills at 98-109 ms (the watchdog counts from its stamp now); and the first
+    # stop *after the kill* was taken: a plant whose samples had stopped ~250 ms before its kill
+    # read as 305 ms for a stop sent 86 ms after the last sample (the likely reading of one kill
+    # of 12 at 982 ms in a clean-clone pass). A slow one says where its time went (`details`).
     slow = [(round(ms, 1), d) for ms, d in zip(latencies, trials.details) if ms > 100.0]
     watchdog = [line.split(']: ')[-1] for line in controller.log().splitlines()
                 if 'no /attitude for' in line]
