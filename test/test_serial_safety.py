@@ -244,9 +244,19 @@ def test_stop_after_telemetry_loss_and_send_period_with_two_busy_processes(
             assert stop['event'] == 'outputs', 'the bridge did not stop it: the board did'
             assert 'telemetry' in graph.diagnostics()['disarm_reason']
             # 25 ms (the bench target) failed here in a clean-clone serial pass at load 1.4
-            # (26.6 / 29.3 ms) after protocol 3 and passed in the one before: open (issue 23
-            # note); this bound only catches a broken sender. The bench keeps the 25 ms target.
-            assert period_p99 <= 35.0, d
+            # (26.6 / 29.3 ms); this bound only catches a broken sender. Where the period goes
+            # (issue 23: every frame traced beside two busy processes, load 6-13): its floor is
+            # the 22 ms resend (link.RESEND_S), a longer gap is the tick thread woken late, and
+            # that is the machine's: not the relative sleep (<= 1.7 us between computing the
+            # delay and sleeping), not the tick's work (the lock waited <= 0.04 ms), hardly the
+            # interpreter (78-98 % of a late wake-up spent runnable on the CPU run queue; switch
+            # interval 5 ms worse than 0.5 ms in 2 of 2 pairs, 0.1 ms lower in 4 of 5 by less
+            # than the spread between runs). Normal scheduling: woken p99 5.7-25 ms late, period
+            # p99 24.7-37 ms. SCHED_FIFO: 22.4-24.9 ms in 6 of 7 traced runs, 49-57 ms in one,
+            # where 4 ms past each late deadline every bridge thread sat in a blocking call (the
+            # wake-up came late below Python), and 30.4 / 30.6 ms in 2 of 3 runs of this test.
+            # The bench keeps the 25 ms target.
+            assert period_p99 <= 35.0, (d, os.getloadavg()[0])
             graph.spin(1.0)
     finally:
         for hog in hogs:
