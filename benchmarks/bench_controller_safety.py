@@ -9,7 +9,7 @@ two busy processes (`while True: pass`) on the two cores, as bridge_stop_after_t
 plant_sim is killed with SIGKILL after 1 s of flight and started again, `--trials` times; the
 figure is the p99 over the kills of the time from the last /attitude sample (its stamp: the
 plant's system clock at publishing) to the controller's stop command (the DDS source timestamp
-of the first zero-stamped /esc_command), both on this machine's one clock
+of the first zero-stamped /esc_command sent after that sample), both on this machine's one clock
 (test/controller_timing.py). A kill with no stop within 1.5 s counts as a failure (`missed`).
 _no_busy: the same without the busy processes (the machine's other load stays, see load_1min).
 setpoint_flood_esc_silence_ms: while another process publishes 20 000 far-future setpoints
