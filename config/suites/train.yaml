@@ -9,8 +9,10 @@
 # plant parameter). The ensemble spans the corners of inertia +-30 %, motor constant +-15 %,
 # battery 14.8-16.8 V and 0-1 sample of extra delay: the fast corner (light, strong motors, full
 # battery) with and without the extra sample, the slow one (heavy, weak motors, empty battery)
-# with it.
-description: steps of both signs per axis, sines, a constant torque, a plant ensemble
+# with it. And a delay margin: the stand itself with 2 extra samples (one beyond the ensemble),
+# because no set tuned on 0-1 extra sample passed the validation's +2 members (measured,
+# docs/tuning.md "The delay margin"): a margin the tuner never sees is one it does not keep.
+description: steps of both signs per axis, sines, a constant torque, a plant ensemble, a delay margin
 plants:
   nominal: {}
   fast: {inertia_scale: 0.7, motor_constant_scale: 1.15, battery_v: 16.8}
@@ -18,6 +20,7 @@ plants:
               extra_delay_samples: 1}
   slow_late: {inertia_scale: 1.3, motor_constant_scale: 0.85, battery_v: 14.8,
               extra_delay_samples: 1}
+  late2: {extra_delay_samples: 2}
 members:
   - {scenario: steps, plant: nominal}
   - {scenario: track, plant: nominal}
@@ -25,3 +28,4 @@ members:
   - {scenario: steps, plant: fast_late}
   - {scenario: steps, plant: slow_late}
   - {scenario: track, plant: fast}
+  - {scenario: steps, plant: late2}

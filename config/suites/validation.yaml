@@ -3,7 +3,9 @@
 # member its flight is finite, never touches a stop, never limit-cycles (yaw included) and
 # settles. Other manoeuvres (pulse, yaw_step, the torque step + gust of disturbance_step, the
 # tilted start of hold, large steps, faster sines) and plants outside the training ensemble
-# (inertia +-40 %, 2 more samples of loop delay, motor constant -20 % on 14.0 V).
+# (inertia +-40 %, motor constant -20 % on 14.0 V, 2 more samples of loop delay on a heavy stand).
+# The training suite's delay margin flies `steps` with 2 more samples on the stand itself; here
+# the same delay flies other manoeuvres (pulse, yaw_step) and the heavy stand.
 description: other manoeuvres, plants outside the training ensemble, a gust
 plants:
   nominal: {}
@@ -11,6 +13,7 @@ plants:
   heavy: {inertia_scale: 1.4}
   late2: {extra_delay_samples: 2}
   weak: {motor_constant_scale: 0.8, battery_v: 14.0}
+  heavy_late2: {inertia_scale: 1.4, extra_delay_samples: 2}
 members:
   - {scenario: pulse, plant: nominal}
   - {scenario: yaw_step, plant: nominal}
@@ -24,3 +27,4 @@ members:
   - {scenario: pulse, plant: late2}
   - {scenario: disturbance_step, plant: weak}
   - {scenario: yaw_step, plant: light}
+  - {scenario: pulse, plant: heavy_late2}

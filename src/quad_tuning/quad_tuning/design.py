@@ -24,6 +24,7 @@ The bounds file (YAML) of a variant::
 quad_attitude_control.params) of one vector; `from_params` is its inverse.
 """
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 
 import numpy as np
@@ -247,6 +248,38 @@ CONTAINS = {'it2_fopid': (),
             'it2_nl_fopid': ('it2_fopid',),
             'adaptive_it2_fopid': ('it2_fopid',),
             'adaptive_it2_nl_fopid': ('it2_fopid', 'it2_nl_fopid', 'adaptive_it2_fopid')}
+
+
+# The input scaling of the PID-equivalent it2_fopid point [1/rad]: sat(K_p e) stays linear up to
+# |e| = 1/K_p = 0.5 rad (29 deg), beyond the largest step of the training suite.
+PID_EQUIVALENT_INPUT_SCALE = 2.0
+
+
+def pid_equivalent(params, input_scale=PID_EQUIVALENT_INPUT_SCALE):
+    """
+    Return it2_fopid parameters that fly close to the PID baseline's `params` (not exactly).
+
+    For small signals the IT2 system with the default MFs (centres -1 .. 1 spaced 1/3, the
+    diagonal rule base [I-1], consequents spaced 1/3 [I-4]) is close to the sum of its inputs,
+    w ~ v1 + v2 = K_p e + K_d edot, and with mu = lam = 1 the FOPID on it is
+    K1 w + K2 int(w) + K3 dw/dt. Matching P, I and D of the PID with K3 = 0:
+    K2 K_p = Ki, K1 K_d = Kd and K1 K_p + K2 K_d = Kp, so K1 is the larger root of
+    K_p K1^2 - Kp K1 + K2 Kd = 0. The match is approximate: the fuzzy surface bends before the
+    inputs saturate, its derivative input carries the setpoint's derivative (the PID's is on
+    the measured rate), and the FOPID's anti-windup acts on w, not on the PID's integral.
+    It is the start the robust protocol gives it2_fopid's search (tune.run), so that the fuzzy
+    search starts no worse than the baseline it is compared with (DESIGN §7).
+    """
+    out = {'variant': 'it2_fopid'}
+    for axis in AXES:
+        kp, ki, kd = (float(params.get(f'{axis}.pid_{k}', 0.0)) for k in ('kp', 'ki', 'kd'))
+        k2 = ki / input_scale
+        root = math.sqrt(max(kp * kp - 4.0 * input_scale * k2 * kd, 0.0))
+        k1 = (kp + root) / (2.0 * input_scale)
+        out.update({f'{axis}.kp': input_scale, f'{axis}.kd': kd / k1 if k1 > 0.0 else 0.0,
+                    f'{axis}.k1': k1, f'{axis}.k2': k2, f'{axis}.k3': 0.0,
+                    f'{axis}.mu': 1.0, f'{axis}.lam': 1.0})
+    return out
 
 
 def nested_params(variant, params, source='it2_fopid'):

@@ -6,17 +6,19 @@ Tune the controllers with GWO (Eqs. (30)-(37)) on the cost of Eq. (38): two prot
 
 `paper`: 30 runs x 30 agents x 100 iterations on `pulse` with one noise table (the stand's seed),
 as the paper did. `robust` (DESIGN §7, "Tuning that generalises"): every candidate is scored on K
-training noise seeds (TRAIN_SEEDS, common to all candidates); the larger variants start one wolf
-of every run at their nested it2_fopid point (tuned first in the same study, or --nested) and,
-for adaptive_it2_nl_fopid, at the nested points of it2_nl_fopid and adaptive_it2_fopid tuned
+training noise seeds (TRAIN_SEEDS, common to all candidates); the PID baseline is tuned first and
+one wolf of every it2_fopid run starts at its equivalent point (design.pid_equivalent: a GWO from
+random wolves alone ended at 3x the PID's cost on the training suite); the larger variants start
+one wolf of every run at their nested it2_fopid point (tuned first in the same study, or --nested)
+and, for adaptive_it2_nl_fopid, at the nested points of it2_nl_fopid and adaptive_it2_fopid tuned
 before it (design.CONTAINS), and run half the GWO iterations; a batched pattern search with
-combined moves refines the three best distinct run bests, so a larger variant never ends worse
-than those points; the chosen set must stay well-behaved over 10 minutes of repeated pulses
-(quad_tuning.longrun) or it is not written. Both write, per variant, the tuned parameter file,
-the statistics over runs, convergence curves and figures, and across variants the Wilcoxon
-rank-sum p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a
-folder (config/tuned only when asked for). All runs of a variant advance in lockstep, so each
-iteration is one evaluator call on runs x agents candidates.
+combined moves refines the three best distinct run bests, so a larger variant never ends worse than
+those points; the chosen set must stay well-behaved over 10 minutes of repeated pulses
+(quad_tuning.longrun) or it is not written. Both write, per variant, the tuned parameter file, the
+statistics over runs, convergence curves and figures, and across variants the Wilcoxon rank-sum
+p-values (quad_tuning.outputs), to results/tuning/<UTC time>/ unless --out names a folder
+(config/tuned only when asked for). All runs of a variant advance in lockstep, so each iteration is
+one evaluator call on runs x agents candidates.
 """
 import argparse
 import json
@@ -30,7 +32,7 @@ import numpy as np
 
 from . import gwo, outputs
 from .rates import format_rate
-from .design import CONTAINS, FUZZY_VARIANTS, VARIANTS, load_space
+from .design import CONTAINS, FUZZY_VARIANTS, load_space, pid_equivalent, VARIANTS
 from .vector_width import use_wide_vectors
 
 
@@ -112,7 +114,7 @@ PROTOCOLS = {
                'warm_fraction': 0.5, 'refine_iterations': 30, 'accept': True,
                'validation_seeds': 8, 'suite': 'train', 'validation_suite': 'validation'},
 }
-# Why the robust protocol runs 10 GWO runs (the paper 30): a candidate flies the 6 members of
+# Why the robust protocol runs 10 GWO runs (the paper 30): a candidate flies the 7 members of
 # the training suite (82 s of flight per seed) instead of one 30 s pulse, 2.7x the work; the
 # protocol's job is one good set per variant (the refinement and the acceptance pick it), not
 # statistics over runs, so the runs pay for the suite inside the 10-minute budget.
@@ -532,6 +534,10 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     if plant_params is not None:
         options['plant_params'] = plant_params
     it2 = _nested_source(nested, out_dir) if warm_start else None
+    pid = _pid_source(out_dir) if warm_start else None
+    if warm_start and 'pid' in variants and 'it2_fopid' in variants:
+        # the baseline first: its PID-equivalent point starts it2_fopid's search
+        variants = ['pid'] + [v for v in variants if v != 'pid']
     nested_from = {}        # the larger variants tuned in this study, for the ones above them
     summaries = {}
     for v in variants:
@@ -543,7 +549,17 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         initial = None
         its = iterations
         points = []         # (vector, cost, source variant, where from, exact) per nested point
+        nested_src = None
+        if warm_start and v == 'it2_fopid' and pid is not None:
+            # not nested (a fuzzy set only approximates a PID): one wolf starts at the PID's
+            # equivalent point, the GWO keeps its full iterations (design.pid_equivalent)
+            x0 = space.clip(space.from_params(pid_equivalent(pid[0])))
+            points.append((x0, float(np.asarray(cost(x0[None, :])).ravel()[0]), 'pid',
+                           pid[1], False))
+            nested_pt, initial, nested_src = (x0, points[0][1]), x0[None, :], pid[1]
+            exact = False
         if warm_start and v not in ('it2_fopid', 'pid') and it2 is not None:
+            nested_src = it2[1]
             for src in CONTAINS[v]:
                 got = it2 if src == 'it2_fopid' else nested_from.get(src)
                 if got is None:
@@ -560,7 +576,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                                             schedule, progress, initial)
         summary = variant_summary(space, result, seconds, dict(settings, iterations=its), cpu)
         if nested_pt is not None:
-            summary['nested'] = {'source': it2[1], 'cost': nested_pt[1], 'exact': exact,
+            summary['nested'] = {'source': nested_src, 'cost': nested_pt[1], 'exact': exact,
                                  'gwo_gain': float(nested_pt[1] - result.best_cost.min())}
             summary['nested_points'] = [
                 {'variant': src, 'source': where, 'cost': j, 'exact': ok}
@@ -629,6 +645,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
             where = f'{v} of this study (best-ranked, rejected)'
         if v == 'it2_fopid' and params is not None:
             it2 = (params, where)
+        elif v == 'pid' and params is not None:
+            pid = (params, where)
         elif params is not None:
             nested_from[v] = (params, where)
     if len(variants) > 1:
@@ -637,6 +655,15 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         total = summary_of(summaries)
     total['out_dir'] = str(out_dir)
     return total
+
+
+def _pid_source(out_dir):
+    """Return (PID params, source) for it2_fopid's start: out_dir's or config/tuned's, or None."""
+    from quad_attitude_control.paths import config_dir
+    for path in (Path(out_dir) / 'pid.yaml', config_dir() / 'tuned' / 'pid.yaml'):
+        if path.exists():
+            return outputs.load_parameter_file(path), str(path)
+    return None
 
 
 def _nested_source(nested, out_dir):

@@ -37,7 +37,11 @@ def test_train_suite_holds_what_the_protocol_promises():
     assert rel('model.motor_torque_constant') == rel('model.motor_back_emf_constant') == [
         0.85, 1.0, 1.15]
     assert sorted({p.get('battery.voltage', base['battery.voltage']) for p in pp}) == [14.8, 16.8]
-    assert sorted({p.get('sensor.delay_samples', 1) - 1 for p in pp}) == [0, 1]
+    extra = [p.get('sensor.delay_samples', 1) - 1 for p in pp]
+    assert sorted(set(extra)) == [0, 1, 2]
+    # the delay margin: 2 extra samples on the stand itself, nothing else perturbed
+    margin = [m for m, e in zip(s.members, extra) if e == 2]
+    assert margin and all(set(m.plant) == {'extra_delay_samples'} for m in margin)
 
 
 def test_validation_suite_is_disjoint_from_training():
