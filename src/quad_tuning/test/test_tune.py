@@ -153,3 +153,34 @@ def test_refinement_stops_when_converged_and_never_gets_worse():
     assert done < 200 and np.all(j <= cost(x0))
     assert np.allclose(x, target, atol=0.05 / 64)
     assert calls[-1] <= 2 * 2 * 3          # converged starts are no longer probed
+
+
+def test_pid_equivalent_flies_close_to_the_pid(tmp_path):
+    """The it2_fopid start made from a PID flies its steps within 25 % of the PID's IAE."""
+    from quad_tuning.acceptance import episode_checks
+    from quad_tuning.design import pid_equivalent
+    from quad_tuning.longrun import fly
+    pid = {f'{a}.pid_{k}': v for a in ('roll', 'pitch', 'yaw')
+           for k, v in (('kp', 0.5), ('ki', 0.15), ('kd', 0.09))}
+    it2 = pid_equivalent(pid)
+    assert it2['roll.k1'] * it2['roll.kd'] == pytest.approx(0.09)
+    assert it2['roll.k2'] * it2['roll.kp'] == pytest.approx(0.15)
+    assert (it2['roll.k1'] * it2['roll.kp'] + it2['roll.k2'] * it2['roll.kd']
+            == pytest.approx(0.5))
+    a = episode_checks(fly('pid', pid, 'steps', noise=False))
+    b = episode_checks(fly('it2_fopid', {k: v for k, v in it2.items() if k != 'variant'},
+                           'steps', noise=False))
+    assert a['ok'] and b['ok'], (a['reasons'], b['reasons'])
+    assert 0.75 < b['iae_deg_s'] / a['iae_deg_s'] < 1.25, (a['iae_deg_s'], b['iae_deg_s'])
+
+
+def test_robust_study_tunes_pid_first_and_starts_it2_fopid_at_its_equivalent(tmp_path):
+    tune.run(['it2_fopid', 'pid'], agents=4, iterations=2, runs=1, seed=3, out_dir=tmp_path,
+             command='test', sink=lambda text: None, protocol='robust', scenario='pulse',
+             train_seeds=1, refine_iterations=1, accept=False, validation_seeds=0)
+    pid = json.loads((tmp_path / 'pid.summary.json').read_text())
+    it2 = json.loads((tmp_path / 'it2_fopid.summary.json').read_text())
+    assert 'nested' not in pid or pid['nested'] is None
+    assert it2['nested']['source'] == 'pid of this study' and not it2['nested']['exact']
+    assert it2['iterations'] == 2                   # a start, not a nesting: full iterations
+    assert it2['chosen']['train_cost'] <= it2['nested']['cost']
