@@ -12,8 +12,13 @@ serial_bridge -> /attitude. The board is (--path):
 Each episode: the controller is set to the variant, the stand reset (SIM_RESET), the bridge
 armed, the spin-up ramp (1 s) waited out, the scenario played; /attitude, /attitude_setpoint,
 /esc_command, /controller/state and /esc_applied (the pulses the board applied) go into one
-MCAP rosbag2 per variant and seed. An episode the loaded machine starved (the bridge or the
-board's comms watchdog disarmed, or under 95 % of the samples) is flown again (3 attempts).
+MCAP rosbag2 per variant and seed. An episode the loaded machine starved is flown again
+(3 attempts): a disarm in flight (the bridge's fail-safes or the board's comms watchdog), a
+stop command of the controller's own /attitude watchdog (an /esc_command with a zero stamp:
+the bridge stays armed and flies it), a lockstep timeout of fil_board (FIL: no answer to a
+frame within 2 s of wall time), under 95 % of the samples or the board armed in under 95 % of
+its frames (`episode_problems`). An accepted episode with a sample missing at this process is
+marked in the report (its samples column), never averaged in unseen.
 Writes <out>/report.md and report.json (the Table 5 analog with 95 % CIs over the seeds, beside
 the batch simulation on the same seeds), fig9_attitude.png (attitude tracking, first seed),
 fig10_esc_applied.png (pulses the board applied, first seed) and bags/<variant>_s<seed>/.
@@ -62,15 +67,42 @@ def episode_metrics(run, scenario):
     return out
 
 
+def episode_problems(metrics, disarms, watchdog_stops, lockstep_timeouts=0):
+    """
+    Return (why the episode must be flown again, or None; a mark for the report, or None).
+
+    metrics: episode_metrics (+ 'armed_fraction'); disarms: the board's disarms in flight;
+    watchdog_stops: /esc_command stops of the controller's /attitude watchdog (zero stamp)
+    while recording; lockstep_timeouts: fil_board's waits for an answer that ran out.
+    """
+    why = []
+    if disarms:
+        why.append(f'disarmed in flight ({disarms}x)')
+    if watchdog_stops:
+        why.append(f'{watchdog_stops} stop command(s) of the controller\'s /attitude watchdog')
+    if lockstep_timeouts:
+        why.append(f'{lockstep_timeouts} lockstep wait(s) for the controller ran out')
+    if metrics is not None:
+        if metrics['coverage'] < MIN_COVERAGE:
+            why.append(f'{100 * metrics["coverage"]:.1f} % of the samples')
+        if metrics.get('armed_fraction', 1.0) < MIN_COVERAGE:
+            why.append(f'armed in {100 * metrics["armed_fraction"]:.1f} % of the board\'s frames')
+    mark = None
+    if metrics is not None and metrics['coverage'] < 1.0:
+        mark = f'{100 * (1.0 - metrics["coverage"]):.1f} % of the samples missing here'
+    return ('; '.join(why) or None), mark
+
+
 class Stand:
     """The board process, serial_bridge and the controller of one noise seed (real time)."""
 
-    def __init__(self, path, out, plant_file, scenario, seed, sim_time=False):
+    def __init__(self, path, out, plant_file, scenario, seed, sim_time=False, controller=()):
         """
         Start the three processes (logs in out/logs/<path>_s<seed>/).
 
         sim_time: the board publishes its simulated time on /clock and the bridge and the
-        controller run on it (FIL where simavr cannot keep real time).
+        controller run on it (FIL where simavr cannot keep real time); controller: extra
+        controller parameters, 'name:=value'.
         """
         from quad_experiments.graph_processes import executable, GraphProcesses
         self.procs = GraphProcesses(out / 'logs' / f'{path}_s{seed}')
@@ -100,11 +132,28 @@ class Stand:
             *NICE, str(executable('quad_serial_bridge', 'serial_bridge')), '--ros-args',
             '-p', f'port:={self.link}', *sim, *slack])
         self.procs.start_argv('controller', [
-            *NICE, str(executable('quad_attitude_control', 'controller')), '--ros-args', *sim])
+            *NICE, str(executable('quad_attitude_control', 'controller')), '--ros-args', *sim,
+            *(a for kv in controller for a in ('-p', kv))])
 
-    def disarms(self):
-        """Return how often the board's outputs went disarmed (watchdog trip or stop)."""
-        return self.events.read_text().count('"armed": false') if self.events.exists() else 0
+    def _events(self, name):
+        if not self.events.exists():
+            return []
+        return [e for e in (json.loads(line) for line in self.events.read_text().splitlines()
+                            if f'"{name}"' in line) if e.get('event') == name]
+
+    def disarms(self, sim_window_s=None):
+        """
+        Return how often the board's outputs went disarmed (watchdog trip or stop).
+
+        sim_window_s: (t0, t1) [s] of the board's simulated time (FIL): only those inside.
+        """
+        return sum(1 for e in self._events('outputs') if not e['armed'] and (
+            sim_window_s is None or sim_window_s[0] <= e.get('sim_t', -1.0) <= sim_window_s[1]))
+
+    def lockstep_timeouts(self, sim_window_s):
+        """Return how many of fil_board's lockstep waits in (t0, t1) [s] ran out (FIL)."""
+        return sum(1 for e in self._events('lockstep_timeout')
+                   if sim_window_s[0] <= e['sim_t'] <= sim_window_s[1])
 
     def command_latency_ms(self, stamps_ns):
         """
@@ -159,6 +208,7 @@ class Flight:
         self.arm_client = node.create_client(SetBool, '/serial_bridge/arm')
         self.topic = itf.absolute(itf.ESC_APPLIED_TOPIC, node.get_namespace())
         self.applied = []       # (stamp [ns], CDR bytes) while recording
+        self.rejected = []      # {variant, attempt, why} of every episode flown again
         self.recording = False
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(JointState, self.topic, self._on_applied, qos, raw=True)
@@ -166,6 +216,11 @@ class Flight:
         # board frame -> /attitude here, and /attitude stamp -> /esc_command here.
         from rclpy.qos import qos_profile_sensor_data
         from sensor_msgs.msg import Imu
+        self.watchdog_stops = 0     # zero-stamp /esc_command (the controller's watchdog stop)
+        node.create_subscription(JointState, itf.absolute(itf.ESC_TOPIC, node.get_namespace()),
+                                 self._on_esc, QoSProfile(depth=100,
+                                                          reliability=ReliabilityPolicy.RELIABLE),
+                                 raw=True)
         self.hops = {'frame_to_attitude_ms': [], 'attitude_to_esc_command_ms': []}
         for msgtype, topic, key in ((Imu, itf.ATTITUDE_TOPIC, 'frame_to_attitude_ms'),
                                     (JointState, itf.ESC_TOPIC, 'attitude_to_esc_command_ms')):
@@ -178,6 +233,10 @@ class Flight:
                 sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
                 self.hops[key].append((time.time_ns() - sec * 1_000_000_000 - nanosec) * 1e-6)
         return record
+
+    def _on_esc(self, data):
+        if self.recording and not any(struct.unpack_from('<iI' if data[1] else '>iI', data, 4)):
+            self.watchdog_stops += 1
 
     def _on_applied(self, data):
         if self.recording:
@@ -231,31 +290,38 @@ class Flight:
             self.arm(True)
             self.spin_node_time(RAMP_WAIT_S)
             before = stand.disarms()
-            self.applied, self.recording = [], True
+            self.applied, self.recording, self.watchdog_stops = [], True, 0
             try:
                 run = self.session.run_episode(scenario, timeout_s=timeout_s, attempts=1)
                 error = None
             except GraphError as exc:
                 run, error = None, str(exc)
             self.recording = False
-            disarmed = stand.disarms() != before
+            if run is not None and self.sim_time:
+                # the board's simulated time of the episode (FIL): after its last sample the
+                # loop may wait on this process, which is not the flight
+                window = (run['t0_ns'] * 1e-9, run['t0_ns'] * 1e-9 + run['t'][-1])
+                disarms, timeouts = stand.disarms(window), stand.lockstep_timeouts(window)
+            else:
+                disarms, timeouts = stand.disarms() - before, 0
+            stops = self.watchdog_stops
             self.arm(False)
-            if run is not None and not disarmed:
+            m = None
+            if run is not None:
                 m = episode_metrics(run, scenario)
                 self._attach_applied(run)
-                armed = float(np.mean(run['applied']['armed'])) if len(
+                m['armed_fraction'] = float(np.mean(run['applied']['armed'])) if len(
                     run['applied']['t']) else 0.0
-                m['armed_fraction'] = armed
-                if m['coverage'] >= MIN_COVERAGE and armed >= MIN_COVERAGE:
-                    if not self.sim_time:
-                        self.hops.setdefault('attitude_to_board_command_ms', []).extend(
-                            stand.command_latency_ms(run['t0_ns'] + np.round(run['t'] * 1e9)))
-                    return run, m, attempt
-                error = (f'{100 * m["coverage"]:.1f} % of the samples, armed in '
-                         f'{100 * armed:.1f} % of the board\'s frames')
-            log.write(f'  attempt {attempt}: '
-                      + ('disarmed in flight' if disarmed else error)
-                      + ' (the chain was starved); flying it again.\n')
+            why, mark = episode_problems(m, disarms, stops, timeouts)
+            why = why if run is not None else error
+            if why is None:
+                m['mark'] = mark
+                if not self.sim_time:
+                    self.hops.setdefault('attitude_to_board_command_ms', []).extend(
+                        stand.command_latency_ms(run['t0_ns'] + np.round(run['t'] * 1e9)))
+                return run, m, attempt
+            self.rejected.append({'variant': variant, 'attempt': attempt, 'why': why})
+            log.write(f'  attempt {attempt}: {why} (the chain was starved); flying it again.\n')
             stand.procs.check_alive()
         raise RuntimeError(f'{variant}: no complete episode in {ATTEMPTS} attempts.')
 
@@ -361,7 +427,12 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
           f'Machine load at the start: {settings["load_start"]}; at the end: '
           f'{settings["load_end"]}. Attempts per episode (a starved chain is flown again): '
           + ', '.join(f'{v} {summary[v]["attempts"]}' for v in summary) + '. Not flown (every '
-          'attempt starved): ' + ('; '.join(settings.get('not_flown', [])) or 'none') + '.', '',
+          'attempt starved): ' + ('; '.join(settings.get('not_flown', [])) or 'none') + '.',
+          '', 'Episodes flown again: ' + ('; '.join(
+              f'{r["variant"]} seed {r.get("seed")} attempt {r["attempt"]}: {r["why"]}'
+              for r in settings.get('rejected', [])) or 'none') + '. Accepted episodes marked: '
+          + ('; '.join(f'{v} seed {r["seed"]}: {r["mark"]}' for v, rows in metrics.items()
+                       for r in rows if r.get('mark')) or 'none') + '.', '',
           '## Latency per hop (wall clock, all episodes)', '',
           '| hop | p50 [ms] | p99 [ms] | n |', '|---|---|---|---|']
     md += [f'| {k} | {v["p50"]:.2f} | {v["p99"]:.2f} | {v["n"]} |'
@@ -393,6 +464,9 @@ def parse_args(argv):
     parser.add_argument('--realtime', action='store_true',
                         help='fil: pace the firmware to the wall clock (default: simulated time)')
     parser.add_argument('--no-sim', action='store_true', help='skip the batch simulation column')
+    parser.add_argument('--controller-param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='a controller parameter for every flight (repeatable), e.g. '
+                        'watchdog_s:=0.05')
     parser.add_argument('--plant-params', type=Path, default=None,
                         help='default: config/plant_sim.yaml')
     parser.add_argument('--out', type=Path, default=None, help='default: results/<path>')
@@ -404,6 +478,11 @@ def parse_args(argv):
     if args.seeds < 1:
         parser.error('--seeds must be at least 1.')
     return args
+
+
+def _tag(rejected, seed):
+    for entry in rejected:
+        entry.setdefault('seed', seed)
 
 
 def load():
@@ -443,10 +522,16 @@ def run(argv=None):
     flight = Flight(node, executor)
     try:
         for seed in seeds:
-            stand = Stand(args.path, out, plant_file, scenario, seed, sim_time)
+            stand = Stand(args.path, out, plant_file, scenario, seed, sim_time,
+                          args.controller_param)
             try:
                 from quad_experiments.demo_run import wait_for_graph
                 wait_for_graph(flight.session, stand.procs)
+                # The session asks once whether the plant has a pause service (a stand has
+                # none) and waits 1 s for it without spinning: the reliable topics this process
+                # reads then hold the bridge and the controller back (FIL: a 2 s stall, the
+                # bridge's telemetry timeout, if it fell in an armed flight). Asked here, unarmed.
+                flight.session.pause(True)
                 for variant in args.variants:
                     t = time.monotonic()
                     try:
@@ -454,10 +539,12 @@ def run(argv=None):
                             stand, scenario, variant,
                             timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
                     except RuntimeError as exc:     # starved in every attempt: say so, go on
+                        _tag(flight.rejected, seed)
                         stand.procs.check_alive()
                         failed.append(f'{variant} seed {seed}: {exc}')
                         sys.stderr.write(f'[{args.path} seed {seed}] {variant}: {exc}\n')
                         continue
+                    _tag(flight.rejected, seed)
                     m.update(stand.speed())
                     m.update(seed=seed, attempts=attempts)
                     runs[(variant, seed)], _ = run_, metrics[variant].append(m)
@@ -477,6 +564,7 @@ def run(argv=None):
         rclpy.try_shutdown()
     settings['load_end'] = load()
     settings['not_flown'] = failed
+    settings['rejected'] = flight.rejected
     metrics = {v: rows for v, rows in metrics.items() if rows}
     if not metrics:
         print(f'{args.path} failed: no episode completed: {failed}', file=sys.stderr)

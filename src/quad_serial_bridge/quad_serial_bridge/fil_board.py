@@ -23,17 +23,27 @@ publishes its simulated time on /clock (every 2 ms) instead: serial_bridge and t
 then run with use_sim_time, so the whole loop runs on the board's simulated time, as fast as
 simavr goes (the link's wall-clock delays then count at the real-time factor). With --clock the
 loop is also in lockstep with the controller, as plant_sim's lockstep is: while the firmware
-is armed, after each telemetry frame it goes out the simulation waits at --link-delay (4 ms of
-simulated time by default: the telemetry frame's 2.9 ms on the wire and the command's 1.2 ms)
-until the bridge's next COMMAND frame has arrived, so a starved process delays the loop and
-never the command (up to 2 s of wall time; after that the firmware's comms watchdog decides).
-Every second it
+is armed, after each telemetry frame it goes out the simulation holds what the bridge writes
+and waits at --link-delay (4 ms of simulated time by default: the telemetry frame's 2.9 ms on
+the wire and the command's 1.2 ms) until the command that answers that frame has arrived, then
+hands the held frames to the firmware at once (of several COMMAND frames only the last: the
+bridge's re-sends of the previous command are superseded). The answer is recognised by its
+pulse widths: this process reads the controller's /esc_command answers (a non-zero stamp) and
+waits for a COMMAND frame carrying the first answer that came after the frame went out (clamped
+to the bridge's default 1000-2000 us). Waiting for any COMMAND frame was not enough: the
+bridge's tick thread re-sends the last command after 22 ms of wall time without
+/esc_command (link.RESEND_S), so on a loaded machine the re-send released the simulation and
+the answer landed some simulated time later, by as much as the machine was slow (a 4 s PID
+episode cost 5.5 deg s instead of 2.3). A starved process delays the loop and never the
+command; after 2 s of wall time without the answer the loop goes on and logs `lockstep_timeout`
+(the runner rejects such an episode). Every second it
 logs the real-time factor (simulated / wall time over the last second) to --events, and at the
 end the factor of the whole run.
 
 Events (--events, JSON lines, time.monotonic() stamps): `hello`, `outputs` when the firmware's
 telemetry says armed changed (armed false: a watchdog trip or a stop), `reset` (MCU reset),
-`speed` (real-time factor), as virtual_arduino writes them where they mean the same.
+`speed` (real-time factor), `lockstep_timeout` (--clock: no answer within 2 s of wall time),
+as virtual_arduino writes them where they mean the same.
 """
 import argparse
 import json
@@ -43,6 +53,7 @@ import select
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -56,6 +67,8 @@ GYRO_LSB_PER_DEG_S = 65.5           # +-500 deg/s (GYRO_CONFIG 0x08)
 MPU_PERIOD_S = 0.005                # 200 Hz sample rate (1 kHz / (1 + SMPLRT_DIV 4))
 CLOCK_PERIOD_S = 0.002              # --clock: /clock every 2 ms of simulated time
 STOP_US = 1000.0
+ESC_RANGE_US = (1000.0, 2000.0)     # the bridge's default esc_min_us, esc_max_us (its clamp)
+LOCKSTEP_TIMEOUT_S = 2.0            # wall time the loop waits for an answer, at most
 
 
 def _lsb(x):
@@ -150,12 +163,43 @@ class Firmware:
                 self.proc.kill()
 
 
+class Answers:
+    """The controller's /esc_command answers by stamp, as the lockstep looks them up."""
+
+    def __init__(self):
+        """No answer yet."""
+        self.lock = threading.Lock()
+        self.values = {}        # stamp [ns] -> the pulse widths the bridge sends for it [us]
+
+    def add(self, stamp_ns, esc_us):
+        """Record the answer to the sample `stamp_ns` (esc1..esc4 [us]) as the bridge clamps it."""
+        low, high = ESC_RANGE_US
+        with self.lock:
+            self.values[stamp_ns] = tuple(min(max(u, low), high) for u in esc_us)
+            while len(self.values) > 256:
+                self.values.pop(next(iter(self.values)))
+
+    def to(self, stamp_ns):
+        """Return the pulse widths answering the sample `stamp_ns`, or None (not yet)."""
+        with self.lock:
+            return self.values.get(stamp_ns)
+
+
+def _carries(command, esc_us):
+    """Return whether a COMMAND frame's whole-us widths are the answer's (rounding apart)."""
+    return all(abs(a - b) <= 0.5 + 1e-9 for a, b in zip(command.esc_us, esc_us))
+
+
 class FilBoard:
     """The lockstep loop: pty <-> firmware <-> stand model."""
 
     def __init__(self, port, stand, firmware, events=None, realtime=True, clock=None,
-                 link_delay_s=0.004):
-        """Wire the pty, the stand and the firmware; clock(sim_s) publishes simulated time."""
+                 link_delay_s=0.004, answers=None):
+        """
+        Wire the pty, the stand and the firmware; clock(sim_s) publishes simulated time.
+
+        answers: the controller's /esc_command answers (`Answers`) for the lockstep (--clock).
+        """
         self.port, self.stand, self.fw = port, stand, firmware
         self.events = events
         self.realtime = realtime and clock is None
@@ -169,8 +213,13 @@ class FilBoard:
         self.sim_s = 0.0
         self.link_delay_s = link_delay_s
         self.awaiting = None        # lockstep: simulated time of a telemetry frame not answered
+        self.answers = answers
+        self.answered = 0           # the stamp [ns] of the awaited frame (its t_us, unwrapped)
+        self._t_us_last, self._t_us_wraps = None, 0
+        self.held = []              # lockstep: frames from the host not yet given to the firmware
         self.pending_rx = b''
         self.waits_s = []           # wall time the loop waited for a command, per frame
+        self.timeouts = 0
 
     def log(self, event, **fields):
         """Append one JSON event line (monotonic time)."""
@@ -180,12 +229,36 @@ class FilBoard:
             self.events.flush()
 
     def _from_host(self, data):
-        for frame in self.rx_parser.feed(data):
-            if frame.type == P.TYPE_COMMAND:
-                self.awaiting = None
+        """Parse the host's bytes; return those to give the firmware now (lockstep: held)."""
+        frames = self.rx_parser.feed(data)
+        for frame in frames:
             if frame.type == P.TYPE_SIM_RESET and not frame.payload:
                 self.stand.reset()
                 self.log('sim_reset')
+        if self.answers is None:
+            if any(f.type == P.TYPE_COMMAND for f in frames):
+                self.awaiting = None
+            return data
+        self.held += frames
+        return b'' if self.awaiting is not None else self._release()
+
+    def _answered(self):
+        """Lockstep: return whether the held frames carry the awaited answer (or a disarm)."""
+        esc = self.answers.to(self.answered)
+        for frame in self.held:
+            if frame.type == P.TYPE_COMMAND:
+                cmd = P.decode(frame)
+                if cmd is not None and (not cmd.arm or (esc is not None and _carries(cmd, esc))):
+                    return True
+        return False
+
+    def _release(self):
+        """Return the held frames as bytes, a COMMAND frame only where no later one follows."""
+        last = max((i for i, f in enumerate(self.held) if f.type == P.TYPE_COMMAND), default=-1)
+        out = b''.join(P.encode_frame(f.type, f.seq, f.payload) for i, f in enumerate(self.held)
+                       if f.type != P.TYPE_COMMAND or i == last)
+        self.held = []
+        return out
 
     def _from_board(self, data):
         for frame in self.tx_parser.feed(data):
@@ -193,24 +266,41 @@ class FilBoard:
             if isinstance(msg, P.Hello):
                 self.log('hello', fw=[msg.fw_major, msg.fw_minor])
             elif isinstance(msg, P.Telemetry):
+                stamp_ns = self._stamp_ns(msg.t_us)
                 armed = bool(msg.flags & P.FLAG_ARMED)
                 if armed and self.clock is not None and self.awaiting is None:
                     self.awaiting = self.sim_s
+                    if self.answers is not None:
+                        self.answered = stamp_ns
                 if armed != self.armed:
                     self.armed = armed
                     self.log('outputs', armed=armed, esc_us=list(msg.esc_us), sim_t=self.sim_s)
 
-    def _await_command(self, timeout_s=2.0):
-        """Lockstep: read the pty until a COMMAND frame arrived (or `timeout_s` of wall time)."""
+    def _stamp_ns(self, t_us):
+        """Return the stamp serial_bridge gives a frame on simulated time: its t_us, unwrapped."""
+        if self._t_us_last is not None and t_us < self._t_us_last - (1 << 31):
+            self._t_us_wraps += 1
+        self._t_us_last = t_us
+        return ((self._t_us_wraps << 32) + t_us) * 1000
+
+    def _await_command(self, timeout_s=LOCKSTEP_TIMEOUT_S):
+        """Lockstep: read the pty until the answer arrived (or `timeout_s` of wall time)."""
         start = time.monotonic()
-        while self.awaiting is not None and time.monotonic() - start < timeout_s:
-            select.select([self.port.master], [], [], 0.05)
+
+        def done():
+            return self.awaiting is None if self.answers is None else self._answered()
+        while not done() and time.monotonic() - start < timeout_s:
+            select.select([self.port.master], [], [], 0.005)
             data = self.port.read()
             if data:
-                self.pending_rx += data
-                self._from_host(data)
+                self.pending_rx += self._from_host(data)
+        if not done():
+            self.timeouts += 1
+            self.log('lockstep_timeout', sim_t=self.sim_s, timeout_s=timeout_s)
         self.waits_s.append(time.monotonic() - start)
         self.awaiting = None
+        if self.answers is not None:
+            self.pending_rx += self._release()
 
     def run(self, duration_s=math.inf):
         """Run until interrupted (or `duration_s` of simulated time); return the RT factor."""
@@ -233,7 +323,7 @@ class FilBoard:
                 self._await_command()
             new = self.port.read()
             if new:
-                self._from_host(new)
+                new = self._from_host(new)
             rx, self.pending_rx = self.pending_rx + new, b''
             mpu = None
             if k % self.mpu_every == 0:
@@ -297,9 +387,10 @@ def main(argv=None):
     harness, elf = build(args.build_dir)
     events = open(args.events, 'a') if args.events else None
     fw = Firmware(harness, elf)
-    clock, node = (None, None) if not args.clock else _clock_publisher()
+    clock, answers, node = (None, None, None) if not args.clock else _ros_side()
     board = FilBoard(PtyPort(args.link), StandAdapter(args.plant_values), fw, events,
-                     realtime=not args.free_run, clock=clock, link_delay_s=args.link_delay)
+                     realtime=not args.free_run, clock=clock, link_delay_s=args.link_delay,
+                     answers=answers)
     try:
         factor = board.run(args.duration)
         print(f'fil_board: real-time factor {factor:.2f}', flush=True)
@@ -317,21 +408,49 @@ def main(argv=None):
     return 0
 
 
-def _clock_publisher():
-    """Return (publish(sim_s), node): /clock as plant_sim offers it (reliable, keep last 1)."""
+def _ros_side():
+    """
+    Return (publish(sim_s), answers, node): /clock and the controller's answers.
+
+    /clock as plant_sim offers it (reliable, keep last 1); the /esc_command answers
+    (`Answers`) are read in a thread of their own.
+    """
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from quad_attitude_control import interface as itf
+    from quad_attitude_control.command_check import by_name
     rclpy.init()
     node = rclpy.create_node('fil_board_clock')
     pub = node.create_publisher(Clock, '/clock', QoSProfile(
         depth=1, reliability=ReliabilityPolicy.RELIABLE))
+    answers = Answers()
+
+    def on_esc(msg):
+        esc, problem = by_name(msg.name, msg.effort)
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if not problem and stamp_ns:
+            answers.add(stamp_ns, esc)  # (a zero stamp is the watchdog's stop: no sample's)
+    node.create_subscription(JointState, itf.absolute(itf.ESC_TOPIC, node.get_namespace()),
+                             on_esc, QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=_spin, args=(executor,), daemon=True).start()
 
     def publish(sim_s):
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(int(round(sim_s * 1e9)), 1_000_000_000)
         pub.publish(msg)
-    return publish, node
+    return publish, answers, node
+
+
+def _spin(executor):
+    try:
+        executor.spin()
+    except Exception:   # noqa: B902 -- shutdown while spinning: the main thread ends the node
+        pass
 
 
 if __name__ == '__main__':
