@@ -40,14 +40,16 @@ pytestmark = pytest.mark.serial
 DEG = np.pi / 180.0
 
 
-def _run(path, duration, tmp_path):
-    out = tmp_path / path
+def _run(path, duration, tmp_path, extra=(), ok=True, name=None):
+    out = tmp_path / (name or path)
     cmd = [PYTHON, '-m', 'quad_experiments.hil', '--path', path, '--variants', 'pid',
-           '--seeds', '1', '--duration', str(duration), '--no-sim', '--out', str(out)]
+           '--seeds', '1', '--duration', str(duration), '--no-sim', '--out', str(out), *extra]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     print(run.stderr[-3000:])
-    assert run.returncode == 0, run.stderr[-3000:]
-    return out
+    if ok:
+        assert run.returncode == 0, run.stderr[-3000:]
+        return out
+    return run
 
 
 def _check(out, duration):
@@ -95,3 +97,65 @@ def test_fil_short_episode_through_the_firmware(tmp_path):
     factor = episode['realtime_factor']
     print(f'FIL real-time factor (median per second): {factor:.2f}', file=sys.stderr)
     assert factor > 0.0
+
+
+@pytest.mark.skipif(not (shutil.which('avr-gcc') and shutil.which('gcc')),
+                    reason='the AVR toolchain is missing (scripts/apt-packages.txt)')
+def test_fil_cost_does_not_depend_on_machine_load(tmp_path):
+    """
+    GIVEN the same 4 s FIL episode (PID, seed 1000) WHEN flown alone and beside two busy loops
+    THEN the costs agree within 10 % (and each took one attempt).
+
+    The loop runs in lockstep on the board's simulated time: every command is applied 4 ms of
+    simulated time after the frame it answers, and /attitude carries the frame's own time, so
+    the machine's speed enters only where this runner's wall time does: the moment of the
+    episode's reset and start relative to the board (the firmware's complementary filter and
+    the controller's memories at t0; measured 2.37 / 2.40 / 2.30 deg s beside 0 / 2 / 2 busy
+    loops at load 9-12, a 4 % spread). Before the fix (the lockstep released by the bridge's
+    wall-clock re-send of the last command) the same episode cost 5.15-5.52 deg s at load 10
+    and 2.3 on an idle machine: 10 % leaves over twice the spread measured and catches that
+    leak (+120 %) ten times over.
+    """
+    def cost(name):
+        doc = json.loads((_run('fil', 4.0, tmp_path, name=name) / 'report.json').read_text())
+        (episode,) = doc['episodes'].values()
+        assert episode['attempts'] == 1, episode
+        return episode['J']
+
+    alone = cost('alone')
+    busy = [subprocess.Popen([PYTHON, '-c', 'while True: pass']) for _ in range(2)]
+    try:
+        loaded = cost('loaded')
+    finally:
+        for proc in busy:
+            proc.kill()
+            proc.wait()
+    print(f'FIL J alone {alone:.3f}, beside two busy loops {loaded:.3f} deg s')
+    assert abs(loaded - alone) <= 0.10 * alone
+
+
+def test_hil_rejects_an_episode_with_a_watchdog_stop(tmp_path):
+    """
+    GIVEN the controller's /attitude watchdog at 25 ms (its stop goes out 10 ms after every
+    50 Hz sample, while serial_bridge stays armed and flies it, as in the starved episode that
+    cost 204.6 deg s) WHEN the HIL runner flies THEN it flies every attempt again, naming the
+    watchdog's stops, and exits 1 with no episode averaged in.
+    """
+    run = _run('hil', 2.0, tmp_path, extra=('--controller-param', 'watchdog_s:=0.025'), ok=False)
+    assert run.returncode == 1
+    assert run.stderr.count("of the controller's /attitude watchdog") == 3, run.stderr[-3000:]
+    assert 'no episode completed' in run.stderr
+
+
+def test_episode_problems_names_every_starved_episode():
+    """GIVEN an episode's counts WHEN judged THEN each kind of starvation rejects it."""
+    from quad_experiments.hil import episode_problems
+    good = {'coverage': 1.0, 'armed_fraction': 1.0}
+    assert episode_problems(good, 0, 0, 0) == (None, None)
+    assert 'disarmed in flight' in episode_problems(good, 1, 0, 0)[0]
+    assert 'watchdog' in episode_problems(good, 0, 3, 0)[0]
+    assert 'lockstep' in episode_problems(good, 0, 0, 1)[0]
+    assert '90.0 % of the samples' in episode_problems(dict(good, coverage=0.9), 0, 0, 0)[0]
+    assert 'armed in 50.0 %' in episode_problems(dict(good, armed_fraction=0.5), 0, 0, 0)[0]
+    why, mark = episode_problems(dict(good, coverage=0.99), 0, 0, 0)
+    assert why is None and mark == '1.0 % of the samples missing here'
