@@ -22,9 +22,13 @@ that did not arm, a firmware that ignores the MPU, or pulses that do not drive t
 it at once (the roll stays at 0).
 """
 import json
+import os
+from pathlib import Path
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -99,39 +103,88 @@ def test_fil_short_episode_through_the_firmware(tmp_path):
     assert factor > 0.0
 
 
+def _children(pid):
+    """Return {pid: command line} of every descendant of `pid` (from /proc)."""
+    out, todo = {}, [pid]
+    while todo:
+        parent = todo.pop()
+        for path in Path('/proc').glob(f'{parent}/task/*/children'):
+            for child in path.read_text().split():
+                try:
+                    out[int(child)] = Path(f'/proc/{child}/cmdline').read_bytes().replace(
+                        b'\0', b' ').decode()
+                except OSError:
+                    continue
+                todo.append(int(child))
+    return out
+
+
+def _starve(runner, stop_s, every_s, done):
+    """Freeze the runner's controller process (SIGSTOP) for stop_s every every_s until done."""
+    pid = None
+    while pid is None and not done.is_set():
+        pid = next((c for c, cmd in _children(runner.pid).items()
+                    if 'lib/quad_attitude_control/controller' in cmd), None)
+        time.sleep(0.1)
+    while not done.wait(every_s - stop_s):
+        try:
+            os.kill(pid, signal.SIGSTOP)
+            time.sleep(stop_s)
+            os.kill(pid, signal.SIGCONT)
+        except ProcessLookupError:
+            return
+
+
 @pytest.mark.skipif(not (shutil.which('avr-gcc') and shutil.which('gcc')),
                     reason='the AVR toolchain is missing (scripts/apt-packages.txt)')
-def test_fil_cost_does_not_depend_on_machine_load(tmp_path):
+def test_fil_cost_does_not_depend_on_a_starved_controller(tmp_path):
     """
-    GIVEN the same 4 s FIL episode (PID, seed 1000) WHEN flown alone and beside two busy loops
-    THEN the costs agree within 10 % (and each took one attempt).
+    GIVEN the same 4 s FIL episode (PID, seed 1000) WHEN flown as is and with its controller
+    process frozen (SIGSTOP) for 150 ms every 0.4 s, as a loaded machine starves it, beside two
+    busy loops THEN the costs agree within 10 % (and each took one attempt).
 
     The loop runs in lockstep on the board's simulated time: every command is applied 4 ms of
-    simulated time after the frame it answers, and /attitude carries the frame's own time, so
-    the machine's speed enters only where this runner's wall time does: the moment of the
-    episode's reset and start relative to the board (the firmware's complementary filter and
-    the controller's memories at t0; measured 2.37 / 2.40 / 2.30 deg s beside 0 / 2 / 2 busy
-    loops at load 9-12, a 4 % spread). Before the fix (the lockstep released by the bridge's
-    wall-clock re-send of the last command) the same episode cost 5.15-5.52 deg s at load 10
-    and 2.3 on an idle machine: 10 % leaves over twice the spread measured and catches that
-    leak (+120 %) ten times over.
+    simulated time after the frame it answers and /attitude carries the frame's own time, so a
+    late answer delays the loop, not the command. What still depends on wall time is this
+    runner's reset and start relative to the board (the firmware's complementary filter and
+    the controller's memories at t0): measured 2.37 / 2.40 / 2.30 / 2.36 / 2.41 deg s alone or
+    beside two busy loops at load 9-13, a 4 % spread. Before the fix the bridge's re-send of
+    the last command (after 22 ms of wall time without /esc_command) released the simulation,
+    which ran on with the stale command (5.15-5.52 deg s at load 10): 10 % leaves over twice
+    the measured spread and catches that.
     """
-    def cost(name):
-        doc = json.loads((_run('fil', 4.0, tmp_path, name=name) / 'report.json').read_text())
-        (episode,) = doc['episodes'].values()
+    import threading
+
+    def cost(name, starve):
+        out = tmp_path / name
+        cmd = [PYTHON, '-m', 'quad_experiments.hil', '--path', 'fil', '--variants', 'pid',
+               '--seeds', '1', '--duration', '4', '--no-sim', '--out', str(out)]
+        runner = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                  text=True)
+        done = threading.Event()
+        thread = threading.Thread(target=_starve, args=(runner, 0.15, 0.4, done))
+        if starve:
+            thread.start()
+        try:
+            _, err = runner.communicate(timeout=900)
+        finally:
+            done.set()
+        print(err[-2000:])
+        assert runner.returncode == 0, err[-3000:]
+        (episode,) = json.loads((out / 'report.json').read_text())['episodes'].values()
         assert episode['attempts'] == 1, episode
         return episode['J']
 
-    alone = cost('alone')
+    alone = cost('alone', False)
     busy = [subprocess.Popen([PYTHON, '-c', 'while True: pass']) for _ in range(2)]
     try:
-        loaded = cost('loaded')
+        starved = cost('starved', True)
     finally:
         for proc in busy:
             proc.kill()
             proc.wait()
-    print(f'FIL J alone {alone:.3f}, beside two busy loops {loaded:.3f} deg s')
-    assert abs(loaded - alone) <= 0.10 * alone
+    print(f'FIL J alone {alone:.3f}, controller starved beside two busy loops {starved:.3f}')
+    assert abs(starved - alone) <= 0.10 * alone
 
 
 def test_hil_rejects_an_episode_with_a_watchdog_stop(tmp_path):
