@@ -227,6 +227,12 @@ class Flight:
             node.create_subscription(msgtype, itf.absolute(topic, node.get_namespace()),
                                      self._hop(key), qos_profile_sensor_data, raw=True)
 
+    def new_board(self):
+        """Forget the samples seen so far: a new FIL board's simulated time starts at 0 again."""
+        # (GraphSession drops every sample stamped at or below the latest one it saw as stale:
+        # the second seed's board flew unseen until its clock passed the first one's.)
+        self.session._max_seen_ns = self.session._floor_ns = -1
+
     def _hop(self, key):
         def record(data):
             if self.recording and not self.sim_time:
@@ -524,6 +530,7 @@ def run(argv=None):
         for seed in seeds:
             stand = Stand(args.path, out, plant_file, scenario, seed, sim_time,
                           args.controller_param)
+            flight.new_board()
             try:
                 from quad_experiments.demo_run import wait_for_graph
                 wait_for_graph(flight.session, stand.procs)
