@@ -96,13 +96,14 @@ def episode_problems(metrics, disarms, watchdog_stops, lockstep_timeouts=0):
 class Stand:
     """The board process, serial_bridge and the controller of one noise seed (real time)."""
 
-    def __init__(self, path, out, plant_file, scenario, seed, sim_time=False, controller=()):
+    def __init__(self, path, out, plant_file, scenario, seed, sim_time=False, controller=(),
+                 board_args=()):
         """
         Start the three processes (logs in out/logs/<path>_s<seed>/).
 
         sim_time: the board publishes its simulated time on /clock and the bridge and the
         controller run on it (FIL where simavr cannot keep real time); controller: extra
-        controller parameters, 'name:=value'.
+        controller parameters, 'name:=value'; board_args: more options of the board process.
         """
         from quad_experiments.graph_processes import executable, GraphProcesses
         self.procs = GraphProcesses(out / 'logs' / f'{path}_s{seed}')
@@ -114,7 +115,7 @@ class Stand:
         overrides = [a for k, v in plant.items() for a in ('--plant', f'{k}={ros_value(v)}')]
         board = [str(executable('quad_serial_bridge', BOARDS[path])), '--link', self.link,
                  '--plant-params', str(plant_file), *overrides, '--events', str(self.events),
-                 *(['--clock'] if sim_time else [])]
+                 *(['--clock'] if sim_time else []), *board_args]
         sim = ['-p', 'use_sim_time:=true'] if sim_time else []
         # The bridge's own fail-safes count wall time: on simulated time running at 0.1-0.4x
         # real time, 50 Hz telemetry comes every 50-200 ms of wall time, so they are widened
@@ -469,6 +470,9 @@ def parse_args(argv):
                         help='fly only the first S seconds of the scenario (a short check)')
     parser.add_argument('--realtime', action='store_true',
                         help='fil: pace the firmware to the wall clock (default: simulated time)')
+    parser.add_argument('--link-delay', type=float, default=None, metavar='S',
+                        help='fil: simulated time from a telemetry frame to its command '
+                        '(fil_board --link-delay, default 0.004)')
     parser.add_argument('--no-sim', action='store_true', help='skip the batch simulation column')
     parser.add_argument('--controller-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='a controller parameter for every flight (repeatable), e.g. '
@@ -513,6 +517,7 @@ def run(argv=None):
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     settings = {'path': args.path, 'board': BOARDS[args.path], 'scenario': args.scenario,
+                'link_delay_s': args.link_delay,
                 'duration_s': scenario.duration_s, 'seeds': seeds,
                 'plant_params': str(plant_file), 'variants': args.variants,
                 'load_start': load(), 'versions': versions(), 'machine': platform.platform()}
@@ -529,7 +534,8 @@ def run(argv=None):
     try:
         for seed in seeds:
             stand = Stand(args.path, out, plant_file, scenario, seed, sim_time,
-                          args.controller_param)
+                          args.controller_param, [] if args.link_delay is None else
+                          ['--link-delay', str(args.link_delay)])
             flight.new_board()
             try:
                 from quad_experiments.demo_run import wait_for_graph
