@@ -228,12 +228,6 @@ class Flight:
             node.create_subscription(msgtype, itf.absolute(topic, node.get_namespace()),
                                      self._hop(key), qos_profile_sensor_data, raw=True)
 
-    def new_board(self):
-        """Forget the samples seen so far: a new FIL board's simulated time starts at 0 again."""
-        # (GraphSession drops every sample stamped at or below the latest one it saw as stale:
-        # the second seed's board flew unseen until its clock passed the first one's.)
-        self.session._max_seen_ns = self.session._floor_ns = -1
-
     def _hop(self, key):
         def record(data):
             if self.recording and not self.sim_time:
@@ -490,6 +484,37 @@ def parse_args(argv):
     return args
 
 
+def _fly_seed(args, flight, stand, scenario, seed, sim_time, runs, metrics, failed):
+    """Fly every variant on the board of one seed; add to runs, metrics and failed."""
+    from quad_experiments.demo_run import wait_for_graph
+    wait_for_graph(flight.session, stand.procs)
+    # The session asks once whether the plant has a pause service (a stand has none) and waits
+    # 1 s for it without spinning: the reliable topics this process reads then hold the bridge
+    # and the controller back (FIL: a 2 s stall, the bridge's telemetry timeout, if it fell in
+    # an armed flight). Asked here, unarmed.
+    flight.session.pause(True)
+    for variant in args.variants:
+        t = time.monotonic()
+        try:
+            run_, m, attempts = flight.fly(
+                stand, scenario, variant,
+                timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
+        except RuntimeError as exc:     # starved in every attempt: say so, go on
+            _tag(flight.rejected, seed)
+            stand.procs.check_alive()
+            failed.append(f'{variant} seed {seed}: {exc}')
+            sys.stderr.write(f'[{args.path} seed {seed}] {variant}: {exc}\n')
+            continue
+        _tag(flight.rejected, seed)
+        m.update(stand.speed())
+        m.update(seed=seed, attempts=attempts)
+        runs[(variant, seed)], _ = run_, metrics[variant].append(m)
+        sys.stderr.write(f'[{args.path} seed {seed}] {variant:<24} J = {m["J"]:7.2f} deg s, '
+                         f'{100 * m["coverage"]:.1f} % of samples, {attempts} attempt(s), '
+                         f'{time.monotonic() - t:.0f} s wall\n')
+    stand.procs.check_alive()
+
+
 def _tag(rejected, seed):
     for entry in rejected:
         entry.setdefault('seed', seed)
@@ -526,65 +551,43 @@ def run(argv=None):
     sim_time = args.path == 'fil' and not args.realtime
     settings['clock'] = 'simulated (/clock of fil_board)' if sim_time else 'wall (real time)'
     rclpy.init()
-    node = rclpy.create_node(f'{args.path}_runner', parameter_overrides=[
-        Parameter('use_sim_time', value=sim_time)])
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    flight = Flight(node, executor)
+    hops, rejected = {}, []
     try:
         for seed in seeds:
+            # One runner node per board: a new FIL board's simulated time starts at 0 again,
+            # and a session that saw the last board's samples took the new ones for stale.
+            node = rclpy.create_node(f'{args.path}_runner_s{seed}', parameter_overrides=[
+                Parameter('use_sim_time', value=sim_time)])
+            executor = SingleThreadedExecutor()
+            executor.add_node(node)
+            flight = Flight(node, executor)
             stand = Stand(args.path, out, plant_file, scenario, seed, sim_time,
                           args.controller_param, [] if args.link_delay is None else
                           ['--link-delay', str(args.link_delay)])
-            flight.new_board()
             try:
-                from quad_experiments.demo_run import wait_for_graph
-                wait_for_graph(flight.session, stand.procs)
-                # The session asks once whether the plant has a pause service (a stand has
-                # none) and waits 1 s for it without spinning: the reliable topics this process
-                # reads then hold the bridge and the controller back (FIL: a 2 s stall, the
-                # bridge's telemetry timeout, if it fell in an armed flight). Asked here, unarmed.
-                flight.session.pause(True)
-                for variant in args.variants:
-                    t = time.monotonic()
-                    try:
-                        run_, m, attempts = flight.fly(
-                            stand, scenario, variant,
-                            timeout_s=scenario.duration_s * (20.0 if sim_time else 1.0) + 60.0)
-                    except RuntimeError as exc:     # starved in every attempt: say so, go on
-                        _tag(flight.rejected, seed)
-                        stand.procs.check_alive()
-                        failed.append(f'{variant} seed {seed}: {exc}')
-                        sys.stderr.write(f'[{args.path} seed {seed}] {variant}: {exc}\n')
-                        continue
-                    _tag(flight.rejected, seed)
-                    m.update(stand.speed())
-                    m.update(seed=seed, attempts=attempts)
-                    runs[(variant, seed)], _ = run_, metrics[variant].append(m)
-                    sys.stderr.write(f'[{args.path} seed {seed}] {variant:<24} J = '
-                                     f'{m["J"]:7.2f} deg s, {100 * m["coverage"]:.1f} % of '
-                                     f'samples, {attempts} attempt(s), '
-                                     f'{time.monotonic() - t:.0f} s wall\n')
-                stand.procs.check_alive()
+                _fly_seed(args, flight, stand, scenario, seed, sim_time, runs, metrics, failed)
             finally:
                 stand.stop()
+                for k, v in flight.hops.items():
+                    hops.setdefault(k, []).extend(v)
+                rejected += flight.rejected
+                executor.shutdown()
+                node.destroy_node()
     except (RuntimeError, FileNotFoundError, ValueError) as exc:
         print(f'{args.path} failed: {exc}', file=sys.stderr)
         return 1
     finally:
-        executor.shutdown()
-        node.destroy_node()
         rclpy.try_shutdown()
     settings['load_end'] = load()
     settings['not_flown'] = failed
-    settings['rejected'] = flight.rejected
+    settings['rejected'] = rejected
     metrics = {v: rows for v, rows in metrics.items() if rows}
     if not metrics:
         print(f'{args.path} failed: no episode completed: {failed}', file=sys.stderr)
         return 1
     settings['latency_ms'] = {k: {'p50': float(np.percentile(v, 50)),
                                   'p99': float(np.percentile(v, 99)), 'n': len(v)}
-                              for k, v in flight.hops.items() if v}
+                              for k, v in hops.items() if v}
     settings['wall_s'] = time.monotonic() - started
     sim = None if args.no_sim else sim_costs(scenario if args.duration else args.scenario,
                                              list(metrics), seeds, plant_file)
