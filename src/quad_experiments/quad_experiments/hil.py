@@ -451,6 +451,34 @@ def _flat(metrics):
             yield (variant, row['seed']), row
 
 
+_DOMAIN_LOCKS = []
+
+
+def private_domain(first=60, count=40):
+    """
+    Return a ROS domain no other run or test session on this machine holds, and hold it.
+
+    The lock files are the integration tests' (test/conftest.py: one per domain in 20..99,
+    flock held until the process ends), so a `make hil` beside `make test` never shares a
+    domain with a test's nodes (seen on a shared machine: the runner's nodes in a test's
+    domain). Falls back to first + pid % count when every domain is held.
+    """
+    import fcntl
+    start = os.getpid() % count
+    for i in range(count):
+        domain = first + (start + i) % count
+        fd = os.open(f'/tmp/quad_attitude_control_ros_domain_{domain}.lock',
+                     os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        _DOMAIN_LOCKS.append(fd)
+        return str(domain)
+    return str(first + start)
+
+
 def parse_args(argv):
     """Parse the runner's options."""
     parser = argparse.ArgumentParser(prog='python -m quad_experiments.hil',
@@ -539,7 +567,8 @@ def run(argv=None):
                                                                 scenario.duration_s))
     plant_file = args.plant_params or config_dir() / 'plant_sim.yaml'
     seeds = list(range(DEMO_SEED, DEMO_SEED + args.seeds))
-    os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
+    if 'ROS_DOMAIN_ID' not in os.environ:
+        os.environ['ROS_DOMAIN_ID'] = private_domain()
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     settings = {'path': args.path, 'board': BOARDS[args.path], 'scenario': args.scenario,
                 'link_delay_s': args.link_delay,
