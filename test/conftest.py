@@ -16,28 +16,14 @@ ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / 'install'
 
 
-_DOMAIN_LOCK = None
 LOCKED_DOMAIN = None
 """The ROS domain this pytest process holds the lock of (a string, as ROS_DOMAIN_ID)."""
 
 
 def _pick_domain():
     """Return a ROS domain no other test session on this machine holds (a lock file each)."""
-    global _DOMAIN_LOCK
-    import fcntl
-    start = os.getpid() % 80
-    for i in range(80):
-        domain = 20 + (start + i) % 80
-        fd = os.open(f'/tmp/quad_attitude_control_ros_domain_{domain}.lock',
-                     os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            continue
-        _DOMAIN_LOCK = fd          # held until this pytest process ends
-        return str(domain)
-    return str(20 + start)
+    from quad_attitude_control.ros_domain import private_domain
+    return private_domain(20, 80)
 
 
 # A ROS_DOMAIN_ID given by the caller is kept, except in a pytest-xdist worker: the workers

@@ -451,32 +451,10 @@ def _flat(metrics):
             yield (variant, row['seed']), row
 
 
-_DOMAIN_LOCKS = []
-
-
-def private_domain(first=60, count=40):
-    """
-    Return a ROS domain no other run or test session on this machine holds, and hold it.
-
-    The lock files are the integration tests' (test/conftest.py: one per domain in 20..99,
-    flock held until the process ends), so a `make hil` beside `make test` never shares a
-    domain with a test's nodes (seen on a shared machine: the runner's nodes in a test's
-    domain). Falls back to first + pid % count when every domain is held.
-    """
-    import fcntl
-    start = os.getpid() % count
-    for i in range(count):
-        domain = first + (start + i) % count
-        fd = os.open(f'/tmp/quad_attitude_control_ros_domain_{domain}.lock',
-                     os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            continue
-        _DOMAIN_LOCKS.append(fd)
-        return str(domain)
-    return str(first + start)
+def private_domain():
+    """Return a ROS domain in 60..99 no test session or other run holds (ros_domain's locks)."""
+    from quad_attitude_control.ros_domain import private_domain as held
+    return held(60, 40)
 
 
 def parse_args(argv):
