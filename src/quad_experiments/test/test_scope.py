@@ -13,6 +13,7 @@ import pytest
 from quad_attitude_control.nonlinear import kappa
 from quad_experiments import attribution, scope, scope_report, seed_study, suites
 from quad_experiments.gains import gains
+from quad_tuning import batch_eval
 from quad_tuning.design import nested_params
 
 SEEDS = seed_study.held_out_seeds(3)
@@ -111,4 +112,7 @@ def test_a_members_stand_is_the_one_flown(study):
     for ms in pairs:
         costs = {m['plant']: m['summary']['variants']['it2_fopid']['cost']['measured']['mean']
                  for m in ms}
-        assert len(set(costs.values())) == len(costs), costs
+        # two members that both left the envelope cost the penalty alike (pulse@late2 and
+        # pulse@heavy_late2 with the pulse-tuned gains): compare the flights that stayed in it
+        flown = {p: c for p, c in costs.items() if c < batch_eval.PENALTY}
+        assert len(flown) >= 2 and len(set(flown.values())) == len(flown), costs
