@@ -52,8 +52,25 @@ os.environ.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
 
 def pytest_configure(config):
     config.addinivalue_line(
-        'markers', 'serial: timing-sensitive (stop deadlines, latency bounds, real-time rates) or '
-        'loads the cores itself; `make test` runs these one at a time after the parallel pass')
+        'markers', 'serial: a strict time bound (stop deadlines, latency percentiles, real-time '
+        'rates) or loads the cores itself; `make test` runs these last, one at a time')
+    config.addinivalue_line(
+        'markers', 'wallclock: nodes on the wall clock with generous bounds (fail-safes, '
+        'playback, discovery); `make test` runs these 3 at a time with each other, with nothing '
+        'CPU-heavy beside them (serial wins where a test has both)')
+
+
+# The longest tests of the parallel pass (measured, docs/testing.md), started first so that none
+# of them is the last one running (the pass runs with --dist load --maxschedchunk 1: each worker
+# takes the next test in this order when it has fewer than two queued).
+START_FIRST = ('test_identify_realtime.py', 'test_identify_graph.py', 'test_demo_gains.py',
+               'test_demo.py', 'test_tuning_graph.py', 'test_cold_start.py', 'test_ros2_bag.py',
+               'test_stand_setup.py', 'test_hil.py', 'test_live_view.py', 'test_ros2_cli.py')
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(START_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable: files keep order
 
 
 def executable(package, name):
