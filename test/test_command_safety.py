@@ -109,7 +109,9 @@ def test_esc_command_is_taken_by_name(graph, start_node, start_process):
     armed = graph.arm_when_fresh()
     assert armed.success, armed.message
     t = time.monotonic()
-    graph.spin(0.5)
+    # 10 armed commands at 50 Hz: 0.2 s on an idle machine (a loaded one reads them late)
+    spin_until(graph.node, lambda: len(_commands(graph.read_events(), t, armed=True)) >= 10,
+               timeout=10.0)
     flown = _commands(graph.read_events(), t, armed=True)
     assert len(flown) >= 10 and all(e['esc_us'] == [1100, 1200, 1300, 1400] for e in flown), \
         flown[:3]

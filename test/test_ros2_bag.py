@@ -201,8 +201,9 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
     start_ns = meta['starting_time']['nanoseconds_since_epoch']
     duration_s = meta['duration']['nanoseconds'] * 1e-9
     listener = Listener(rclpy_node)
-    # all topics at twice the speed, with /clock
-    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '1')
+    # all topics at twice the speed, with /clock (--delay: see the --topics case below; 1 s lost
+    # the first 4 best-effort samples beside the other wall-clock tests at load 8)
+    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '2')
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=60), 'play hung'
     spin_until(rclpy_node, lambda: False, timeout=0.5)
     assert play.returncode == 0, play.communicate()

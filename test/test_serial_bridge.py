@@ -136,8 +136,15 @@ class Graph:
         return [json.loads(x) for x in self.events.read_text().splitlines() if x.strip()]
 
 
+# The virtual Arduino stands in for a board with a CPU of its own: it runs at a raised priority
+# (nice -10, as in test_serial_e2e; plain priority where that is not permitted), so that other
+# jobs on a loaded 2-core host do not starve its 50 Hz telemetry for 100 ms (the bridge's
+# fail-safes then stop a motor test that the test expects to run). The bridge does not.
+BOARD_NICE = ('nice', '-n', '-10')
+
+
 def _start_board(start_process, graph, *extra):
-    return start_process(PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
+    return start_process(*BOARD_NICE, PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
                          graph.link, '--control', graph.control, '--events',
                          str(graph.events), *extra)
 
@@ -276,7 +283,10 @@ def test_missing_port_at_start_is_one_sentence_then_connects(graph, start_node, 
                                                              tmp_path):
     bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
                         f'port:={graph.link}')
-    graph.spin(3.0)
+    # the first sentence (a loaded machine starts the node late), then four retries (0.5 s)
+    assert spin_until(graph.node, lambda: 'is missing' in bridge.log(), timeout=30.0), \
+        bridge.log()
+    graph.spin(2.0)
     assert bridge.alive()
     log = bridge.log()
     assert log.count('is missing') == 1 and 'Traceback' not in log, log

@@ -13,7 +13,7 @@ import os
 import pytest
 
 from conftest import PYTHON, spin_until
-from test_serial_bridge import CONTROLLER, Graph
+from test_serial_bridge import _start_board, CONTROLLER, Graph
 
 # The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
 # run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
@@ -47,9 +47,7 @@ class SetupGraph(Graph):
 
 
 def _start(start_node, start_process, graph, *board_args, params=()):
-    board = start_process(PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
-                          graph.link, '--control', graph.control, '--events',
-                          str(graph.events), *board_args)
+    board = _start_board(start_process, graph, *board_args)
     assert spin_until(graph.node, lambda: os.path.exists(graph.link), timeout=30.0), board.log()
     args = ['-p', f'port:={graph.link}']
     for p in params:
