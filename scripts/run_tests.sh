@@ -11,7 +11,7 @@
 #    (test/conftest.py). The niced package tests take the CPU the integration tests leave idle.
 # 2. when both are done, the wall-clock pass: the tests marked `wallclock` (nodes on the wall
 #    clock with generous bounds: fail-safes, playback, discovery) on WALLCLOCK_JOBS workers
-#    (default 3), beside each other only, nothing CPU-heavy running.
+#    (default 2), beside each other only, nothing CPU-heavy running.
 # 3. last, the serial pass: the tests marked `serial` (strict time bounds: stop deadlines,
 #    latency percentiles, real-time rates, or busy processes started on purpose), one at a time,
 #    nothing else of the suite running. A test marked both runs here.
@@ -27,7 +27,7 @@ mkdir -p log results
 cores=$(nproc)
 pjobs=${PACKAGE_JOBS:-1}
 ijobs=${INTEGRATION_JOBS:-$((cores > 2 ? 2 * cores : 4))}
-wjobs=${WALLCLOCK_JOBS:-3}
+wjobs=${WALLCLOCK_JOBS:-2}
 ((ijobs > 1)) || wjobs=1
 pnice=${PACKAGE_NICE:-10}
 xdist=() xdist_wall=() xdist_pkg=()

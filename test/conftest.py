@@ -56,8 +56,8 @@ def pytest_configure(config):
         'rates) or loads the cores itself; `make test` runs these last, one at a time')
     config.addinivalue_line(
         'markers', 'wallclock: nodes on the wall clock with generous bounds (fail-safes, '
-        'playback, discovery); `make test` runs these 3 at a time with each other, with nothing '
-        'CPU-heavy beside them (serial wins where a test has both)')
+        'playback, discovery); `make test` runs these 2 at a time (WALLCLOCK_JOBS) with each '
+        'other, nothing CPU-heavy beside them (serial wins where a test has both)')
 
 
 # The longest tests of the parallel pass (measured, docs/testing.md), started first so that none
