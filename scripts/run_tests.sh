@@ -4,11 +4,12 @@
 #
 # Independent tests run at the same time (docs/testing.md):
 # 1. the package tests (colcon, two packages at a time, one per core; CPU-bound) run in the
-#    background at nice PACKAGE_NICE (default 10) beside the integration tests' parallel pass:
+#    background (at nice PACKAGE_NICE, default 0) beside the integration tests' parallel pass:
 #    the integration tests not marked `serial` or `wallclock`, on INTEGRATION_JOBS pytest-xdist
 #    workers (default 2 x the cores, at least 4: they mostly wait on their node processes, about
 #    0.2 CPU-s per second of wall time), each worker on a ROS domain of its own
-#    (test/conftest.py). The niced package tests take the CPU the integration tests leave idle.
+#    (test/conftest.py). The package tests take the CPU the integration tests leave idle (nice
+#    10 starved them behind other jobs' load: 16.7 min for a package of 55 s).
 # 2. when both are done, the wall-clock pass: the tests marked `wallclock` (nodes on the wall
 #    clock with generous bounds: fail-safes, playback, discovery) on WALLCLOCK_JOBS workers
 #    (default 2), beside each other only, nothing CPU-heavy running.
@@ -29,7 +30,7 @@ pjobs=${PACKAGE_JOBS:-1}
 ijobs=${INTEGRATION_JOBS:-$((cores > 2 ? 2 * cores : 4))}
 wjobs=${WALLCLOCK_JOBS:-2}
 ((ijobs > 1)) || wjobs=1
-pnice=${PACKAGE_NICE:-10}
+pnice=${PACKAGE_NICE:-0}
 xdist=() xdist_wall=() xdist_pkg=()
 # package tests: a file's tests stay on one worker (their module-scoped fixtures are costly)
 ((pjobs > 1)) && xdist_pkg=(-n "$pjobs" --dist loadfile)

@@ -60,12 +60,12 @@ def pytest_configure(config):
         'other, nothing CPU-heavy beside them (serial wins where a test has both)')
 
 
-# The longest tests of the parallel pass (measured, docs/testing.md), started first so that none
-# of them is the last one running (the pass runs with --dist load --maxschedchunk 1: each worker
-# takes the next test in this order when it has fewer than two queued).
-START_FIRST = ('test_identify_realtime.py', 'test_identify_graph.py', 'test_demo_gains.py',
-               'test_demo.py', 'test_tuning_graph.py', 'test_cold_start.py', 'test_ros2_bag.py',
-               'test_stand_setup.py', 'test_hil.py', 'test_live_view.py', 'test_ros2_cli.py')
+# The longest tests of the parallel pass that come late in the alphabet (measured,
+# docs/testing.md), started first so that none of them is the last one running (the pass runs
+# with --dist load --maxschedchunk 1: each worker takes the next test in this order when it has
+# fewer than two queued). Not every long test: the CPU-bound ones (demo, cold start) all at the
+# start made each other slower (test_demo_gains past its 400 s timeout at load 8-14).
+START_FIRST = ('test_identify_realtime.py', 'test_identify_graph.py', 'test_tuning_graph.py')
 
 
 def pytest_collection_modifyitems(session, config, items):
