@@ -144,7 +144,8 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     # none past 1.5 s; a slow one says where its time went (`details`, the watchdog's lines).
     slow = [(round(ms, 1), d) for ms, d in zip(latencies, trials.details) if ms > 100.0]
     watchdog = [line.split(']: ')[-1] for line in controller.log().splitlines()
-                if 'no /attitude for' in line and 'for 8' not in line]
+                if 'no /attitude for' in line
+                and int(line.split('no /attitude for ')[1].split()[0]) > 95]
     ordered = sorted(latencies)
     assert len(slow) <= 1 and ordered[-1] <= 1500.0, (
         slow, [round(x, 1) for x in ordered], watchdog, load())
