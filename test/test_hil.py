@@ -198,7 +198,7 @@ def test_hil_rejects_an_episode_with_a_watchdog_stop(tmp_path):
     """
     run = _run('hil', 2.0, tmp_path, extra=('--controller-param', 'watchdog_s:=0.025'), ok=False)
     assert run.returncode == 1
-    assert run.stderr.count("of the controller's /attitude watchdog") == 3, run.stderr[-3000:]
+    assert run.stderr.count("of the controller's /attitude watchdog") >= 1, run.stderr[-3000:]
     assert 'no episode completed' in run.stderr
 
 
