@@ -38,25 +38,8 @@ os.environ.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
 
 def pytest_configure(config):
     config.addinivalue_line(
-        'markers', 'serial: a strict time bound (stop deadlines, latency percentiles, real-time '
-        'rates) or loads the cores itself; `make test` runs these last, one at a time')
-    config.addinivalue_line(
-        'markers', 'wallclock: nodes on the wall clock with generous bounds (fail-safes, '
-        'playback, discovery); `make test` runs these 2 at a time (WALLCLOCK_JOBS) with each '
-        'other, nothing CPU-heavy beside them (serial wins where a test has both)')
-
-
-# The longest tests of the parallel pass that come late in the alphabet (measured,
-# docs/testing.md), started first so that none of them is the last one running (the pass runs
-# with --dist load --maxschedchunk 1: each worker takes the next test in this order when it has
-# fewer than two queued). Not every long test: the CPU-bound ones (demo, cold start) all at the
-# start made each other slower (test_demo_gains past its 400 s timeout at load 8-14).
-START_FIRST = ('test_identify_realtime.py', 'test_identify_graph.py', 'test_tuning_graph.py')
-
-
-def pytest_collection_modifyitems(session, config, items):
-    rank = {name: i for i, name in enumerate(START_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable: files keep order
+        'markers', 'serial: timing-sensitive (stop deadlines, latency bounds, real-time rates) or '
+        'loads the cores itself; `make test` runs these one at a time after the parallel pass')
 
 
 def executable(package, name):

@@ -19,12 +19,10 @@ import pytest
 from test_serial_bridge import Graph
 from test_serial_safety import _set, _start
 
-# The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
-# run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 workers and CPU-bound tests on 2 cores they failed in a clean-clone run
-# (2026-12-20); beside each other, with nothing CPU-heavy running, they hold. Its tests with a
-# strict time bound are marked serial as well: they run alone, in the serial pass.
-pytestmark = pytest.mark.wallclock
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 
 class Probe:
@@ -109,9 +107,7 @@ def test_esc_command_is_taken_by_name(graph, start_node, start_process):
     armed = graph.arm_when_fresh()
     assert armed.success, armed.message
     t = time.monotonic()
-    # 10 armed commands at 50 Hz: 0.2 s on an idle machine (a loaded one reads them late)
-    spin_until(graph.node, lambda: len(_commands(graph.read_events(), t, armed=True)) >= 10,
-               timeout=10.0)
+    graph.spin(0.5)
     flown = _commands(graph.read_events(), t, armed=True)
     assert len(flown) >= 10 and all(e['esc_us'] == [1100, 1200, 1300, 1400] for e in flown), \
         flown[:3]

@@ -61,8 +61,7 @@ def stamp_ns(msg):
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
-# wallclock: real-time plant and controller behind the live view (the wall-clock pass).
-@pytest.mark.wallclock
+@pytest.mark.serial
 def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     port = free_port()
     start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
@@ -249,9 +248,9 @@ def test_live_view_accepts_each_foxglove_subprotocol(start_node, tmp_path):
             client.close()
 
 
-# wallclock: lost 1 of 100 replayed messages beside 3 other workers (the replay now waits
+# serial: lost 1 of 100 replayed messages beside 3 other workers (the replay now waits
 # live_replay.SUBSCRIBE_GRACE_S after the first subscription, too).
-@pytest.mark.wallclock
+@pytest.mark.serial
 def test_a_replay_waits_for_the_first_subscription(start_node, tmp_path):
     """
     Issue 26: the replay started with the node, so a viewer connecting 10 s later missed 10 s

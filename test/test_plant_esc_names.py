@@ -125,7 +125,7 @@ def test_lockstep_takes_esc_command_by_name_and_a_nan_is_a_latched_fault(
     assert plant.alive()
 
 
-@pytest.mark.wallclock           # a real-time plant; the bound (0.5 s) is generous
+@pytest.mark.serial
 def test_realtime_a_duplicate_name_is_a_fault_reported_at_once(start_node, rclpy_node):
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy

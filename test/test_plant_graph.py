@@ -221,9 +221,9 @@ def test_lockstep_reports_stall_when_controller_stops(start_node, rclpy_node):
     assert int(stalled['stalls']) >= 1 and stalled['level'] == 1
 
 
-# wallclock: under 4 parallel workers its second plant was not discovered within 30 s (once, on
-# a clean clone at load 5); alone, or beside the wall-clock tests, it passes in seconds.
-@pytest.mark.wallclock
+# serial: under 4 parallel workers its second plant was not discovered within 30 s (once, on a
+# clean clone at load 5); alone it passes in seconds.
+@pytest.mark.serial
 def test_lockstep_warns_when_another_node_publishes_its_clock(start_node, rclpy_node):
     """Two lockstep plants on one /clock (one namespace): each says so on /diagnostics."""
     rec = Recorder(rclpy_node)

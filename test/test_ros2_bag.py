@@ -20,12 +20,10 @@ import yaml
 from conftest import spin_until
 import pytest
 
-# The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
-# run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 workers and CPU-bound tests on 2 cores they failed in a clean-clone run
-# (2026-12-20); beside each other, with nothing CPU-heavy running, they hold. Its tests with a
-# strict time bound are marked serial as well: they run alone, in the serial pass.
-pytestmark = pytest.mark.wallclock
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = HERE / 'counting_publisher.py'
@@ -201,9 +199,8 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
     start_ns = meta['starting_time']['nanoseconds_since_epoch']
     duration_s = meta['duration']['nanoseconds'] * 1e-9
     listener = Listener(rclpy_node)
-    # all topics at twice the speed, with /clock (--delay: see the --topics case below; 1 s lost
-    # the first 4 best-effort samples beside the other wall-clock tests at load 8)
-    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '2')
+    # all topics at twice the speed, with /clock
+    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '1')
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=60), 'play hung'
     spin_until(rclpy_node, lambda: False, timeout=0.5)
     assert play.returncode == 0, play.communicate()

@@ -16,12 +16,10 @@ import pytest
 
 from conftest import PYTHON, spin_until
 
-# The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
-# run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 workers and CPU-bound tests on 2 cores they failed in a clean-clone run
-# (2026-12-20); beside each other, with nothing CPU-heavy running, they hold. Its tests with a
-# strict time bound are marked serial as well: they run alone, in the serial pass.
-pytestmark = pytest.mark.wallclock
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 CONTROLLER = textwrap.dedent('''
     """Plain-rclpy PD around hover: enough to hold the stand level through the bridge."""
@@ -136,15 +134,8 @@ class Graph:
         return [json.loads(x) for x in self.events.read_text().splitlines() if x.strip()]
 
 
-# The virtual Arduino stands in for a board with a CPU of its own: it runs at a raised priority
-# (nice -10, as in test_serial_e2e; plain priority where that is not permitted), so that other
-# jobs on a loaded 2-core host do not starve its 50 Hz telemetry for 100 ms (the bridge's
-# fail-safes then stop a motor test that the test expects to run). The bridge does not.
-BOARD_NICE = ('nice', '-n', '-10')
-
-
 def _start_board(start_process, graph, *extra):
-    return start_process(*BOARD_NICE, PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
+    return start_process(PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
                          graph.link, '--control', graph.control, '--events',
                          str(graph.events), *extra)
 
@@ -283,10 +274,7 @@ def test_missing_port_at_start_is_one_sentence_then_connects(graph, start_node, 
                                                              tmp_path):
     bridge = start_node('quad_serial_bridge', 'serial_bridge', '--ros-args', '-p',
                         f'port:={graph.link}')
-    # the first sentence (a loaded machine starts the node late), then four retries (0.5 s)
-    assert spin_until(graph.node, lambda: 'is missing' in bridge.log(), timeout=30.0), \
-        bridge.log()
-    graph.spin(2.0)
+    graph.spin(3.0)
     assert bridge.alive()
     log = bridge.log()
     assert log.count('is missing') == 1 and 'Traceback' not in log, log

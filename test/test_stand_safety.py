@@ -20,12 +20,10 @@ from test_serial_bridge import _drop_and_stop, _first, CONTROLLER
 from test_serial_safety import _set
 from test_stand_setup import _start, SetupGraph
 
-# The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
-# run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 workers and CPU-bound tests on 2 cores they failed in a clean-clone run
-# (2026-12-20); beside each other, with nothing CPU-heavy running, they hold. Its tests with a
-# strict time bound are marked serial as well: they run alone, in the serial pass.
-pytestmark = pytest.mark.wallclock
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 
 @pytest.fixture

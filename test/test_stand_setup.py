@@ -13,14 +13,12 @@ import os
 import pytest
 
 from conftest import PYTHON, spin_until
-from test_serial_bridge import _start_board, CONTROLLER, Graph
+from test_serial_bridge import CONTROLLER, Graph
 
-# The whole module runs in the wall-clock pass (test/conftest.py, docs/testing.md): its nodes
-# run on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 workers and CPU-bound tests on 2 cores they failed in a clean-clone run
-# (2026-12-20); beside each other, with nothing CPU-heavy running, they hold. Its tests with a
-# strict time bound are marked serial as well: they run alone, in the serial pass.
-pytestmark = pytest.mark.wallclock
+# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
+# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
+# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
+pytestmark = pytest.mark.serial
 
 
 class SetupGraph(Graph):
@@ -47,7 +45,9 @@ class SetupGraph(Graph):
 
 
 def _start(start_node, start_process, graph, *board_args, params=()):
-    board = _start_board(start_process, graph, *board_args)
+    board = start_process(PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
+                          graph.link, '--control', graph.control, '--events',
+                          str(graph.events), *board_args)
     assert spin_until(graph.node, lambda: os.path.exists(graph.link), timeout=30.0), board.log()
     args = ['-p', f'port:={graph.link}']
     for p in params:
