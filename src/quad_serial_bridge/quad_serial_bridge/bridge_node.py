@@ -51,6 +51,7 @@ from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
+from .protocol import BoardClock
 from .stand_setup import StandSetup
 
 # name: (default, low, high, unit, description) -- the one place the parameters are declared.
@@ -131,7 +132,7 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         # /clock): the frame's own t_us stamps /attitude exactly. The receipt time on /clock
         # carries the clock's delivery lag in wall time (stamps 2-40 ms apart, not 20; issue 24).
         self._board_stamps = bool(self.get_parameter('use_sim_time').value)
-        self._t_us_last, self._t_us_wraps = None, 0
+        self._board_clock = BoardClock()
         group = ReentrantCallbackGroup()
         self.pub = self.create_publisher(Imu, itf.ATTITUDE_TOPIC, qos_profile_sensor_data)
         self.diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, 10)
@@ -255,7 +256,7 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
     def _publish_attitude(self, t):
         msg = Imu()
         if self._board_stamps:
-            stamp_ns = self._board_stamp_ns(t.t_us)
+            stamp_ns = self._board_clock.stamp_ns(t.t_us)
         else:
             stamp_ns = self.get_clock().now().nanoseconds - int(FRAME_TIME_S * 1e9)
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
@@ -266,13 +267,6 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         msg.linear_acceleration_covariance[0] = -1.0
         self.pub.publish(msg)
         self._publish_applied(t, msg.header.stamp)
-
-    def _board_stamp_ns(self, t_us):
-        """Return the board's time [ns] of a frame from its 32-bit t_us (unwrapped)."""
-        if self._t_us_last is not None and t_us < self._t_us_last - (1 << 31):
-            self._t_us_wraps += 1
-        self._t_us_last = t_us
-        return ((self._t_us_wraps << 32) + t_us) * 1000
 
     def _log_notices(self):
         """Log what the link supervisor has to say (battery in flight) and publish it now."""

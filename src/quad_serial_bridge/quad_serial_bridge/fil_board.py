@@ -215,7 +215,7 @@ class FilBoard:
         self.awaiting = None        # lockstep: simulated time of a telemetry frame not answered
         self.answers = answers
         self.answered = 0           # the stamp [ns] of the awaited frame (its t_us, unwrapped)
-        self._t_us_last, self._t_us_wraps = None, 0
+        self.board_clock = P.BoardClock()   # the stamps serial_bridge gives on simulated time
         self.held = []              # lockstep: frames from the host not yet given to the firmware
         self.pending_rx = b''
         self.waits_s = []           # wall time the loop waited for a command, per frame
@@ -266,7 +266,7 @@ class FilBoard:
             if isinstance(msg, P.Hello):
                 self.log('hello', fw=[msg.fw_major, msg.fw_minor])
             elif isinstance(msg, P.Telemetry):
-                stamp_ns = self._stamp_ns(msg.t_us)
+                stamp_ns = self.board_clock.stamp_ns(msg.t_us)
                 armed = bool(msg.flags & P.FLAG_ARMED)
                 if armed and self.clock is not None and self.awaiting is None:
                     self.awaiting = self.sim_s
@@ -275,13 +275,6 @@ class FilBoard:
                 if armed != self.armed:
                     self.armed = armed
                     self.log('outputs', armed=armed, esc_us=list(msg.esc_us), sim_t=self.sim_s)
-
-    def _stamp_ns(self, t_us):
-        """Return the stamp serial_bridge gives a frame on simulated time: its t_us, unwrapped."""
-        if self._t_us_last is not None and t_us < self._t_us_last - (1 << 31):
-            self._t_us_wraps += 1
-        self._t_us_last = t_us
-        return ((self._t_us_wraps << 32) + t_us) * 1000
 
     def _await_command(self, timeout_s=LOCKSTEP_TIMEOUT_S):
         """Lockstep: read the pty until the answer arrived (or `timeout_s` of wall time)."""

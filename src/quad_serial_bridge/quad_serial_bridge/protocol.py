@@ -475,6 +475,21 @@ class SequenceCounter:
         return lost
 
 
+class BoardClock:
+    """The board's time of telemetry frames: their 32-bit t_us [us], unwrapped, as [ns]."""
+
+    def __init__(self):
+        """Start before the first frame."""
+        self.last, self.wraps = None, 0
+
+    def stamp_ns(self, t_us):
+        """Return the board's time [ns] of a frame with this t_us (counting the wraps so far)."""
+        if self.last is not None and t_us < self.last - (1 << 31):
+            self.wraps += 1
+        self.last = t_us
+        return ((self.wraps << 32) + t_us) * 1000
+
+
 def frame_len(msg_type):
     """Return the on-wire length [bytes] of a frame of `msg_type`."""
     return OVERHEAD + PAYLOAD_LEN[msg_type]

@@ -149,3 +149,11 @@ def test_parser_keeps_a_split_tail_and_counts_skipped_bytes():
     assert [f.seq for f in frames] == [9] and parser.frames_ok == 1
     assert [f.seq for f in parser.feed(memoryview(wire[10:]))] == [9]
     assert parser.bytes_skipped == 2 and parser.crc_errors == 0
+
+
+def test_board_clock_unwraps_t_us_across_its_32_bit_wrap():
+    clock = P.BoardClock()
+    assert clock.stamp_ns(1000) == 1_000_000
+    assert clock.stamp_ns(0xFFFFFF00) == 0xFFFFFF00 * 1000
+    assert clock.stamp_ns(0x40) == ((1 << 32) + 0x40) * 1000      # wrapped: counted once
+    assert clock.stamp_ns(0x80) == ((1 << 32) + 0x80) * 1000
