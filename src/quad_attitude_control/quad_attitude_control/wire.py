@@ -76,6 +76,12 @@ def read_stamp(data):
     return _STAMP.unpack_from(data, 4)
 
 
+def stamp_ns(data):
+    """Return header.stamp [ns] of stamped CDR bytes, either byte order (it leads the message)."""
+    sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
 def read_imu(data):
     """
     Return ((sec, nanosec), (qx, qy, qz, qw), (p, q, r)) from sensor_msgs/Imu CDR bytes.

@@ -111,3 +111,12 @@ def test_alternating_layouts_are_each_read_right():
     for _ in range(2):
         assert wire.read_joint_state(data_a)[1] == ('esc1', 'esc2', 'esc3', 'esc4')
         assert wire.read_joint_state(serialize_message(c))[1] == ('esc4', 'esc3', 'esc2', 'esc1')
+
+
+def test_stamp_ns_reads_the_header_stamp_in_either_byte_order():
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
+    data = serialize_message(msg)
+    assert wire.stamp_ns(data) == 12_000_000_345
+    big = b'\x00\x00' + data[2:4] + (12).to_bytes(4, 'big') + (345).to_bytes(4, 'big')
+    assert wire.stamp_ns(big) == 12_000_000_345

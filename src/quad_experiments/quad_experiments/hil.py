@@ -28,7 +28,6 @@ import dataclasses
 import json
 import os
 import platform
-import struct
 import subprocess
 import sys
 import time
@@ -36,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from quad_attitude_control import wire
 from quad_attitude_control.paths import config_dir, results_dir
 from quad_experiments import figures, report, stats
 from quad_experiments.demo_run import DEMO_SEED, ros_value, versions
@@ -231,18 +231,16 @@ class Flight:
     def _hop(self, key):
         def record(data):
             if self.recording and not self.sim_time:
-                sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
-                self.hops[key].append((time.time_ns() - sec * 1_000_000_000 - nanosec) * 1e-6)
+                self.hops[key].append((time.time_ns() - wire.stamp_ns(data)) * 1e-6)
         return record
 
     def _on_esc(self, data):
-        if self.recording and not any(struct.unpack_from('<iI' if data[1] else '>iI', data, 4)):
+        if self.recording and not wire.stamp_ns(data):
             self.watchdog_stops += 1
 
     def _on_applied(self, data):
         if self.recording:
-            sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
-            self.applied.append((sec * 1_000_000_000 + nanosec, bytes(data)))
+            self.applied.append((wire.stamp_ns(data), bytes(data)))
 
     def spin(self, seconds):
         """Spin this node for `seconds`."""

@@ -11,7 +11,6 @@ service there: the episode starts at the next sample).
 """
 import math
 import re
-import struct
 import time
 
 import numpy as np
@@ -25,7 +24,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool, Trigger
 
-from quad_attitude_control import interface as itf
+from quad_attitude_control import interface as itf, wire
 from quad_logging.bag import BagBuffer, TYPESTORE, bag_qos, exact_cdr
 
 
@@ -250,14 +249,8 @@ class GraphSession:
             self._call(self._pause, SetBool.Request(data=paused), 'pause')
 
     # -- recording -------------------------------------------------------------------------
-    @staticmethod
-    def _stamp_of(data):
-        # header.stamp leads every stamped message: CDR encapsulation (4 bytes), sec, nanosec.
-        sec, nanosec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
-        return sec * 1_000_000_000 + nanosec
-
     def _on_attitude(self, data):
-        stamp = self._stamp_of(data)
+        stamp = wire.stamp_ns(data)
         self._max_seen_ns = max(self._max_seen_ns, stamp)
         if stamp <= self._floor_ns:        # in flight before the episode (paused and reset)
             return
@@ -266,12 +259,12 @@ class GraphSession:
             self._recording['attitude'][stamp] = data
 
     def _on_esc(self, data):
-        stamp = self._stamp_of(data)
+        stamp = wire.stamp_ns(data)
         if self._recording is not None and stamp > self._floor_ns:
             self._recording['esc'][stamp] = data
 
     def _on_state(self, data):
-        stamp = self._stamp_of(data)
+        stamp = wire.stamp_ns(data)
         if self._recording is not None and stamp > self._floor_ns:
             self._recording['signals'][stamp] = data
 
