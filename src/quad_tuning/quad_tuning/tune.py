@@ -534,7 +534,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     if plant_params is not None:
         options['plant_params'] = plant_params
     it2 = _nested_source(nested, out_dir) if warm_start else None
-    pid = _pid_source(out_dir) if warm_start else None
+    pid = _study_file('pid', out_dir) if warm_start else None
     if warm_start and 'pid' in variants and 'it2_fopid' in variants:
         # the baseline first: its PID-equivalent point starts it2_fopid's search
         variants = ['pid'] + [v for v in variants if v != 'pid']
@@ -657,10 +657,10 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     return total
 
 
-def _pid_source(out_dir):
-    """Return (PID params, source) for it2_fopid's start: out_dir's or config/tuned's, or None."""
+def _study_file(variant, out_dir):
+    """Return (params, source) of `variant`: this study's file, else config/tuned's, or None."""
     from quad_attitude_control.paths import config_dir
-    for path in (Path(out_dir) / 'pid.yaml', config_dir() / 'tuned' / 'pid.yaml'):
+    for path in (Path(out_dir) / f'{variant}.yaml', config_dir() / 'tuned' / f'{variant}.yaml'):
         if path.exists():
             return outputs.load_parameter_file(path), str(path)
     return None
@@ -670,15 +670,11 @@ def _nested_source(nested, out_dir):
     """Return (it2_fopid params, source) for the warm start, or None when there is none."""
     if isinstance(nested, dict):
         return nested, 'given parameters'
-    from quad_attitude_control.paths import config_dir
-    paths = ([Path(nested)] if nested
-             else [Path(out_dir) / 'it2_fopid.yaml', config_dir() / 'tuned' / 'it2_fopid.yaml'])
-    for path in paths:
-        if path.exists():
-            return outputs.load_parameter_file(path), str(path)
-    if nested:
+    if not nested:
+        return _study_file('it2_fopid', out_dir)
+    if not Path(nested).exists():
         raise ValueError(f'The nested it2_fopid file {nested} does not exist.')
-    return None
+    return outputs.load_parameter_file(Path(nested)), str(Path(nested))
 
 
 def summary_of(summaries, costs=None, command=''):
