@@ -7,7 +7,8 @@ The controller's safety edges as real processes (issue 23, items 10 and 12).
   /attitude sample waits, the answers are never silent longer than STALL_BOUND_MS (a re-sorted
   queue stalled them 223 ms).
 - kill -9 of the real-time plant_sim: the controller's own stop command goes out within 100 ms
-  of the last /attitude sample, in every one of repeated trials (test/controller_timing.py says
+  of the last /attitude sample, in all but one of 12 trials and none past 1.5 s (one slow
+  stop of unknown cause, issue 23; test/controller_timing.py says
   how it is timed; benchmarks/bench_controller_safety.py measures it beside two busy processes).
 - a last sample that was LATE_MS on the way (its stamp that much before its publication): the
   stop still within 100 ms of its stamp (counted from its arrival it left ~110 ms after it).
