@@ -76,8 +76,8 @@ def _machine(m):
     return f"{m.get('cores')} cores, {m.get('cpu')}, load average {load} as the study recorded it"
 
 
-def doc_blocks(data):
-    """Return {'tuning.md': {'tuned-table': Markdown}} from collect()'s record."""
+def markdown(data):
+    """Return the table (Markdown) of collect()'s record, with its provenance line."""
     head = ('| variant | GWO iterations × runs | started from (cost) | GWO best | chosen '
             '(training) | held-out mean ± 95 % CI (30 seeds) | gap | candidates rejected: '
             'why (how many) | wall time |')
@@ -97,7 +97,7 @@ def doc_blocks(data):
                  f"trained on suite {data['suite']} (sha256 {su[:12]}), accepted on "
                  f"{data['validation_suite']}; costs [deg·s], Eq. (38), summed over the "
                  f"suite's members (mean over the seeds); {_machine(data['machine'])}.")
-    return {'tuning.md': {'tuned-table': '\n'.join(lines)}}
+    return '\n'.join(lines)
 
 
 def main(argv=None):
@@ -111,7 +111,7 @@ def main(argv=None):
     except FileNotFoundError as exc:
         print(f'tuned_table: {exc.filename} is missing: not a study folder.', file=sys.stderr)
         return 2
-    print(doc_blocks(data)['tuning.md']['tuned-table'])
+    print(markdown(data))
     return 0
 
 

@@ -14,7 +14,7 @@ def test_the_table_of_config_tuned_has_each_variant_and_its_summary_figures():
         s = json.loads((tuned / f"{row['variant']}.summary.json").read_text())
         assert row['heldout_mean'] == s['heldout']['mean']
         assert row['gwo_best'] == min(r['best_cost'] for r in s['runs'])
-    text = tuned_table.doc_blocks(data)['tuning.md']['tuned-table']
+    text = tuned_table.markdown(data)
     rows = [line for line in text.splitlines() if line.startswith('| ')]
     assert len(rows) == len(tuned_table.ORDER) + 1              # the header and 5 rows
     assert f"{data['rows'][0]['heldout_mean']:.2f}" in text
