@@ -6,6 +6,8 @@
 # (inertia +-40 %, motor constant -20 % on 14.0 V, 2 more samples of loop delay on a heavy stand).
 # The training suite's delay margin flies `steps` with 2 more samples on the stand itself; here
 # the same delay flies other manoeuvres (pulse, yaw_step) and the heavy stand.
+# saturating_gust: a 1 N m roll gust (5-11 s) pins the stand on its +35 deg stop by design;
+# stop_until_s 11 judges the return: a set that winds up and slams onto the opposite stop fails.
 description: other manoeuvres, plants outside the training ensemble, a gust
 plants:
   nominal: {}
@@ -28,3 +30,4 @@ members:
   - {scenario: disturbance_step, plant: weak}
   - {scenario: yaw_step, plant: light}
   - {scenario: pulse, plant: heavy_late2}
+  - {scenario: saturating_gust, plant: nominal, stop_until_s: 11.0}

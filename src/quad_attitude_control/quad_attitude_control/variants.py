@@ -34,6 +34,12 @@ roll or pitch beyond what one rotor pair can make, yaw given up first). The inte
 I^lambda, and the PID's integral, do not integrate an input of the sign of S_SAT (they may
 unwind); the I^lambda integrators are never clamped (fractional.integral_step says why) and
 stay frozen while the integral term has zero gain.
+Integration band (conditional integration on a large error, issue 22): the I^lambda
+integrators also stand still while the fuzzy stage's proportional input is outside
++-I_BAND of its range (|v1| = |Kp e| >= I_BAND). A stand pinned on its stop by a gust beyond
+the actuators is not saturated in the actuators' sense (the torque stays inside the ESC range
+while the error is 35 deg), and integrating there wound the suite-tuned sets (lambda ~1.1)
+into a slam onto the opposite stop; inside the band a constant torque is still held.
 """
 import math
 
@@ -55,6 +61,7 @@ VARIANT_IDS = {'it2_fopid': 0, 'it2_nl_fopid': 1, 'adaptive_it2_fopid': 2,
                'adaptive_it2_nl_fopid': 3, 'pid': 4}
 V_PID = 4
 BLOCK = 32
+I_BAND = 0.5        # |v1| at and beyond which I^lambda does not integrate (module docstring)
 
 # Global columns of P: the raw global parameters in params.py order (variant excluded), then
 # derived values. Literal here so the cached kernel can never see a stale layout.
@@ -403,7 +410,8 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                         dwv[j] = MT[s + S_DLP, c] + d_coef * (dwv[j] - MT[s + S_DLP, c])
                         MT[s + S_DLP, c] = dwv[j]
                 # I^lambda: 1 or 2 integrators (integral_step), frozen while the last step's
-                # torque was cut in the direction of w (S_SAT, anti-windup) or while the
+                # torque was cut in the direction of w (S_SAT, anti-windup), while the error is
+                # outside the integration band (|v1| >= I_BAND; ev holds v1 here) or while the
                 # integral term has no gain (nothing to hold; no state to kick on a re-tune).
                 oo = o + A_OPI
                 ss = s + S_OPI
@@ -412,7 +420,8 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                     c = a + j
                     w = fz[3 * ax, j]
                     gain = PT[gi, c] + PT[gi + 1, c] if nonlin else PT[gi, c]
-                    hold = MT[s + S_SAT, c] * w > 0.0 or gain == 0.0
+                    hold = (MT[s + S_SAT, c] * w > 0.0 or gain == 0.0
+                            or abs(ev[ax, j]) >= I_BAND)
                     i1 = MT[ss + MS_INT1, c]
                     i2 = MT[ss + MS_INT2, c]
                     two = PT[oo + OP_N, c] > 1.5

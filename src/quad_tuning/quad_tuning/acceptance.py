@@ -78,21 +78,24 @@ def limit_cycle(err_deg, dt, hysteresis_deg=HYSTERESIS_DEG, min_crossings=MIN_CR
             'crossings': len(times)}
 
 
-def episode_checks(run):
+def episode_checks(run, stop_until_s=0.0):
     """
     Return {'ok': bool, 'reasons': [str], ...} of one flight (longrun.fly's dict).
 
-    Finite, off the stops, no limit cycle on any axis after the settling time, settled within
-    SETTLE_TOL_DEG over the last TAIL_S of every hold.
+    Finite, off the stops (from `stop_until_s` on: the member's gust pins the stand before it),
+    no limit cycle on any axis after the settling time, settled within SETTLE_TOL_DEG over the
+    last TAIL_S of every hold.
     """
     dt = float(run['dt'])
     y, r = np.asarray(run['y_true']), np.asarray(run['r'])
     reasons = []
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(run['esc']))):
         return {'ok': False, 'reasons': ['non-finite flight']}
-    peak = float(np.degrees(np.max(np.abs(y[:, :2]))))
+    judged = y[int(round(stop_until_s / dt)):, :2]
+    peak = float(np.degrees(np.max(np.abs(judged)))) if len(judged) else 0.0
     if peak >= STOP_DEG:
-        reasons.append(f'touches a stop (|roll/pitch| up to {peak:.1f} deg)')
+        after = f' after t = {stop_until_s:g} s' if stop_until_s > 0.0 else ''
+        reasons.append(f'touches a stop{after} (|roll/pitch| up to {peak:.1f} deg)')
     err = r - y
     err[:, 2] = (err[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
     err = np.degrees(err)
@@ -132,7 +135,8 @@ def validate(variant, params, suite='validation', plant_params=None, seed=None):
     base = default_plant_params() if plant_params is None else plant_params
     members, reasons = {}, []
     for m in s.members:
-        got = episode_checks(fly(variant, params, m.scenario, m.plant_params(base), seed=seed))
+        got = episode_checks(fly(variant, params, m.scenario, m.plant_params(base), seed=seed),
+                             m.stop_until_s)
         members[m.label] = got
         reasons += [f'{m.label}: {why}' for why in got['reasons']]
     return {'suite': s.describe(), 'ok': not reasons, 'members': members, 'reasons': reasons}

@@ -11,7 +11,9 @@ A suite is a YAML file in config/suites (DESIGN §7, "Tuned for a stand"):
     members:
       - {scenario: steps, plant: slow_late}
 
-A member is one scenario (config/scenarios) flown on one plant of the suite. The plant keys
+A member is one scenario (config/scenarios) flown on one plant of the suite; a validation
+member may add `stop_until_s` (the acceptance's stop check starts there: a gust beyond the
+actuators pins the stand on its stop by design, and what is judged is the return). The plant keys
 scale the base stand's (config/plant_sim.yaml or an identified twin) inertias ixx, iyy, izz
 (`inertia_scale`), motor constants K_tm and K_em together (`motor_constant_scale`: for a DC
 motor in SI units they are one constant), set the battery voltage (`battery_v`), add samples
@@ -48,6 +50,7 @@ class Member:
     scenario: object            # a loaded quad_tuning.scenario.Scenario
     plant_name: str
     plant: dict                 # the suite's plant keys (PLANT_KEYS)
+    stop_until_s: float = 0.0   # acceptance: touching a stop before this time is by design
 
     @property
     def label(self):
@@ -124,8 +127,16 @@ def load_suite(name_or_path):
     digest = hashlib.sha256(text.encode())
     members, seen = [], set()
     for row in rows:
-        if not isinstance(row, dict) or set(row) != {'scenario', 'plant'}:
-            raise SuiteError(f'{path}: each member is {{scenario: NAME, plant: NAME}}, '
+        if (not isinstance(row, dict) or not {'scenario', 'plant'} <= set(row)
+                or set(row) - {'scenario', 'plant', 'stop_until_s'}):
+            raise SuiteError(f'{path}: each member is {{scenario: NAME, plant: NAME}} '
+                             f'(optionally stop_until_s: SECONDS), got {row!r}.')
+        try:
+            stop_until = float(row.get('stop_until_s', 0.0))
+        except (TypeError, ValueError):
+            stop_until = float('nan')
+        if not stop_until >= 0.0:
+            raise SuiteError(f'{path}: stop_until_s must be a number of seconds >= 0, '
                              f'got {row!r}.')
         if row['plant'] not in plants:
             raise SuiteError(f"{path}: member plant '{row['plant']}' is not in plants "
@@ -134,7 +145,7 @@ def load_suite(name_or_path):
         if row['scenario'] not in seen:
             seen.add(row['scenario'])
             digest.update(scenario_path(row['scenario']).read_bytes())
-        members.append(Member(scenario, row['plant'], plants[row['plant']]))
+        members.append(Member(scenario, row['plant'], plants[row['plant']], stop_until))
     return Suite(path.stem, path, digest.hexdigest(), str(doc.get('description', '')), members)
 
 
