@@ -62,9 +62,15 @@ def _hold_error(variant, params, error, steps, M=None, P=None):
 
 
 def _saturating(variant, torque_limit):
-    """Roll gains that ask for ~5 N m on a 0.5 rad error (the mixer can make 0.92 N m)."""
-    p = {'roll.torque_limit': torque_limit, 'roll.kp': 10.0, 'roll.k1': 5.0, 'roll.k11': 5.0,
-         'roll.k2': 0.5, 'roll.k21': 0.5, 'roll.gamma_p': 0.0, 'roll.gamma_d': 0.0}
+    """
+    Roll gains that ask for ~4.5 N m on a 0.5 rad error (the mixer can make 0.92 N m).
+
+    kp 0.9: |v1| = 0.45, inside the integration band, so only the torque cut can stop the
+    integrator here.
+    """
+    p = {'roll.torque_limit': torque_limit, 'roll.kp': 0.9, 'roll.k1': 10.0, 'roll.k11': 10.0,
+         'roll.beta1': 1.0, 'roll.k2': 0.5, 'roll.k21': 0.5, 'roll.gamma_p': 0.0,
+         'roll.gamma_d': 0.0}
     if variant == 'pid':
         p.update({'roll.pid_kp': 10.0, 'roll.pid_ki': 1.0, 'roll.pid_i_limit': 100.0})
     return p
@@ -78,7 +84,7 @@ def test_the_integrator_stops_while_the_torque_is_cut_and_unwinds_after(variant,
 
     `mixer`: torque_limit 100 N m, so only the ESC range cuts the torque (the old rule, which
     froze only at +-torque_limit, integrated here until its clamp). `torque_limit`: 0.3 N m.
-    The sign of the cut (S_SAT) is +1; a small reversed error unwinds the integrator at once.
+    The sign of the cut (S_SAT) is +1; a reversed error (inside the band) unwinds it at once.
     """
     col = 1 if variant == 'pid' else 0
     P, M, tr = _hold_error(variant, _saturating(variant, 100.0 if where == 'mixer' else 0.3),
@@ -89,7 +95,7 @@ def test_the_integrator_stops_while_the_torque_is_cut_and_unwinds_after(variant,
     assert (tr[1:, col] == tr[0, col]).all(), tr[:5, col]
     if where == 'torque_limit':
         assert (tr[:, 3] == 0.3).all()
-    _, _, back = _hold_error(variant, {}, -0.01, 3, M=M, P=P)
+    _, _, back = _hold_error(variant, {}, -0.01 if variant == 'pid' else -0.2, 3, M=M, P=P)
     assert back[0, col] < tr[-1, col]
 
 
@@ -116,3 +122,23 @@ def test_an_integral_term_without_gain_does_not_integrate(variant):
     p = {'roll.k2': 0.0, 'roll.k21': 0.0, 'roll.k22': 0.0, 'roll.gamma_p': 0.0}
     _, _, tr = _hold_error(variant, p, 0.2, 50)
     assert (tr[:, 0] == 0.0).all()
+
+
+@pytest.mark.parametrize('variant', FUZZY)
+def test_the_integrator_stands_still_outside_the_integration_band(variant):
+    """
+    A held error beyond the band (|Kp e| >= I_BAND) with the torque far from any limit.
+
+    A stand pinned on its stop by a gust: the actuators are not saturated, the error is large
+    and constant. Integrating there wound the suite-tuned sets into a slam onto the opposite
+    stop (saturating_gust); the band holds I^lambda while the error is outside it, and the same
+    gains integrate sample by sample once the error is back inside.
+    """
+    p = {'roll.kp': 2.0, 'roll.k1': 0.01, 'roll.k11': 0.01, 'roll.k2': 0.01, 'roll.k21': 0.01,
+         'roll.lam': 0.5, 'roll.gamma_p': 0.0, 'roll.gamma_d': 0.0}
+    e_out = 1.01 * v.I_BAND / 2.0                # |v1| just outside the band
+    P, M, tr = _hold_error(variant, p, e_out, 200)
+    assert (tr[:, 2] == 0.0).all()               # no torque cut: the band alone holds
+    assert (tr[:, 0] == 0.0).all(), tr[:5, 0]
+    _, _, back = _hold_error(variant, {}, 0.99 * v.I_BAND / 2.0, 50, M=M, P=P)
+    assert (np.diff(back[10:, 0]) > 0.0).all() and back[-1, 0] > 0.0
