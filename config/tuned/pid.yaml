@@ -1,6 +1,7 @@
-# Tuned by GWO (30 runs x 30 agents x 60 iterations, seed 1, protocol robust) on pulse: best J = 27.4762 deg s (refinement of start 1).
-# Produced by: python -m quad_tuning.tune --variant all --out config/tuned
+# Tuned by GWO (4 runs x 30 agents x 60 iterations, seed 1, protocol robust) on suite train (bd7e35e87fe0): best J = 333.9751 deg s (refinement of start 1).
+# Produced by: python -m quad_tuning.tune --variant all --runs 4 --out config/tuned
 attitude_controller:
-  ros__parameters: {variant: pid, roll.pid_kp: 1.191302794106481, pitch.pid_kp: 1.1983756105745538, yaw.pid_kp: 0.5009308498897854,
-    roll.pid_ki: 0.0, pitch.pid_ki: 0.0, yaw.pid_ki: 0.0, roll.pid_kd: 0.14744778358499724, pitch.pid_kd: 0.1480658751798831,
-    yaw.pid_kd: 0.01171875}
+  ros__parameters: {variant: pid, roll.pid_kp: 0.48604262412503196, pitch.pid_kp: 0.4772129145780113,
+    yaw.pid_kp: 0.7062196205682918, roll.pid_ki: 0.17079186647145284, pitch.pid_ki: 0.11018324889862591,
+    yaw.pid_ki: 0.030950653479123267, roll.pid_kd: 0.08965061309693254, pitch.pid_kd: 0.08823543134214328,
+    yaw.pid_kd: 0.13902465301678643}

@@ -1,7 +1,9 @@
 """Acceptance on the validation suite: the limit-cycle detector, settling, rejection reasons."""
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import yaml
 
 from quad_tuning import acceptance, longrun, tune
 from quad_tuning.design import load_space
@@ -16,6 +18,9 @@ PULSE_PID = {'variant': 'pid', 'roll.pid_kp': 1.191302794106481,
              'yaw.pid_kd': 0.01171875}
 # The same with yaw damped: settles on yaw_step.
 DAMPED_PID = dict(PULSE_PID, **{'yaw.pid_kd': 0.08})
+SUITE_IT2_FOPID = yaml.safe_load(
+    (Path(__file__).parent / 'data' / 'suite_e7101ed_it2_fopid.yaml').read_text()
+)['attitude_controller']['ros__parameters']
 
 
 def test_detector_flags_a_sustained_oscillation_only():
@@ -49,6 +54,36 @@ def test_touching_a_stop_and_not_settling_are_reasons():
     assert any(r.startswith('pitch does not settle') for r in reasons)
     run['y_true'][50, 2] = np.nan
     assert acceptance.episode_checks(run)['reasons'] == ['non-finite flight']
+
+
+def test_a_stop_before_stop_until_s_is_by_design_and_after_it_a_reason():
+    """saturating_gust pins the stand until ~10 s: only a stop after stop_until_s counts."""
+    run = longrun.fly('pid', DAMPED_PID, 'yaw_step')
+    run['y_true'] = run['y_true'].copy()
+    k = int(round(4.0 / run['dt']))
+    run['y_true'][k, 0] = np.radians(35.0)
+    assert any('touches a stop' in r for r in acceptance.episode_checks(run)['reasons'])
+    assert acceptance.episode_checks(run, stop_until_s=5.0)['ok']
+    run['y_true'][2 * k, 1] = np.radians(-35.0)
+    reasons = acceptance.episode_checks(run, stop_until_s=5.0)['reasons']
+    assert reasons == ['touches a stop after t = 5 s (|roll/pitch| up to 35.0 deg)']
+
+
+def test_the_validation_gust_rejects_a_set_that_slams_onto_the_opposite_stop():
+    """
+    saturating_gust@nominal: the gust pins every set on +35 deg; a wound-up return is refused.
+
+    The suite-tuned it2_fopid of study e7101ed (roll lambda 1.08, data/): on the law before the
+    integration band (5907b1f) it slammed onto -35 deg at t = 10.4 s, which the stop check after
+    stop_until_s refuses (the test above); with the band it returns within a few degrees.
+    """
+    one = load_suite('validation')
+    member = [m for m in one.members if m.label == 'saturating_gust@nominal']
+    assert member and member[0].stop_until_s == 11.0
+    val = type(one)(one.name, one.path, one.digest, one.description, member)
+    out = acceptance.validate('it2_fopid', SUITE_IT2_FOPID, suite=val)
+    assert out['ok'], out['reasons']
+    assert out['members']['saturating_gust@nominal']['peak_roll_pitch_deg'] < 10.0
 
 
 def test_acceptance_rejects_a_known_bad_candidate_with_its_reason():

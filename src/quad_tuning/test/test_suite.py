@@ -68,6 +68,18 @@ def test_suite_digest_follows_the_scenario_files(tmp_path):
         suites.load_suite(tmp_path / 'bad.yaml')
 
 
+def test_a_member_may_say_until_when_its_stop_is_by_design(tmp_path):
+    text = 'members:\n  - {scenario: pulse, plant: p%s}\nplants:\n  p: {}\n'
+    (tmp_path / 's.yaml').write_text(text % ', stop_until_s: 11')
+    assert suites.load_suite(tmp_path / 's.yaml').members[0].stop_until_s == 11.0
+    (tmp_path / 's.yaml').write_text(text % '')
+    assert suites.load_suite(tmp_path / 's.yaml').members[0].stop_until_s == 0.0
+    for bad in (', stop_until_s: -1', ', stop_until_s: soon', ', stop_after_s: 3'):
+        (tmp_path / 's.yaml').write_text(text % bad)
+        with pytest.raises(suites.SuiteError, match='stop_until_s'):
+            suites.load_suite(tmp_path / 's.yaml')
+
+
 @pytest.mark.parametrize('plant, columns', [
     ({'inertia_scale': 1.3}, ('model.ixx', 'model.iyy', 'model.izz')),
     ({'motor_constant_scale': 0.85}, ('model.motor_torque_constant',
