@@ -5,10 +5,17 @@ u = kp e + I - kd * lowpass(measured rate - setpoint slope), derivative on measu
 step does not kick), I = integral of ki e clamped to +-pid_i_limit [N m]. Anti-windup by
 conditional integration, as the FOPID's (variants.py): I is frozen while the output is at
 +-torque_limit in the direction of the error, or while the last step's torque was cut (by the
-torque limit or by the mixer's ESC range, `sat` = the sign of the cut) in that direction.
+torque limit or by the mixer's ESC range, `sat` = the sign of the cut) in that direction,
+and while the error is outside the integration band, |e| >= I_BAND_RAD (0.25 rad, 14.3 deg:
+the band of the fuzzy variants, |Kp e| >= 0.5, at the input scale 2 /rad of the PID-equivalent
+fuzzy set, design.pid_equivalent). A stand pinned on its stop by a gust beyond the actuators
+has its actuators unsaturated and a 35 deg error: without the band the suite-tuned PID's
+integral wound to its clamp there and the return undershot by 15.6 deg (saturating_gust).
 Output [N m].
 """
 from numba import njit
+
+I_BAND_RAD = 0.25       # |e| [rad] at and beyond which the integral does not integrate
 
 
 @njit(cache=True, inline='always')
@@ -21,7 +28,8 @@ def pid_step(e, rate_err, integ, dlp, ts, kp, ki, kd, d_coef, i_limit, u_limit, 
     """
     dlp = dlp + d_coef * (rate_err - dlp)
     u_free = kp * e + integ + kd * dlp
-    saturated = (abs(u_free) >= u_limit and u_free * e > 0.0) or sat * e > 0.0
+    saturated = ((abs(u_free) >= u_limit and u_free * e > 0.0) or sat * e > 0.0
+                 or abs(e) >= I_BAND_RAD)
     if not saturated:
         integ = min(max(integ + ts * ki * e, -i_limit), i_limit)
     u = kp * e + integ + kd * dlp

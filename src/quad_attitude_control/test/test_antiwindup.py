@@ -142,3 +142,14 @@ def test_the_integrator_stands_still_outside_the_integration_band(variant):
     assert (tr[:, 0] == 0.0).all(), tr[:5, 0]
     _, _, back = _hold_error(variant, {}, 0.99 * v.I_BAND / 2.0, 50, M=M, P=P)
     assert (np.diff(back[10:, 0]) > 0.0).all() and back[-1, 0] > 0.0
+
+
+def test_the_pid_integral_stands_still_outside_its_band():
+    """The PID's band, |e| >= I_BAND_RAD: the suite-tuned PID wound 15.6 deg without it."""
+    from quad_attitude_control.pid import I_BAND_RAD
+    p = {'roll.pid_kp': 0.1, 'roll.pid_ki': 0.1, 'roll.pid_kd': 0.0, 'roll.pid_i_limit': 100.0}
+    P, M, tr = _hold_error('pid', p, 1.01 * I_BAND_RAD, 100)
+    assert (tr[:, 2] == 0.0).all() and (np.abs(tr[:, 3]) < 0.1).all()   # far from any limit
+    assert (tr[:, 1] == 0.0).all(), tr[:5, 1]
+    _, _, back = _hold_error('pid', {}, 0.99 * I_BAND_RAD, 20, M=M, P=P)
+    assert (np.diff(back[:, 1]) > 0.0).all() and back[0, 1] > 0.0
