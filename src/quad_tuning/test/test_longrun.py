@@ -135,24 +135,46 @@ def test_saturating_steps_under_a_constant_torque_do_not_grow(variant):
     assert longrun.summary(run, params)['last_vs_first'] <= 0.10
 
 
+def gust_return(variant, params):
+    """Fly saturating_gust; return (y roll [deg], t, undershoot below the final level [deg])."""
+    run = longrun.fly(variant, params, 'saturating_gust')
+    t = run['t']
+    y = np.degrees(run['y_true'][:, 0])
+    final = y[t >= t[-1] - 3.0].mean()
+    return run, y, t, final - y[t >= 8.0].min()
+
+
+def without_integral(params):
+    """The same gains with every integral gain 0 (k2, k21, k22, pid_ki): nothing to wind up."""
+    return {k: (0.0 if k.split('.')[-1] in ('k2', 'k21', 'k22', 'pid_ki') else x)
+            for k, x in params.items()}
+
+
 @pytest.mark.parametrize('limit', ['torque_limit', 'esc_range'])
 @pytest.mark.parametrize('variant', longrun.ADAPTIVE + ('it2_fopid', 'it2_nl_fopid'))
 def test_the_stand_returns_from_a_saturating_gust_without_windup(variant, limit):
     """
     A gust beyond the actuators pins the stand on its stop; it returns without windup.
 
-    saturating_gust: the gust pushes the stand onto its +35 deg stop; the return undershoots
-    by less than 2.5 deg and is within 1 deg of level at the end. `esc_range`: esc_max_us 1600
-    and torque_limit 2 N m, so only the mixer's ESC range (0.35 N m of roll) limits the
-    torque; the former anti-windup, which froze only at +-torque_limit, wound up there
-    (3.7-6.1 deg).
+    saturating_gust: the gust pushes the stand onto its +35 deg stop. Windup is what the
+    integral adds to the return: the undershoot below the final level exceeds that of the same
+    gains without integral action (no state to wind) by less than 2.5 deg, the stand stays
+    clear of the opposite stop, and it settles within 1 deg of level. (The undershoot itself
+    is the gains' P/D transient from a 35 deg release: 2.3-4.1 deg without integral for the
+    suite-tuned it2_fopid.) Caught: the law before the integration band (the suite-tuned sets
+    slammed onto -35 deg, excess ~35 deg) and the anti-windup that froze only at
+    +-torque_limit (`esc_range`, pulse-tuned sets: 3.7-6.1 deg). `esc_range`: esc_max_us 1600
+    and torque_limit 2 N m, so only the mixer's ESC range (0.35 N m of roll) limits the torque.
+    Not the PID: the suite-tuned PID (roll Ki 1.2) integrates on the way into the stop, inside
+    its band, and its return undershoots 10.6 deg (14.8 with `esc_range`) more than without
+    integral (docs/controller.md; the acceptance's gust member checks only the stop).
     """
     params = tuned(variant)
     if limit == 'esc_range':
         params.update({'esc_max_us': 1600.0, 'roll.torque_limit': 2.0})
-    run = longrun.fly(variant, params, 'saturating_gust')
-    t = run['t']
-    y = np.degrees(run['y_true'][:, 0])
+    run, y, t, under = gust_return(variant, params)
+    *_, under_free = gust_return(variant, without_integral(params))
     assert y[(t >= 5.0) & (t < 11.0)].max() >= 34.0           # the gust saturates
-    assert y[t >= 8.0].min() >= -2.5
+    assert y[t >= 8.0].min() >= -20.0                         # clear of the opposite stop
+    assert under - under_free <= 2.5, (under, under_free)
     assert abs(hold_offset_deg(run)) <= 1.0                  # and settles back

@@ -161,9 +161,11 @@ def test_robust_protocol_trains_on_the_suite_and_names_it(tmp_path):
 # From `python -m quad_tuning.tune --variant pid,it2_fopid --agents 4 --iterations 2 --runs 2
 # --seed 3 --protocol paper --scenario pulse` at a08501b (anti-windup against the actuator
 # limits: these random-start candidates saturate, so their costs moved from the values of
-# e4840a3: pid run 1 44.8399 -> 44.5461, it2_fopid 396.30 / 761.18 -> 345.68 / 874.47).
-PAPER_GOLDEN = {'pid': [54.15513747909001, 44.54609053846025],
-                'it2_fopid': [345.68281046540903, 874.4705428250427]}
+# e4840a3: pid run 1 44.8399 -> 44.5461, it2_fopid 396.30 / 761.18 -> 345.68 / 874.47), and
+# again at 30e6da8 (the integration bands of I^lambda and of the PID's integral: pid
+# 54.155 / 44.546 -> 47.692 / 89.741, it2_fopid 345.68 / 874.47 -> 343.06 / 2726.23).
+PAPER_GOLDEN = {'pid': [47.69222912956234, 89.74056291039915],
+                'it2_fopid': [343.05683587174127, 2726.2327171003103]}
 
 
 def test_paper_protocol_is_unchanged_and_bit_reproducible(tmp_path):
