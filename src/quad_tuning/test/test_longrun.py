@@ -145,7 +145,7 @@ def gust_return(variant, params):
 
 
 def without_integral(params):
-    """The same gains with every integral gain 0 (k2, k21, k22, pid_ki): nothing to wind up."""
+    """Return the same gains with every integral gain 0 (k2, k21, k22, pid_ki): nothing to wind."""
     return {k: (0.0 if k.split('.')[-1] in ('k2', 'k21', 'k22', 'pid_ki') else x)
             for k, x in params.items()}
 

@@ -1,9 +1,9 @@
 """
-The committed tuned gains (config/tuned, the robust protocol on the training suite) are stable
-and beat the presets and defaults where they were tuned.
+The committed tuned gains (config/tuned, the robust protocol on the suite) are stable.
 
-For every variant, on the training suite config/suites/train.yaml (every member on its stand,
-training noise seeds 1 and 2, the cost the tuner minimised): J(tuned) < J(Table 4 preset in
+They beat the presets and defaults where they were tuned. For every variant, on the training
+suite config/suites/train.yaml (every member on its stand, training noise seeds 1 and 2, the
+cost the tuner minimised): J(tuned) < J(Table 4 preset in
 config/controller) and J(tuned) < J(untuned defaults of params.py). On `pulse` (not trained on
 since the suite protocol) the tuned controller flies the whole episode inside the envelope (no
 penalty) with and without sensor noise.

@@ -32,13 +32,16 @@ from quad_tuning.tune import nested_start
 space = design.load_space('adaptive_it2_nl_fopid')
 tuned = config_dir() / 'tuned'
 summary = json.loads((tuned / f'{space.variant}.summary.json').read_text())
-# Tuned controllers: the 30 run bests and the chosen (refined) set of adaptive_it2_nl_fopid,
-# and it2_fopid's 30 cold-started run bests at their nested points in this space (the warm-
+# Tuned controllers: the run bests and the chosen (refined) set of adaptive_it2_nl_fopid,
+# and it2_fopid's cold-started run bests at their nested points in this space (the warm-
 # started runs may all end at one point).
 X = [run['best_vector'] for run in summary['runs']] + [summary['chosen']['vector']]
 it2 = design.load_space('it2_fopid')
 for run in json.loads((tuned / 'it2_fopid.summary.json').read_text())['runs']:
     X.append(nested_start(space, it2.to_params(np.array(run['best_vector'])))[0])
+# and 25 random candidates inside the bounds (a study of a few runs gives few distinct points)
+rng = np.random.default_rng(7)
+X += list(space.lower + rng.random((25, space.lower.size)) * (space.upper - space.lower))
 X = np.array(X)
 J = batch_eval.BatchEvaluator(space, 'pulse', noise=True)(X)
 print(json.dumps({'wide': wide, 'zmm': 'zmm' in asm, 'again': use_wide_vectors(),
@@ -66,8 +69,10 @@ def test_wide_vectors_compile_512_bit_code_with_the_same_costs():
         assert not default['zmm']
     assert wide['J'] == default['J']          # bit for bit (hex of every cost)
     J = np.array([float.fromhex(j) for j in wide['J']])
-    # all fly; runs that ended at the same point (the nested warm start) give the same cost
-    assert np.all(J < 1e3) and len(set(wide['J'])) == wide['distinct'] >= 30
+    # the tuned ones fly; runs that ended at one point (the nested warm start) share a cost
+    n_tuned = len(J) - 25
+    assert np.all(J[:n_tuned] < 1e3) and wide['distinct'] >= 30
+    assert len(set(wide['J'][:n_tuned])) == wide['distinct'] - 25
 
 
 def test_no_switch_once_numba_has_fixed_its_target():
