@@ -7,6 +7,7 @@ saved data are rendered again THEN every block is what the command wrote, every 
 in docs/ belongs to a generator; a hand-edited number or a re-tune without rerunning fails.
 """
 import json
+import re
 import shutil
 
 import pytest
@@ -50,7 +51,8 @@ def test_a_hand_edited_table_fails(docs_copy):
     path = docs_copy / 'experiments.md'
     text = path.read_text()
     body = doc_tables.blocks(text)['floor'][1]
-    edited = body.replace('| it2_fopid | 1.', '| it2_fopid | 2.', 1)
+    edited = re.sub(r'(\| it2_fopid \| )(\d)', lambda m: m[1] + str((int(m[2]) + 1) % 10), body,
+                    count=1)             # one digit of the it2_fopid row, whatever the figures
     assert edited != body
     path.write_text(doc_tables.replace(text, 'floor', edited))
     problems = doc_tables.check('floor')
