@@ -13,9 +13,12 @@ In the default namespace the names below are the ones resolved.
 
 Topics (QoS in brackets):
 - /attitude: sensor_msgs/msg/Imu [sensor data: best effort, keep last 5]. orientation = the
-  quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = rates (p, q, r) [rad/s],
-  equal to the Euler rates in the stand model of Eq. (15); linear_acceleration_covariance[0] = -1
-  (not provided); header.stamp = sample time t_k.
+  quaternion of roll, pitch, yaw (ZYX, REP 103); angular_velocity = the Euler rates (roll',
+  pitch', yaw') [rad/s], the derivative of the published angles that the controller's e-dot
+  takes; in the stand model of Eq. (15) they equal the body rates, a gyro's body rates (p, q,
+  r) are not: serial_bridge converts the board's (body_to_euler_rates) and the boards convert
+  the model's Euler rates into what their gyro reads (euler_to_body_rates);
+  linear_acceleration_covariance[0] = -1 (not provided); header.stamp = sample time t_k.
 - /attitude_setpoint: geometry_msgs/msg/Vector3Stamped [reliable, keep last 100; the schedule's
   publishers (setpoint_player, GraphSession) offer transient local]. vector.x, .y, .z = roll,
   pitch, yaw [rad]; takes effect at header.stamp (a zero stamp means now). The controller
@@ -104,6 +107,31 @@ def quaternion_to_euler(x, y, z, w):
     pitch = math.asin(s)
     yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     return roll, pitch, yaw
+
+
+def euler_to_body_rates(roll, pitch, droll, dpitch, dyaw):
+    """
+    Return the body rates (p, q, r) [rad/s] of Euler rates (ZYX) at (roll, pitch) [rad].
+
+    p = roll' - sin(pitch) yaw', q = cos(roll) pitch' + sin(roll) cos(pitch) yaw',
+    r = -sin(roll) pitch' + cos(roll) cos(pitch) yaw': what a gyro fixed to the stand reads.
+    """
+    sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
+    return (droll - sp * dyaw, cr * dpitch + sr * cp * dyaw, -sr * dpitch + cr * cp * dyaw)
+
+
+def body_to_euler_rates(roll, pitch, p, q, r):
+    """
+    Return the Euler rates (roll', pitch', yaw') [rad/s] of body rates (p, q, r) (ZYX).
+
+    The inverse of euler_to_body_rates (as the firmware's attitude filter integrates them);
+    singular at pitch = +-90 deg, which a stand (stops at +-35 deg) never reaches: cos(pitch)
+    is held at 1e-6 or more.
+    """
+    sr, cr = math.sin(roll), math.cos(roll)
+    cp = max(1e-6, math.cos(pitch))
+    s = q * sr + r * cr
+    return (p + math.sin(pitch) / cp * s, q * cr - r * sr, s / cp)
 
 
 def stamp_to_ns(stamp):

@@ -263,7 +263,11 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         msg.header.frame_id = itf.FRAME_ID
         o = msg.orientation
         o.x, o.y, o.z, o.w = itf.euler_to_quaternion(t.roll, t.pitch, t.yaw)
-        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = t.p, t.q, t.r
+        # The board's gyro reads body rates; the topic carries the Euler rates the controller's
+        # e-dot takes (interface.py): at 15 deg of roll a pitch edge is a yaw-rate spike of
+        # 0.26 x the pitch rate otherwise (issue 24: the nonlinear FOPIDs limit-cycled in yaw).
+        w = msg.angular_velocity
+        w.x, w.y, w.z = itf.body_to_euler_rates(t.roll, t.pitch, t.p, t.q, t.r)
         msg.linear_acceleration_covariance[0] = -1.0
         self.pub.publish(msg)
         self._publish_applied(t, msg.header.stamp)

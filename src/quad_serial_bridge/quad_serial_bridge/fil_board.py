@@ -57,6 +57,8 @@ import threading
 import time
 from pathlib import Path
 
+from quad_attitude_control import interface as itf
+
 from . import protocol as P
 from .simavr_stand import build_firmware, build_harness, F_CPU_HZ, FIRMWARE_DIR, HARNESS_SOURCE
 from .stand import StandAdapter
@@ -86,10 +88,9 @@ def mpu_registers(att, rates):
     about its centre: no linear acceleration).
     """
     roll, pitch = att[0], att[1]
-    dr, dp, dy = rates
     sr, cr, sp, cp = math.sin(roll), math.cos(roll), math.sin(pitch), math.cos(pitch)
     acc = (-sp, sr * cp, cr * cp)
-    body = (dr - sp * dy, cr * dp + sr * cp * dy, -sr * dp + cr * cp * dy)
+    body = itf.euler_to_body_rates(roll, pitch, *rates)
     k = math.degrees(1.0) * GYRO_LSB_PER_DEG_S
     return tuple(_lsb(a * ACC_LSB_PER_G) for a in acc) + tuple(_lsb(w * k) for w in body)
 
@@ -413,7 +414,6 @@ def _ros_side():
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    from quad_attitude_control import interface as itf
     from quad_attitude_control.command_check import by_name
     rclpy.init()
     node = rclpy.create_node('fil_board_clock')

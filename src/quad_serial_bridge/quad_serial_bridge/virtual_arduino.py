@@ -67,6 +67,8 @@ import tty
 
 import yaml
 
+from quad_attitude_control import interface as itf
+
 from . import protocol as P
 from .firmware_logic import applied_at, FirmwareLogic
 from .stand import load_plant_file, StandAdapter
@@ -456,6 +458,9 @@ class VirtualArduino:
         if self.port.master is None or now < self.faults.stall_until:
             return
         att, rates = self.stand.measure()
+        # The board's gyro reads body rates (the firmware's telemetry p, q, r), not the
+        # model's Euler rates: serial_bridge converts them back, as for the real board.
+        rates = itf.euler_to_body_rates(att[0], att[1], *rates)
         if self.logic.imu_sample(att, rates, now):
             self._write_eeprom()
             self._send_status(now)
