@@ -212,3 +212,60 @@ def test_episode_problems_names_every_starved_episode():
     assert 'armed in 50.0 %' in episode_problems(dict(good, armed_fraction=0.5), 0, 0, 0)[0]
     why, mark = episode_problems(dict(good, coverage=0.99), 0, 0, 0)
     assert why is None and mark == '1.0 % of the samples missing here'
+
+
+@pytest.mark.skipif(not (shutil.which('avr-gcc') and shutil.which('gcc')),
+                    reason='the AVR toolchain is missing (scripts/apt-packages.txt)')
+def test_fil_nonlinear_fopid_costs_what_the_simulation_does(tmp_path):
+    """
+    GIVEN the committed IT2-FLC + nonlinear FOPID (yaw's D term F3 = k31 |x|^1.435) WHEN it
+    flies the pulse scenario's first 8 s through the firmware (roll and pitch both at 15 deg
+    from 4 s on) THEN its cost is at most 10 % above the batch simulation's on the same seed
+    (and not below 70 % of it).
+
+    The board's gyro reads body rates; serial_bridge published them on /attitude as the Euler
+    rates the controller's e-dot takes, so at 15 deg of roll a pitch rate reached yaw's e-dot
+    as -0.26 x itself and the yaw axis limit-cycled at ~4 Hz while both were tilted (30 s:
+    40.34 deg s against the simulation's 23.95; python -m quad_experiments.fil_causes puts the
+    same cause in the simulation; 8 s: 5.25 against 4.38). FIL is not dearer than the
+    simulation otherwise: its loop has less delay (5 ms of sensor delay at 200 Hz and 4 ms of
+    link against one 20 ms sample) and the firmware's filter smooths the measured noise, so
+    fil_causes' model of it flies these 8 s at 3.71 (-15 %), and the 30 s flights of every
+    variant cost 3-6 % less than the simulation. 10 % above leaves the run-to-run spread of
+    FIL (3-4 %, the episode's start against the board in wall time) twice over.
+    """
+    out = tmp_path / 'nl'
+    cmd = [PYTHON, '-m', 'quad_experiments.hil', '--path', 'fil', '--variants', 'it2_nl_fopid',
+           '--seeds', '1', '--duration', '8', '--out', str(out)]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    print(run.stderr[-3000:])
+    assert run.returncode == 0, run.stderr[-3000:]
+    doc = json.loads((out / 'report.json').read_text())
+    (episode,) = doc['episodes'].values()
+    (sim,) = doc['summary']['it2_nl_fopid']['sim_J_per_seed']
+    print(f'FIL J {episode["J"]:.3f} (yaw IAE {episode["yaw"]["iae"]:.3f}), sim J {sim:.3f}')
+    assert 0.70 * sim <= episode['J'] <= 1.10 * sim
+
+
+@pytest.mark.skipif(not (shutil.which('avr-gcc') and shutil.which('gcc')),
+                    reason='the AVR toolchain is missing (scripts/apt-packages.txt)')
+def test_fil_second_episode_on_one_board_costs_as_the_first(tmp_path):
+    """
+    GIVEN one FIL board WHEN the same 4 s PID episode (seed 1000) is flown twice in a row
+    (--repeat 2) THEN the second costs what the first does, within 25 %.
+
+    The 4 s episode ends at the 15 deg roll step. The runner armed the next attempt with the
+    controller still at that setpoint, so the 1 s spin-up ramp flew the stand to 15 deg; the
+    episode's reset then put the stand back at rest, which the firmware's complementary
+    filter cannot see: the episode began with a 15 deg tilt error decaying at the filter's
+    0.5 s (re-flown attempts: 5.52 / 5.65 against 2.30-2.43 deg s; this test on the old
+    runner: 2.60 then 4.84, +86 %). The runner now holds the episode's first setpoint before
+    arming (2.49 then 2.23). 25 %: single 4 s episodes have cost 2.23-2.60 (the noise the
+    controller sees depends on where in the board's 20 ms frame the wall-clock reset lands),
+    a 15 % spread; the carry-over is over three times that.
+    """
+    out = _run('fil', 4.0, tmp_path, extra=('--repeat', '2'))
+    episodes = json.loads((out / 'report.json').read_text())['episodes']
+    first, second = episodes['pid_s1000']['J'], episodes['pid_s1000_r2']['J']
+    print(f'FIL J first {first:.3f}, second on the same board {second:.3f}')
+    assert abs(second - first) <= 0.25 * first

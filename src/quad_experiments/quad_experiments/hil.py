@@ -49,6 +49,11 @@ NICE = ('nice', '-n', '-10')    # the real-time chain at a raised priority where
 BOARDS = {'hil': 'virtual_arduino', 'fil': 'fil_board'}
 
 
+def episode_name(variant, seed, repeat=1):
+    """Return an episode's name in the report and its bag's folder: <variant>_s<seed>[_r<n>]."""
+    return f'{variant}_s{seed}' + (f'_r{repeat}' if repeat > 1 else '')
+
+
 def episode_metrics(run, scenario):
     """
     Return {axis: {iae, mae, rmse}} and 'J' [deg s] of one real-time episode.
@@ -207,6 +212,10 @@ class Flight:
         self.session = GraphSession(node, executor, plant='/serial_bridge')
         self.session.max_missing_fraction = 1.0 - MIN_COVERAGE
         self.arm_client = node.create_client(SetBool, '/serial_bridge/arm')
+        from geometry_msgs.msg import Vector3Stamped
+        self.hold_pub = node.create_publisher(
+            Vector3Stamped, itf.SETPOINT_TOPIC,
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         self.topic = itf.absolute(itf.ESC_APPLIED_TOPIC, node.get_namespace())
         self.applied = []       # (stamp [ns], CDR bytes) while recording
         self.rejected = []      # {variant, attempt, why} of every episode flown again
@@ -256,6 +265,28 @@ class Flight:
         while clock.now().nanoseconds < end and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
 
+    def hold(self, setpoint, timeout_s=5.0):
+        """
+        Make `setpoint` (roll, pitch, yaw) [rad] the controller's setpoint now (a zero stamp).
+
+        Before each attempt's arming: the stand flies the spin-up ramp at the episode's first
+        setpoint, not at the one the last episode (or a refused attempt) ended on. Otherwise
+        the ramp flew the stand to that attitude, the episode's reset put the stand back at
+        rest while the firmware's complementary filter kept its estimate of the tilt (FIL: it
+        cannot see the reset), and the episode began with a tilt error that decays at the
+        filter's 0.5 s (issue 24: 5.5 instead of 2.3 deg s, PID, 4 s, after a refused attempt).
+        """
+        from geometry_msgs.msg import Vector3Stamped
+        deadline = time.monotonic() + timeout_s
+        while not self.hold_pub.get_subscription_count() and time.monotonic() < deadline:
+            self.spin(0.05)     # (a message before the controller matched would be lost)
+        msg = Vector3Stamped()
+        msg.vector.x, msg.vector.y, msg.vector.z = (float(a) for a in setpoint)
+        self.hold_pub.publish(msg)
+        from rclpy.duration import Duration
+        if not self.hold_pub.wait_for_all_acked(Duration(seconds=timeout_s)):
+            raise RuntimeError('the controller did not take the setpoint before arming.')
+
     def arm(self, on, attempts=20):
         """Arm (on) or disarm the bridge; return its answer (arming retried while refused)."""
         from std_srvs.srv import SetBool
@@ -284,7 +315,9 @@ class Flight:
             except GraphError:
                 if time.monotonic() > deadline:
                     raise
+        first = scenario.setpoints(np.zeros(1))[0]
         for attempt in range(1, ATTEMPTS + 1):
+            self.hold(first)
             self.session.reset()
             self.arm(True)
             self.spin_node_time(RAMP_WAIT_S)
@@ -363,7 +396,7 @@ def summarise(metrics, sim=None):
              'attempts': [r['attempts'] for r in rows]}
         for axis in report.AXES:
             s[axis] = {m: stats.mean_ci([r[axis][m] for r in rows]) for m in report.METRICS}
-        if sim is not None and variant in sim and len(rows) >= 2:
+        if sim is not None and variant in sim and 2 <= len(rows) == len(sim[variant]):
             s['sim_J'] = stats.mean_ci(sim[variant])
             s['sim_J_per_seed'] = [float(x) for x in sim[variant]]
             s['diff_J'] = stats.paired(np.array(s['J_per_seed']), sim[variant])
@@ -396,10 +429,10 @@ def markdown_table(summary, path_name):
 
 def write_outputs(out, path_name, runs, metrics, sim, settings):
     """Write bags, Fig. 9, Fig. 10 (applied pulses), report.json and report.md; return summary."""
-    for (variant, seed), run in runs.items():
-        run['bag'].write(out / 'bags' / f'{variant}_s{seed}')
-    first = min(s for _, s in runs)
-    shown = {v: run for (v, s), run in runs.items() if s == first}
+    for (variant, seed, rep), run in runs.items():
+        run['bag'].write(out / 'bags' / episode_name(variant, seed, rep))
+    first = min(s for _, s, _ in runs)
+    shown = {v: run for (v, s, r), run in runs.items() if s == first and r == 1}
     label = 'HIL, virtual board' if path_name == 'hil' else 'FIL, firmware in simavr'
     fig9 = figures.save(figures.full_and_zoom_figure(
         shown, f'Attitude tracking, {label} (cf. paper Fig. 9)', '[deg]',
@@ -411,8 +444,7 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
     fig10 = figures.save(fig10, out / 'fig10_esc_applied.png')
     summary = summarise(metrics, sim)
     doc = {'path': path_name, 'settings': settings, 'summary': summary,
-           'episodes': {f'{v}_s{s}': m for (v, s), m in
-                        ((k, dict(m)) for k, m in _flat(metrics))}}
+           'episodes': {episode_name(*k): dict(m) for k, m in _flat(metrics)}}
     (out / 'report.json').write_text(json.dumps(doc, indent=2, sort_keys=True, default=float)
                                      + '\n')
     n = len(settings['seeds'])
@@ -446,7 +478,7 @@ def write_outputs(out, path_name, runs, metrics, sim, settings):
 def _flat(metrics):
     for variant, rows in metrics.items():
         for row in rows:
-            yield (variant, row['seed']), row
+            yield (variant, row['seed'], row.get('repeat', 1)), row
 
 
 def private_domain():
@@ -471,6 +503,9 @@ def parse_args(argv):
     parser.add_argument('--link-delay', type=float, default=None, metavar='S',
                         help='fil: simulated time from a telemetry frame to its command '
                         '(fil_board --link-delay, default 0.004)')
+    parser.add_argument('--repeat', type=int, default=1, metavar='N',
+                        help='fly each variant N times in a row on each board (episodes '
+                        '<variant>_s<seed>_r<n>): what one episode leaves to the next')
     parser.add_argument('--no-sim', action='store_true', help='skip the batch simulation column')
     parser.add_argument('--controller-param', action='append', default=[], metavar='NAME:=VALUE',
                         help='a controller parameter for every flight (repeatable), e.g. '
@@ -485,6 +520,8 @@ def parse_args(argv):
         parser.error(f'--variants takes some of {", ".join(report.ALL_VARIANTS)}.')
     if args.seeds < 1:
         parser.error('--seeds must be at least 1.')
+    if args.repeat < 1:
+        parser.error('--repeat must be at least 1.')
     return args
 
 
@@ -497,7 +534,7 @@ def _fly_seed(args, flight, stand, scenario, seed, sim_time, runs, metrics, fail
     # and the controller back (FIL: a 2 s stall, the bridge's telemetry timeout, if it fell in
     # an armed flight). Asked here, unarmed.
     flight.session.pause(True)
-    for variant in args.variants:
+    for variant, rep in [(v, i) for v in args.variants for i in range(1, args.repeat + 1)]:
         t = time.monotonic()
         try:
             run_, m, attempts = flight.fly(
@@ -506,14 +543,15 @@ def _fly_seed(args, flight, stand, scenario, seed, sim_time, runs, metrics, fail
         except RuntimeError as exc:     # starved in every attempt: say so, go on
             _tag(flight.rejected, seed)
             stand.procs.check_alive()
-            failed.append(f'{variant} seed {seed}: {exc}')
+            failed.append(f'{episode_name(variant, seed, rep)}: {exc}')
             sys.stderr.write(f'[{args.path} seed {seed}] {variant}: {exc}\n')
             continue
         _tag(flight.rejected, seed)
         m.update(stand.speed())
-        m.update(seed=seed, attempts=attempts)
-        runs[(variant, seed)], _ = run_, metrics[variant].append(m)
-        sys.stderr.write(f'[{args.path} seed {seed}] {variant:<24} J = {m["J"]:7.2f} deg s, '
+        m.update(seed=seed, attempts=attempts, repeat=rep)
+        runs[(variant, seed, rep)], _ = run_, metrics[variant].append(m)
+        label = variant if args.repeat == 1 else f'{variant} #{rep}'
+        sys.stderr.write(f'[{args.path} seed {seed}] {label:<24} J = {m["J"]:7.2f} deg s, '
                          f'{100 * m["coverage"]:.1f} % of samples, {attempts} attempt(s), '
                          f'{time.monotonic() - t:.0f} s wall\n')
     stand.procs.check_alive()
@@ -548,7 +586,7 @@ def run(argv=None):
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     settings = {'path': args.path, 'board': BOARDS[args.path], 'scenario': args.scenario,
                 'link_delay_s': args.link_delay,
-                'duration_s': scenario.duration_s, 'seeds': seeds,
+                'duration_s': scenario.duration_s, 'seeds': seeds, 'repeat': args.repeat,
                 'plant_params': str(plant_file), 'variants': args.variants,
                 'load_start': load(), 'versions': versions(), 'machine': platform.platform()}
     started = time.monotonic()
