@@ -16,6 +16,7 @@
   <exec_depend>quad_attitude_control</exec_depend>
   <exec_depend>quad_plant_sim</exec_depend>
   <exec_depend>quad_scenarios</exec_depend>
+  <exec_depend>quad_serial_bridge</exec_depend>
   <exec_depend>quad_tuning</exec_depend>
   <exec_depend>quad_logging</exec_depend>
   <!-- pip (requirements.txt): numba -->

@@ -24,8 +24,11 @@ then run with use_sim_time, so the whole loop runs on the board's simulated time
 simavr goes (the link's wall-clock delays then count at the real-time factor). With --clock the
 loop is also in lockstep with the controller, as plant_sim's lockstep is: while the firmware
 is armed, after each telemetry frame it goes out the simulation holds what the bridge writes
-and waits at --link-delay (4 ms of simulated time by default: the telemetry frame's 2.9 ms on
-the wire and the command's 1.2 ms) until the command that answers that frame has arrived, then
+and waits at --link-delay (4 ms of simulated time by default: the PC's turnaround, counted
+from the frame's last byte; the frame's 2.9 ms and the command's 1.5 ms on the wire are the
+UART's own, so a frame's answer reaches the firmware ~8.4 ms after the frame began, and acts
+on the stand with the next 400 Hz pulse, ~11 ms after it: quad_experiments.fil_causes)
+until the command that answers that frame has arrived, then
 hands the held frames to the firmware at once (of several COMMAND frames only the last: the
 bridge's re-sends of the previous command are superseded). The answer is recognised by its
 pulse widths: this process reads the controller's /esc_command answers (a non-zero stamp) and
@@ -360,7 +363,8 @@ def parse_args(argv):
     ap.add_argument('--free-run', action='store_true',
                     help='do not pace to the wall clock (as fast as simavr runs)')
     ap.add_argument('--link-delay', type=float, default=0.004, metavar='S',
-                    help='--clock: simulated time from a telemetry frame to its command')
+                    help='--clock: simulated time from the last byte of a telemetry frame to '
+                    'its command going onto the wire (the PC\'s turnaround)')
     ap.add_argument('--clock', action='store_true',
                     help='publish the simulated time on /clock (implies --free-run); run the '
                     'bridge and the controller with use_sim_time:=true')
