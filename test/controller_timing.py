@@ -25,8 +25,13 @@ The plant is started again for the next trial; the controller stays up (it clear
 when attitude comes back). `details` keeps, per trial, the first stops' source timestamps and
 the probe's reading times from the last sample, to tell a late watchdog from a lost stop, and
 how long the plant had been silent when it was killed.
+
+`write_stalls`: the controller's own reports of DDS writes that blocked (its log), to tell a
+stop held up by the transport (Fast DDS shared memory left locked by a killed process: ~1 s)
+from a late watchdog.
 """
 import os
+import re
 import time
 
 import numpy as np
@@ -84,6 +89,7 @@ class AttitudeLossTrials:
         # left 86 ms after the last sample (it went quiet ~250 ms before the kill).
         after = [i for i in range(begin, len(self.stops)) if self.stops[i] > last]
         self.details.append({
+            'last_ns': last,
             'silent_before_kill_ms': round((killed - last) * 1e-6, 1),
             'last_answered_ms': round((self.answered[-1] - last) * 1e-6, 2),
             'stops_ms': [round((self.stops[i] - last) * 1e-6, 2) for i in after[:3]],
@@ -91,6 +97,21 @@ class AttitudeLossTrials:
         if not after:
             return None
         return (self.stops[after[0]] - last) * 1e-6
+
+
+_STALL = re.compile(r'DDS write of (\S+) blocked (\d+) ms \(from ([\d.]+) s, system clock\)')
+
+
+def write_stalls(log):
+    """Return the blocked DDS writes the controller logged: [(topic, start [ns], end [ns])]."""
+    return [(m[1], int(float(m[3]) * 1e9), int(float(m[3]) * 1e9) + int(m[2]) * 1_000_000)
+            for m in _STALL.finditer(log)]
+
+
+def held_up(last_ns, latency_ms, stalls):
+    """Return True if a blocked write overlapped the time from the last sample to its stop."""
+    stop = last_ns + latency_ms * 1e6
+    return any(start < stop and end > last_ns for _, start, end in stalls)
 
 
 def answer_latencies(probe, seconds):

@@ -7,9 +7,14 @@ The controller's safety edges as real processes (issue 23, items 10 and 12).
   /attitude sample waits, the answers are never silent longer than STALL_BOUND_MS (a re-sorted
   queue stalled them 223 ms).
 - kill -9 of the real-time plant_sim: the controller's own stop command goes out within 100 ms
-  of the last /attitude sample, in all but one of 12 trials and none past 1.5 s (one slow
-  stop of unknown cause, issue 23; test/controller_timing.py says
-  how it is timed; benchmarks/bench_controller_safety.py measures it beside two busy processes).
+  of the last /attitude sample in 12 trials, but for one late watchdog (within 150 ms, a loaded
+  machine) and one stop held up by a DDS write the controller reported blocked (within 1.5 s);
+  test/controller_timing.py says how it is timed; benchmarks/bench_controller_safety.py
+  measures it beside two busy processes.
+- the held-up stop reproduced: a process killed (SIGKILL) while it floods a reader of
+  /esc_command (test/shm_flooder.py) can leave that reader's Fast DDS shared-memory port locked;
+  the controller's next write to it blocks ~1 s and nothing leaves the node. The controller
+  reports that write (log and /diagnostics), so a late stop says why.
 - a last sample that was LATE_MS on the way (its stamp that much before its publication): the
   stop still within 100 ms of its stamp (counted from its arrival it left ~110 ms after it).
 """
@@ -21,8 +26,8 @@ from conftest import PYTHON, ROOT, spin_until
 import numpy as np
 import pytest
 
-from controller_timing import (answer_latencies, AttitudeLossTrials, load, longest_silence_ms,
-                               percentiles)
+from controller_timing import (answer_latencies, AttitudeLossTrials, held_up, load,
+                               longest_silence_ms, percentiles, write_stalls)
 
 # The longest /esc_command silence while a sample waits, during the flood. Measured on the
 # 2-core VM at load 9-15 (2026-12-20): before the fix 321 and 605 ms; after it 65-315 ms over 8
@@ -38,6 +43,10 @@ FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 
 TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))
 LATE_MS = 25        # plant_sim beside two busy processes, load ~10: the last sample 12-23 ms late
+# A stop over 100 ms with no blocked write: the watchdog's thread woke late on a loaded machine
+# (100.5-140.8 ms, 6 of 110 kills at load 4-11, 2026-12-20); at most one per run, within this.
+LATE_WATCHDOG_MS = 150.0
+FLOOD_KILLS = int(os.environ.get('QUAD_FLOOD_KILLS', '40'))
 
 
 @pytest.fixture
@@ -134,22 +143,75 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     p50, p99, worst = percentiles(latencies)
     print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
           f'over {len(latencies)} kills, load {load()}')
-    # Two causes of slow stops (issue 23, 231 kills traced stage by stage): counted from the
-    # last sample's arrival, its transport delay (12-23 ms beside two busy processes, load ~10)
-    # put 3 of 60 kills at 98-109 ms (the watchdog counts from its stamp now); and the first
-    # stop *after the kill* was taken: a plant whose samples had stopped ~250 ms before its kill
-    # read as 305 ms for a stop sent 86 ms after the last sample (the likely reading of one kill
-    # of 12 at 982 ms in a clean-clone pass). But the next clean clone (23ae941 + speed25, load
-    # 1.33) had one kill of 12 at 874.8 ms with the plant silent only 11.3 ms before its kill:
-    # a third cause, not found (issue 23 stays open). So: every kill but one within 100 ms and
-    # none past 1.5 s; a slow one says where its time went (`details`, the watchdog's lines).
+    # Slow stops (issue 23, 231 + 110 kills traced stage by stage): counted from the last
+    # sample's arrival, its transport delay put 3 of 60 at 98-109 ms (the watchdog counts from
+    # its stamp now); the first stop *after the kill* read 305 ms for a plant silent before it
+    # (the first stop after the last sample is taken now); the watchdog's thread waking late on
+    # a loaded machine (100-141 ms); and a DDS write blocked ~1 s (723, 875, 982, 1124 ms):
+    # Fast DDS waits on a reader's shared-memory port that a killed process left locked, and
+    # rclpy keeps the GIL meanwhile, so not even the watchdog runs (reproduced by the next test).
+    # The controller reports such a write; a slow stop must be one of these two, once each.
+    stalls = write_stalls(controller.log())
     slow = [(round(ms, 1), d) for ms, d in zip(latencies, trials.details) if ms > 100.0]
+    held = [x for x in slow if held_up(x[1]['last_ns'], x[0], stalls)]
+    late = [x for x in slow if x not in held]
     watchdog = [line.split(']: ')[-1] for line in controller.log().splitlines()
                 if 'no /attitude for' in line
                 and int(line.split('no /attitude for ')[1].split()[0]) > 95]
-    ordered = sorted(latencies)
-    assert len(slow) <= 1 and ordered[-1] <= 1500.0, (
-        slow, [round(x, 1) for x in ordered], watchdog, load())
+    ordered = [round(x, 1) for x in sorted(latencies)]
+    assert len(late) <= 1 and all(ms <= LATE_WATCHDOG_MS for ms, _ in late), (
+        late, ordered, watchdog, load())
+    assert len(held) <= 1 and ordered[-1] <= 1500.0, (held, ordered, stalls, load())
+
+
+@pytest.mark.serial
+def test_a_write_blocked_by_a_killed_process_is_reported(controller, probe, start_process):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    node = probe.node
+    flood = []
+    node.create_subscription(String, '/shm_flood', flood.append,
+                             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    sent = []                   # source timestamps of /esc_command [ns]
+    node.create_subscription(
+        JointState, 'esc_command', lambda m, info: sent.append(info['source_timestamp']),
+        QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
+
+    def feed(seconds):          # /attitude at 50 Hz; return the longest answer gap [ns]
+        n = len(sent)
+        nxt = end = time.monotonic()
+        end += seconds
+        while time.monotonic() < end:
+            probe.send_attitude()
+            nxt += 0.02
+            spin_until(node, lambda: False, max(0.0, nxt - time.monotonic()))
+        s = sent[n:]
+        return max(((b - a, a, b) for a, b in zip(s, s[1:])), default=(0, 0, 0))
+
+    for kill in range(1, FLOOD_KILLS + 1):
+        flooder = start_process(PYTHON, str(ROOT / 'test' / 'shm_flooder.py'))
+        n = len(flood)
+        assert spin_until(node, lambda: len(flood) > n + 20, 15.0)     # it writes to the probe
+        feed(0.4)
+        flooder.proc.kill()     # SIGKILL, maybe inside a write to the probe's port
+        flooder.proc.wait()
+        gap, begin, end = feed(1.5)
+        if gap > 500_000_000:
+            break
+    else:
+        pytest.skip(f'no write blocked in {FLOOD_KILLS} kills of the flooder (load {load()}): '
+                    'the lock is held a few microseconds per write')
+    spin_until(node, lambda: False, 0.5)
+    log = controller.log()
+    stalls = write_stalls(log)
+    print(f'kill {kill} of the flooder: /esc_command silent for {gap * 1e-6:.0f} ms; the '
+          f'controller reported {[(t, round((e - b) * 1e-6)) for t, b, e in stalls]} ms, '
+          f'load {load()}')
+    assert any(b < end and e > begin and e - b > 0.8 * gap for _, b, e in stalls), (
+        gap * 1e-6, stalls, log[-2000:])
+    values, _ = _diagnostics(node)
+    assert int(values['write_stalls']) >= 1 and float(values['write_stall_max_ms']) > 500.0, values
 
 
 @pytest.mark.serial

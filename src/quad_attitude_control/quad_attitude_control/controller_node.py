@@ -17,10 +17,14 @@ A watchdog thread publishes the stop command watchdog.STOP_LEAD_S (15 ms) before
 (0.1 s) has passed since the last attitude was taken (its arrival less its transport delay,
 from its header stamp: watchdog.transport_delay), and every watchdog_s while none comes, so
 the stop leaves within watchdog_s of the last sample (watchdog.py); any non-finite input gives
-the stop command too. The mixer's supply voltage is the stand's measured
-battery (/battery, from serial_bridge with the battery sense on) while a fresh, plausible reading
-exists, else battery_v (supply.py; `battery_source: fixed` ignores the topic); /diagnostics says
-which (supply_v, supply_source) and warns when a measurement went stale or is implausible.
+the stop command too. A DDS write of an answer or the stop that blocks longer than
+watchdog.WRITE_STALL_S (Fast DDS on a reader's shared-memory port left locked by a killed
+process: up to 1 s, during which nothing leaves the node) is logged with its system-clock start
+and counted in /diagnostics (write_stalls, write_stall_max_ms). The mixer's supply voltage is
+the stand's measured battery (/battery, from serial_bridge with the battery sense on) while a
+fresh, plausible reading exists, else battery_v (supply.py; `battery_source: fixed` ignores the
+topic); /diagnostics says which (supply_v, supply_source) and warns when a measurement went
+stale or is implausible.
 
 Per sample the node reads /attitude as CDR bytes and publishes both answers from pre-serialized
 templates (wire.py): rclpy's message conversions were most of a lockstep step.
@@ -54,7 +58,7 @@ from .law import AttitudeLaw
 from .param_names import NamedParameterErrors
 from .spinning import spin_until_shutdown
 from .variants import SIGNAL_NAMES
-from .watchdog import STOP_LEAD_S, transport_delay, Watchdog
+from .watchdog import STOP_LEAD_S, transport_delay, Watchdog, WRITE_STALL_S, WriteStalls
 
 # At most one warning about refused, clamped or dropped setpoints per this long [s].
 SETPOINT_WARN_S = 5.0
@@ -176,6 +180,8 @@ class AttitudeController(NamedParameterErrors, Node):
         self._lock = threading.Lock()
         self._diag_lock = threading.Lock()
         self._watchdog = Watchdog(self._watchdog_s, self._on_attitude_lost)
+        self._writes = WriteStalls()        # made under self._lock
+        self._stalls_seen = 0
         # Under simulated time the simulator owns time: a slow lockstep step is plant_sim's
         # stall to report, not a dead stand, and the law must not be reset mid-episode.
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
@@ -363,6 +369,8 @@ class AttitudeController(NamedParameterErrors, Node):
     def _on_attitude(self, data):
         with self._lock:
             self._step(data)
+        if self._writes.pending():
+            self._report_stalls()
         if self._last_rx - self._last_diag >= 1.0:
             self._diagnostics()
 
@@ -398,8 +406,8 @@ class AttitudeController(NamedParameterErrors, Node):
         self._nonfinite = bool(sig[-1] > 0.5)
         self._publish_esc(stamp, esc)
         if self.state_pub.get_subscription_count():     # no reader: skip its ~6 us per step
-            self.state_pub.publish(self._state_wire.fill(stamp=stamp,
-                                                         position=(*sig.tolist(), *esc)))
+            self._writes.write(self.state_pub.publish, self._state_wire.fill(
+                stamp=stamp, position=(*sig.tolist(), *esc)), self.state_pub.topic_name)
         if self._last_stamp is not None:
             self._periods.append((stamp_ns - self._last_stamp) * 1e-9)
         self._last_stamp = stamp_ns
@@ -408,7 +416,18 @@ class AttitudeController(NamedParameterErrors, Node):
 
     def _publish_esc(self, stamp, esc):
         """Publish /esc_command: `esc` [us] (4 floats) answering the sample (sec, nanosec)."""
-        self.esc_pub.publish(self._esc_wire.fill(stamp=stamp, effort=esc))
+        self._writes.write(self.esc_pub.publish, self._esc_wire.fill(stamp=stamp, effort=esc),
+                           self.esc_pub.topic_name)
+
+    def _report_stalls(self):
+        """Log the DDS writes that blocked (noted by self._writes) since the last report."""
+        with self._lock:
+            stalls = self._writes.take()
+        for what, took, start in stalls:
+            self.get_logger().warn(
+                f'DDS write of {what} blocked {took * 1e3:.0f} ms (from {start:.3f} s, system '
+                f'clock): no answer and no stop left the node meanwhile (Fast DDS waits up to 1 s '
+                f'on a reader\'s shared-memory port left locked by a killed process)')
 
     def _on_attitude_lost(self, since_s):
         """Watchdog thread: no /attitude for since_s [s]: publish the stop command."""
@@ -418,6 +437,8 @@ class AttitudeController(NamedParameterErrors, Node):
             first, self._stale = not self._stale, True
             # Stamp zero: the stop answers no sample (a lockstep plant never takes it for one).
             self._publish_esc((0, 0), tuple(float(e) for e in self.law.stop_command()))
+        if self._writes.pending():
+            self._report_stalls()
         if first:
             self.get_logger().warn(f'no /attitude for {since_s * 1e3:.0f} ms: stop command '
                                    f'(watchdog_s {self._watchdog_s:g} s, sent '
@@ -460,6 +481,11 @@ class AttitudeController(NamedParameterErrors, Node):
                 f'{n - o} {k}' for k, n, o in zip(('refused', 'clamped', 'dropped'), counts,
                                                   self._sp_seen) if n != o))
         self._sp_seen = counts
+        stalls = self._writes.count
+        if stalls != self._stalls_seen:
+            notes.append(f'{stalls - self._stalls_seen} DDS writes blocked over '
+                         f'{WRITE_STALL_S * 1e3:.0f} ms')
+            self._stalls_seen = stalls
         status.level = (DiagnosticStatus.ERROR if failsafe else
                         DiagnosticStatus.WARN if notes else DiagnosticStatus.OK)
         status.message = ('stop command: ' + ('no attitude' if self._stale else 'non-finite')
@@ -472,6 +498,8 @@ class AttitudeController(NamedParameterErrors, Node):
             ('supply_source', why),
             ('samples', str(self._count)),
             ('watchdog_stops', str(self._watchdog.expiries)),
+            ('write_stalls', str(stalls)),
+            ('write_stall_max_ms', f'{self._writes.max_s * 1e3:.1f}'),
             ('setpoints_queued', str(len(sp))),
             ('setpoints_refused', str(sp.refused)),
             ('setpoints_clamped', str(sp.clamped)),

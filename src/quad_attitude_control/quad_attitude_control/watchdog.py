@@ -14,6 +14,12 @@ start back by the sample's transport delay (`transport_delay`, from its header s
 from the arrival, a last sample delayed 12-23 ms on the way (plant_sim and the controller beside
 two busy processes, load ~10) put the stop 98-109 ms after the sample's stamp: the lead covers
 the thread's wake-up, not the transport as well.
+
+`WriteStalls` times the node's DDS writes. Fast DDS blocks a write for up to 1 s when a reader's
+shared-memory port was left locked by a process killed (SIGKILL) while it wrote to that port,
+and rclpy's publish keeps the GIL meanwhile: no answer and no stop can leave the node, the
+watchdog's thread does not even run. The stop is then late by up to a second (issue 23: the
+plant-kill outliers of 723-1124 ms); the node cannot push it through, but it says so.
 """
 import threading
 import time
@@ -26,6 +32,8 @@ MAX_DELAY_S = 0.03
 # A stamp older than this on arrival [s] (or in the future) is on another clock (a test's
 # stamps, a bag played again, a host not synchronised): its sample counts from its arrival.
 SAME_CLOCK_AGE_S = 0.1
+# A DDS write that took longer than this [s] is reported (a blocked transport, not a slow step).
+WRITE_STALL_S = 0.05
 
 
 def transport_delay(age_s):
@@ -112,3 +120,34 @@ class Watchdog:
                 self.expiries += 1
                 since = self._fired - self._last
             self._on_expire(since)
+
+
+class WriteStalls:
+    """Make DDS writes and note each one that took longer than `bound_s` (a blocked transport)."""
+
+    def __init__(self, bound_s=WRITE_STALL_S, clock=time.monotonic, wall=time.time):
+        """Nothing noted yet; `wall` gives the system-clock start of a stall in reports."""
+        self.bound_s = float(bound_s)
+        self._clock, self._wall = clock, wall
+        self.count = 0              # stalls so far
+        self.max_s = 0.0            # the longest so far [s]
+        self._new = []
+
+    def write(self, publish, data, what):
+        """Call `publish(data)`; note it (as `what`) if it took longer than bound_s."""
+        start = self._clock()
+        publish(data)
+        took = self._clock() - start
+        if took > self.bound_s:
+            self.count += 1
+            self.max_s = max(self.max_s, took)
+            self._new.append((what, took, self._wall() - took))
+
+    def pending(self):
+        """Return True if a stall was noted since the last `take()`."""
+        return bool(self._new)
+
+    def take(self):
+        """Return the stalls noted since the last call: [(what, seconds, system-clock start)]."""
+        new, self._new = self._new, []
+        return new
