@@ -12,6 +12,7 @@ from std_msgs.msg import String
 
 
 def main():
+    """Publish until killed."""
     rclpy.init()
     node = rclpy.create_node('shm_flooder')
     pub = node.create_publisher(

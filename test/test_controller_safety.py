@@ -44,7 +44,7 @@ FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))
 LATE_MS = 25        # plant_sim beside two busy processes, load ~10: the last sample 12-23 ms late
 # A stop over 100 ms with no blocked write: the watchdog's thread woke late on a loaded machine
-# (100.5-140.8 ms, 6 of 110 kills at load 4-11, 2026-12-20); at most one per run, within this.
+# (100.5-140.8 ms, 9 of 208 kills at load 3.9-12.9, 2026-12-20); at most one per run, within this.
 LATE_WATCHDOG_MS = 150.0
 FLOOD_KILLS = int(os.environ.get('QUAD_FLOOD_KILLS', '40'))
 
@@ -143,7 +143,7 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     p50, p99, worst = percentiles(latencies)
     print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
           f'over {len(latencies)} kills, load {load()}')
-    # Slow stops (issue 23, 231 + 110 kills traced stage by stage): counted from the last
+    # Slow stops (issue 23, 231 + 208 kills traced stage by stage): counted from the last
     # sample's arrival, its transport delay put 3 of 60 at 98-109 ms (the watchdog counts from
     # its stamp now); the first stop *after the kill* read 305 ms for a plant silent before it
     # (the first stop after the last sample is taken now); the watchdog's thread waking late on

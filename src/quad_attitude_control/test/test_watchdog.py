@@ -1,8 +1,8 @@
-"""The attitude watchdog's thread: when it fires, how often, and that a feed re-arms it."""
+"""The attitude watchdog's thread (when it fires, how often, a feed re-arms it); write stalls."""
 import threading
 import time
 
-from quad_attitude_control.watchdog import MAX_DELAY_S, transport_delay, Watchdog
+from quad_attitude_control.watchdog import MAX_DELAY_S, transport_delay, Watchdog, WriteStalls
 
 
 def _expiries(timeout_s, lead_s, run):
@@ -92,3 +92,17 @@ def test_a_sample_right_after_an_expiry_rearms_the_first_deadline():
         assert done.wait(1.0)
         assert fired[1][0] - t_feed < 0.3           # 0.1 s after the sample, not 0.4 s
     _expiries(0.4, 0.3, run)
+
+
+def test_a_write_slower_than_the_bound_is_noted_with_its_start_and_taken_once():
+    stalls = WriteStalls(bound_s=0.05)
+    written = []
+    stalls.write(written.append, b'fast', '/esc_command')
+    assert not stalls.pending() and stalls.count == 0
+    before = time.time()
+    stalls.write(lambda data: (time.sleep(0.12), written.append(data)), b'slow', '/esc_command')
+    assert written == [b'fast', b'slow'] and stalls.pending()
+    [(what, took, start)] = stalls.take()
+    assert what == '/esc_command' and 0.12 <= took < 0.5 and stalls.max_s == took
+    assert abs(start - before) < 0.03          # the system-clock time the write began
+    assert stalls.take() == [] and not stalls.pending() and stalls.count == 1
