@@ -426,8 +426,8 @@ class AttitudeController(NamedParameterErrors, Node):
         for what, took, start in stalls:
             self.get_logger().warn(
                 f'DDS write of {what} blocked {took * 1e3:.0f} ms (from {start:.3f} s, system '
-                f'clock): no answer and no stop left the node meanwhile (Fast DDS waits up to 1 s '
-                f'on a reader\'s shared-memory port left locked by a killed process)')
+                f'clock): no answer and no stop left the node meanwhile (likely Fast DDS waiting '
+                f'~1 s on a reader\'s shared-memory port that a killed process left locked)')
 
     def _on_attitude_lost(self, since_s):
         """Watchdog thread: no /attitude for since_s [s]: publish the stop command."""
