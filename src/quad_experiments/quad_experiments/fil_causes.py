@@ -26,8 +26,9 @@ them, so a cost change can be put on its cause:
                with the filter's state and the last gyro rates; the registers read 2.5 ms
                after they were set (the mean of the phase between the firmware's 5 ms
                schedule and fil_board's, fixed at boot). A model of the firmware's
-               arithmetic in float64 (the ATmega's float32 and its loop's phase are not in it):
-               the FIL runs themselves say what the compiled code does.
+               arithmetic in float64 (the ATmega's float32, its gyro bias residue, its loop's
+               exact phase and the frames' jitter are not in it): the FIL runs themselves say
+               what the compiled code does.
 
 `none` must give the batch simulation's cost (seed_study.SeedStudy, the same seeds): the
 check that this loop is the simulation's. Writes a JSON file and prints the table:
