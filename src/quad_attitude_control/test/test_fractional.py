@@ -242,9 +242,11 @@ def test_kernel_operators_equal_the_scalar_ones_bitwise(term):
     esc, sig = new_outputs(len(rows))
     iw = v.SIGNAL_NAMES.index('roll.w')
     iu = v.SIGNAL_NAMES.index('roll.u')
+    iv1 = v.SIGNAL_NAMES.index('roll.v1')
     n = 400
     ws = np.empty((n, len(rows)))
     us = np.empty((n, len(rows)))
+    v1s = np.empty((n, len(rows)))
     zero = np.zeros((len(rows), 3))
     for k in range(n):
         r = zero.copy()
@@ -252,6 +254,7 @@ def test_kernel_operators_equal_the_scalar_ones_bitwise(term):
         v.law_step(vid, P, M, r, zero, zero, esc, sig)
         ws[k] = sig[:, iw]
         us[k] = sig[:, iu]
+        v1s[k] = sig[:, iv1]
     for n_, o in enumerate(orders):
         p = np.zeros(OP_SIZE)
         m = np.zeros(MS_SIZE)
@@ -260,5 +263,8 @@ def test_kernel_operators_equal_the_scalar_ones_bitwise(term):
             ref = [derivative_step(p, 0, m, 0, ws[k, n_], k == 0, TS) for k in range(n)]
         else:
             pack_integral(p, o, TS)
-            ref = [integral_step(p, 0, m, 0, ws[k, n_], TS, False) for k in range(n)]
+            # the kernel's integration band holds I^lambda where |v1| >= I_BAND
+            ref = [integral_step(p, 0, m, 0, ws[k, n_], TS, abs(v1s[k, n_]) >= v.I_BAND)
+                   for k in range(n)]
+            assert (np.abs(v1s[:, n_]) >= v.I_BAND).any()      # the band acts in this run
         assert np.array_equal(gain * np.array(ref), us[:, n_]), o
