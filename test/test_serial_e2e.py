@@ -57,7 +57,9 @@ def _stand_session(node, executor):
                     'y': np.array([rec['attitude'][s][0] for s in stamps]).reshape(-1, 3),
                     'esc': np.array([rec['esc'].get(s, nan4) for s in stamps])}
 
-    return StandSession(node, executor, plant='/serial_bridge')
+    # max_missing_fraction > 0: do not wait 6 s after the episode for samples a real-time
+    # stand lost (best-effort /attitude, a lost serial frame); _cost checks the coverage.
+    return StandSession(node, executor, plant='/serial_bridge', max_missing_fraction=0.05)
 
 
 def _set_parameters(session, params, timeout_s=180.0):
@@ -138,10 +140,12 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
     board = start_process(*NICE, PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
                           link, '--plant-params', str(plant_file), *overrides,
                           '--events', str(tmp_path / 'events.jsonl'))
-    assert spin_until(rclpy_node, lambda: os.path.exists(link), timeout=30.0), board.log()
+    # All three start at once (their start-up is seconds of imports each on a loaded machine):
+    # the bridge retries a port that is not there yet every reconnect_period_s (0.5 s).
     bridge = start_process(*NICE, executable('quad_serial_bridge', 'serial_bridge'),
                            '--ros-args', '-p', f'port:={link}')
     controller = start_process(*NICE, executable('quad_attitude_control', 'controller'))
+    assert spin_until(rclpy_node, lambda: os.path.exists(link), timeout=30.0), board.log()
     stand = _stand_session(rclpy_node, executor)
     stand.wait_for_graph(timeout_s=30.0)
     _set_parameters(stand, params)
@@ -159,11 +163,11 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
     # nothing about the cost: arm again and fly it once more (at most ATTEMPTS episodes).
     for attempt in range(1, ATTEMPTS + 1):
         stand.reset()           # level again (after a disarm it lies on a stop): arm limits
+        before = disarms()      # before arming: a disarm in the ramp's wait counts too
         _arm(rclpy_node, arm, bridge)
         # The board ramps the pulses up over its spin-up ramp (1 s) after arming; plant_sim
         # has no ramp, so the episode starts once the ramp is over.
         spin_until(rclpy_node, lambda: False, timeout=1.2)
-        before = disarms()
         # Parameters are set already: setting them again mid-flight may stall the controller.
         cost_serial, run, coverage = _fly(stand, scenario, None,
                                           f'virtual Arduino + serial_bridge (attempt {attempt})')
