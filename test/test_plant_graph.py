@@ -187,9 +187,13 @@ def _fly(start_node, rclpy_node, rec, mode, duration):
     return traj, wall, lat[-1] if lat else 0.0, traj[0][0] % 0.02
 
 
+# The first 16 s of `pulse` (its +15 deg pulses and the start of the -15 deg ones on roll and
+# pitch; the rest repeats them), not all 30 s: the bound separates a broken plant as well over
+# 16 s as over 30 (offline, realtime ixx and iyy 20 % off: RMS 0.287 deg against a bound of
+# 0.261 over 16 s, 0.296 against 0.268 over 30 s; docs/testing.md).
 @pytest.mark.serial
 def test_lockstep_faster_and_matches_realtime(start_node, rclpy_node):
-    duration = 30.0
+    duration = 16.0
     rec = Recorder(rclpy_node)
     ls_traj, ls_wall, _, _ = _fly(start_node, rclpy_node, rec, 'lockstep', duration)
     rt_traj, _, rt_lat_ms, rt_phase = _fly(start_node, rclpy_node, rec, 'realtime', duration)
@@ -197,7 +201,8 @@ def test_lockstep_faster_and_matches_realtime(start_node, rclpy_node):
     measured, covered = _rms_difference_deg(ls_traj, rt_traj, grid)
     explained, _ = _rms_difference_deg(_offline(0.0, 0.0, duration + 1),
                                        _offline(rt_phase, rt_lat_ms / 1e3, duration + 1), grid)
-    print(f'lockstep: 30 s in {ls_wall:.2f} s wall ({duration / ls_wall:.1f}x real time); '
+    print(f'lockstep: {duration:.0f} s in {ls_wall:.2f} s wall '
+          f'({duration / ls_wall:.1f}x real time); '
           f'realtime link latency p50 {rt_lat_ms:.3f} ms, sample phase {rt_phase * 1e3:.1f} ms; '
           f'RMS(lockstep - realtime) roll/pitch = {measured:.4f} deg over {covered:.0%} of the '
           f'grid, explained by that latency and phase offline = {explained:.4f} deg')
