@@ -57,9 +57,7 @@ def _stand_session(node, executor):
                     'y': np.array([rec['attitude'][s][0] for s in stamps]).reshape(-1, 3),
                     'esc': np.array([rec['esc'].get(s, nan4) for s in stamps])}
 
-    # max_missing_fraction > 0: do not wait 6 s after the episode for samples a real-time
-    # stand lost (best-effort /attitude, a lost serial frame); _cost checks the coverage.
-    return StandSession(node, executor, plant='/serial_bridge', max_missing_fraction=0.05)
+    return StandSession(node, executor, plant='/serial_bridge')
 
 
 def _set_parameters(session, params, timeout_s=180.0):
