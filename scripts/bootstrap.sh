@@ -41,16 +41,28 @@ if [[ "$want" != "$have" ]]; then
   echo "$want" > "$VENV/.requirements.sha256"
 fi
 
-# 3. colcon build (symlinked, so a second run only refreshes what changed)
-mkdir -p "$ROOT/log"
-say "colcon build"
-(
-  # shellcheck disable=SC1091
-  source "$VENV/bin/activate"
-  colcon build --symlink-install --event-handlers console_cohesion- summary- \
-    > "$ROOT/log/bootstrap-build.log" 2>&1 \
-    || { tail -40 "$ROOT/log/bootstrap-build.log" >&2; echo "colcon build failed (log/bootstrap-build.log)." >&2; exit 1; }
-)
+# 3. colcon build (symlinked: an edit of a file under src/ is live without a build). Skipped
+# when the packages' setup files and the list of files under src/ are those of the last
+# successful build: only a new, moved or removed file, or a setup change, needs one (`rm
+# build/colcon_build.sha256` forces one).
+mkdir -p "$ROOT/log" "$ROOT/build"
+build_key=$( { echo "$ROOT"; cat src/*/setup.py src/*/setup.cfg src/*/package.xml;
+               (cd src && find . -mindepth 1 -name '.*' -prune -o -name __pycache__ -prune -o -type f -print \
+                 | LC_ALL=C sort); } | sha256sum | cut -d' ' -f1)
+if [[ -f "$ROOT/install/setup.bash" && "$(cat "$ROOT/build/colcon_build.sha256" 2>/dev/null)" == "$build_key" ]]; then
+  say "colcon build: up to date"
+else
+  say "colcon build"
+  rm -f "$ROOT/build/colcon_build.sha256"
+  (
+    # shellcheck disable=SC1091
+    source "$VENV/bin/activate"
+    colcon build --symlink-install --event-handlers console_cohesion- summary- \
+      > "$ROOT/log/bootstrap-build.log" 2>&1 \
+      || { tail -40 "$ROOT/log/bootstrap-build.log" >&2; echo "colcon build failed (log/bootstrap-build.log)." >&2; exit 1; }
+  )
+  echo "$build_key" > "$ROOT/build/colcon_build.sha256"
+fi
 
 # 4. the ros2 command, only where ros2cli is not importable
 if ! "$VENV/bin/python" -c 'import ros2cli' 2>/dev/null; then
