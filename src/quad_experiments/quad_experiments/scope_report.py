@@ -190,6 +190,10 @@ def markdown(doc):
         digest = f", sha256 {ident['sha256'][:12]}" if ident.get('sha256') else ''
         md += [f"### {GROUP_TEXT[g].capitalize()}: {ident['name']}{digest}", '',
                matrix_table(doc, g), '']
+        if ident.get('not_compared'):
+            md += [f"Not compared here: {', '.join(ident['not_compared'])} (its stop is by "
+                   "design, so every flight's cost is the envelope's penalty; the tuner's "
+                   'acceptance judges its return, docs/tuning.md).', '']
     md += ['### Findings, with their scope', ''] + [f'- {f}' for f in doc['findings']] + ['']
     if attribution_columns(doc):
         md += ['### Attribution: what each mechanism adds (same seeds, paired)', '',

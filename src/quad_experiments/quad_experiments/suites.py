@@ -34,14 +34,18 @@ def load_group(group, base, source=None):
     Return (members, identity) of one group on the stand `base` (flat plant parameters).
 
     `source`: a suite name or YAML path for quad_tuning.suite (default: the group's name);
-    identity is the suite's describe() (name, file, sha256, members).
+    identity is the suite's describe() (name, file, sha256, members) and `not_compared`: the
+    members whose stop is by design (stop_until_s > 0, saturating_gust: every flight touches
+    the stop, so the cost is the envelope's penalty for all; the acceptance judges them).
     """
     if group not in GROUPS:
         raise ValueError(f'unknown suite group {group!r}; use one of {", ".join(GROUPS)}.')
     loaded = suite.load_suite(source or group)
     members = [Member(group, m.scenario.name, m.plant_name, m.plant_params(base))
-               for m in loaded.members]
-    return members, loaded.describe()
+               for m in loaded.members if m.stop_until_s <= 0.0]
+    identity = loaded.describe()
+    identity['not_compared'] = [m.label for m in loaded.members if m.stop_until_s > 0.0]
+    return members, identity
 
 
 def load_members(base, groups=GROUPS, sources=None):

@@ -95,6 +95,10 @@ def test_the_report_states_each_verdict_with_its_scope(study):
     for g in suites.GROUPS:
         assert scope_report.GROUP_TEXT[g].capitalize() in md
     assert 'Attribution' in md and 'floor' in md
+    # the gust member pins every flight on its stop by design: named, not in the cost matrix
+    assert study['suites']['validation']['not_compared'] == ['saturating_gust@nominal']
+    assert 'Not compared here: saturating_gust@nominal' in md
+    assert not any(m['label'] == 'saturating_gust@nominal' for m in study['members'])
     for f in scope_report.paper_findings(study):
         assert 'training suite' in f or 'members' in f
     assert not any(f.endswith('reproduced.') for f in study['findings'])
