@@ -2,8 +2,10 @@
 fil_causes: the simulation's loop with FIL's differences switched on one at a time.
 
 GIVEN the loop with no effect on THEN it costs what the batch simulation does (it is the
-simulation's loop, so every row is a change against the simulation). GIVEN the committed
-IT2-FLC + nonlinear FOPID on the pulse scenario's first 8 s (roll and pitch both at 15 deg from
+simulation's loop, so every row is a change against the simulation). GIVEN the pulse-tuned
+IT2-FLC + nonlinear FOPID that FIL showed it with (config/tuned of 9597203, kept in data/: the
+suite-tuned set that replaced it is its nested linear point, with a delay margin, and body
+rates cost it only +6 %) on the pulse scenario's first 8 s (roll and pitch both at 15 deg from
 4 s on) WHEN the controller gets the gyro's body rates as e-dot's rates (serial_bridge before
 issue 24's fix) THEN the cost rises by over 15 %, most of it in yaw (measured: 4.38 -> 5.44 deg
 s, yaw IAE 0.36 -> 0.91); the model of the FIL loop (firmware estimate, FIL's 11 ms from frame
@@ -12,6 +14,7 @@ rates (J 4.95, yaw 0.87; FIL itself flew 5.25) and none with the Euler rates (3.
 FIL: 3.90), where it is not dearer than the simulation.
 """
 import dataclasses
+from pathlib import Path
 
 import pytest
 
@@ -19,8 +22,10 @@ from quad_experiments import fil_causes as fc
 from quad_experiments.gains import gains
 from quad_experiments.seed_study import plant_file_params, SeedStudy
 from quad_scenarios.scenario import load_scenario
+from quad_tuning.outputs import load_parameter_file
 
 SEED = 1000
+PULSE_NL = load_parameter_file(Path(__file__).parent / 'data' / 'pulse_9597203_it2_nl_fopid.yaml')
 
 
 def _scenario(duration_s):
@@ -37,7 +42,7 @@ def test_no_effect_is_the_batch_simulation(variant):
 
 def test_body_rates_make_the_nonlinear_fopid_oscillate_in_yaw():
     sc, base = _scenario(8.0), plant_file_params(None)
-    params = gains('it2_nl_fopid')[0]
+    params = {k: v for k, v in PULSE_NL.items() if k != 'variant'}
     euler = fc.fly('it2_nl_fopid', params, sc, base, SEED)
     body = fc.fly('it2_nl_fopid', params, sc, base, SEED, ('body_rates',))
     fil = ('firmware', 'link_delay', 'esc_us', 'telemetry')
