@@ -105,6 +105,18 @@ def probe(start_node, rclpy_node):
     return p
 
 
+@pytest.fixture
+def patient_probe(start_node, rclpy_node):
+    # The same with a 2 s watchdog: a probe stalled > 85 ms beside the parallel pass's workers
+    # tripped the default one, whose restart clears the memories the test watches grow (a clean
+    # clone, 2026-12-21: the PID integral fell 24.5 us of spread at sample 21 of 75).
+    start_node('quad_attitude_control', 'controller', '--ros-args',
+               '-p', "gains_search_path:=''", '-p', 'watchdog_s:=2.0')
+    p = Probe(rclpy_node)
+    p.wait_ready()
+    return p
+
+
 @pytest.mark.serial
 def test_answers_every_attitude_at_50hz_with_matching_stamps(probe):
     sent = probe.run(3.0)
@@ -185,7 +197,8 @@ def test_non_finite_attitude_gives_the_stop_command(probe):
     assert probe.esc and all(np.all(e == 1000.0) for _, _, e in probe.esc)
 
 
-def test_reset_service_clears_memories(probe):
+def test_reset_service_clears_memories(patient_probe):
+    probe = patient_probe
     probe.esc.clear()
     sent = set(probe.run(2.0, action=(75, lambda: probe.reset_cli.call_async(
         Trigger.Request())), roll=-0.2))
