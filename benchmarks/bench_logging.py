@@ -33,6 +33,7 @@ import tempfile
 import time
 
 from benchlib import emit, figure, parse_args, StealMeter, stop_process_groups
+from quad_attitude_control.ros_domain import loopback_transport
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,8 +79,8 @@ class Processes:
 
     def __init__(self, domain):
         """Remember the environment every process gets."""
-        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        loopback_transport(self.env, force=True)
         self.procs = []
 
     def start(self, argv, stdout=subprocess.DEVNULL):

@@ -31,6 +31,7 @@ from pathlib import Path
 
 from benchlib import emit, figure, parse_args, StealMeter, stop_process_groups
 import numpy as np
+from quad_attitude_control.ros_domain import loopback_transport
 from quad_plant_sim import model
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,8 +67,8 @@ class Graph:
 
     def __init__(self, domain, rt_priority=0):
         """Remember the environment every process of this graph gets (QUAD_RT_PRIORITY)."""
-        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        loopback_transport(self.env, force=True)
         self.env.pop('QUAD_RT_PRIORITY', None)
         if rt_priority:
             self.env['QUAD_RT_PRIORITY'] = str(rt_priority)

@@ -41,6 +41,7 @@ import sys
 import tempfile
 import time
 
+from quad_attitude_control.ros_domain import loopback_transport
 from quad_serial_bridge import protocol as P
 
 
@@ -83,10 +84,11 @@ class _Graph:
     """virtual_arduino + serial_bridge + the PD controller on a private domain, and a probe."""
 
     def __init__(self, tmp, domain, rt_priority=0, controller=True, bridge_params=()):
-        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
-                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+        loopback_transport(self.env, force=True)
         self.env.pop('QUAD_RT_PRIORITY', None)
-        os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        os.environ.update(ROS_DOMAIN_ID=str(domain))
+        loopback_transport(force=True)
         self.link, self.control = f'{tmp}/stand', f'{tmp}/control'
         self.events = Path(tmp) / 'events.jsonl'
         self.procs = []

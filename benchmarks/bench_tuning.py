@@ -184,6 +184,16 @@ def protocol_figure(quick):
     return {'paper_protocol_minutes': fig}
 
 
+def stage_totals(total):
+    """Return {stage: (wall, CPU) [s]} summed over the variants of a tune.run summary."""
+    out = {}
+    for s in total['variants'].values():
+        for stage, t in (s.get('stage_times_s') or {}).items():
+            w, c = out.get(stage, (0.0, 0.0))
+            out[stage] = (w + t['wall'], c + t['cpu'])
+    return {k: (round(w, 1), round(c, 1)) for k, (w, c) in out.items()}
+
+
 def robust_protocol_figure(quick):
     """Time the default (robust) protocol, 4 fuzzy variants + PID (--quick: 1/10 budget)."""
     import tempfile
@@ -199,6 +209,7 @@ def robust_protocol_figure(quick):
                          protocol='robust', refine_iterations=refine_iterations)
         seconds = time.perf_counter() - start
     fig = _machine_state(figure(seconds / 60.0 * scale, 'min', '<= 10', iterations), meter)
+    fig['stages_s'] = stage_totals(total)
     gaps = {v: (s.get('heldout') or {}).get('gap_pct') for v, s in total['variants'].items()}
     written = [v for v, s in total['variants'].items() if s.get('written')]
     su = total['suite']
@@ -215,7 +226,9 @@ def robust_protocol_figure(quick):
                    + f'; accepted {len(written)}/{len(total["variants"])} '
                    + f'({", ".join(written) or "none"})'
                    + '; held-out gap [%] ' + ', '.join(f'{v} {g:+.2f}' for v, g in gaps.items()
-                                                       if g is not None))
+                                                       if g is not None)
+                   + '; stages, all variants [s wall / CPU] ' + ', '.join(
+                       f'{k} {w:.0f}/{c:.0f}' for k, (w, c) in fig['stages_s'].items()))
     return {'robust_protocol_minutes': fig}
 
 

@@ -69,7 +69,14 @@ if ! "$VENV/bin/python" -c 'import ros2cli' 2>/dev/null; then
   cat > "$VENV/bin/ros2" <<WRAP
 #!/usr/bin/env bash
 # ros2 command of the ros2cli_lite package (installed because ros2cli is not available here).
-source "$ROOT/scripts/env.sh"
+# In a shell that sourced scripts/env.sh already only the numba cache guard runs again: colcon's
+# setup script took ~1 s of every call (a warm daemon answers \`ros2 node list\` in 0.1 s).
+if [[ "\${VIRTUAL_ENV:-}" == "$VENV" && ":\${AMENT_PREFIX_PATH:-}:" == *":$ROOT/install/ros2cli_lite:"* ]]; then
+  source "$ROOT/scripts/numba_cache_guard.sh"
+  _qac_numba_cache_guard "$ROOT"
+else
+  source "$ROOT/scripts/env.sh"
+fi
 exec python -m ros2cli_lite "\$@"
 WRAP
   chmod +x "$VENV/bin/ros2"

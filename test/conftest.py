@@ -3,6 +3,7 @@
 Every test here talks to real nodes in separate processes, only through topics, services and
 parameters, and always shuts them down (the process group is killed at teardown).
 """
+import json
 import os
 import signal
 import subprocess
@@ -32,8 +33,14 @@ def _pick_domain():
 if 'PYTEST_XDIST_WORKER' in os.environ or 'ROS_DOMAIN_ID' not in os.environ:
     LOCKED_DOMAIN = _pick_domain()
     os.environ['ROS_DOMAIN_ID'] = LOCKED_DOMAIN
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+# UDP on 127.0.0.1 only, no shared memory (scripts/env.sh; test_transport.py checks it).
+from quad_attitude_control.ros_domain import loopback_transport  # noqa: E402 (after the path)
+loopback_transport(force=True)
 os.environ.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '0')
+# A `ros2` graph daemon a test starts (ros2cli_lite.daemon_link) runs detached, outside the
+# test's process groups: `stop_graph_daemons` ends it after each test; should a test be killed
+# first, it still exits after this idle time [s] instead of the user's default of 2 h.
+os.environ['ROS2CLI_LITE_DAEMON_IDLE_S'] = '120'
 
 
 def pytest_configure(config):
@@ -82,6 +89,18 @@ class NodeProcess:
             self.proc.wait(timeout=timeout)
         if self._log is not subprocess.DEVNULL:
             self._log.close()
+
+
+@pytest.fixture(autouse=True)
+def stop_graph_daemons():
+    """After each test, stop every `ros2` daemon of this process's ROS domain (none leaks)."""
+    yield
+    from ros2cli_lite import daemon_link
+    domain = os.environ['ROS_DOMAIN_ID']
+    for record in daemon_link.running_daemons():
+        key = record['key']
+        if json.loads(key)['ROS_DOMAIN_ID'] == domain:
+            daemon_link.stop(key)
 
 
 @pytest.fixture

@@ -26,9 +26,9 @@ when attitude comes back). `details` keeps, per trial, the first stops' source t
 the probe's reading times from the last sample, to tell a late watchdog from a lost stop, and
 how long the plant had been silent when it was killed.
 
-`write_stalls`: the controller's own reports of DDS writes that blocked (its log), to tell a
-stop held up by the transport (Fast DDS shared memory left locked by a killed process: ~1 s)
-from a late watchdog.
+`write_stalls`: the controller's own reports of DDS writes that blocked (its log): none may
+happen on the project's transport (over Fast DDS shared memory a port left locked by a killed
+process held a write ~1 s).
 """
 import os
 import re
@@ -108,15 +108,11 @@ def write_stalls(log):
             for m in _STALL.finditer(log)]
 
 
-def held_up(last_ns, latency_ms, stalls):
-    """Return True if a blocked write overlapped the time from the last sample to its stop."""
-    stop = last_ns + latency_ms * 1e6
-    return any(start < stop and end > last_ns for _, start, end in stalls)
-
-
-def answer_latencies(probe, seconds):
+def answer_latencies(probe, seconds, during=()):
     """
     Feed /attitude at 50 Hz for `seconds`; return ({stamp: answer latency [ms]}, sent, answers).
+
+    during: (offset [s], fn) pairs; fn() is called once, `offset` after the feed starts.
 
     sent: {stamp: the probe's publish time [ns]}; answers: {stamp: the answer's source timestamp
     [ns]}, both on the system clock.
@@ -132,9 +128,13 @@ def answer_latencies(probe, seconds):
         QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
     spin = probe.node.executor_for_test.spin_once
     sent = {}
-    end = time.monotonic() + seconds
-    nxt = time.monotonic()
+    start = time.monotonic()
+    end = start + seconds
+    nxt = start
+    due = sorted(during, key=lambda d: d[0])
     while time.monotonic() < end:
+        while due and time.monotonic() - start >= due[0][0]:
+            due.pop(0)[1]()
         t = time.time_ns()
         sent[probe.send_attitude()] = t
         nxt += 0.02

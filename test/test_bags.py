@@ -24,10 +24,9 @@ from quad_scenarios.scenario import load_scenario  # noqa: E402
 from quad_tuning.outputs import load_parameter_file  # noqa: E402
 import pytest
 
-# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
-# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
-pytestmark = pytest.mark.serial
+# Serial (test/conftest.py, docs/testing.md), except the lockstep episodes' bags (simulated
+# time, no bound on the wall clock): a played bag's replayed samples, best effort on the wall
+# clock, were lost beside 3 other workers on 2 cores in a clean-clone run (2026-12-20).
 
 PLANT_FILE = str(ROOT / 'config' / 'plant_sim.yaml')
 SHORT = """
@@ -138,6 +137,7 @@ def test_episode_bags_read_by_rosbags_and_mcap(start_node, rclpy_node, tmp_path)
         assert [q['reliability'] for q in qos[itf.absolute(itf.SETPOINT_TOPIC)]] == ['reliable']
 
 
+@pytest.mark.serial
 def test_played_demo_bag_reaches_topic_echo_and_the_controller(
         start_node, rclpy_node, tmp_path):
     """

@@ -200,8 +200,10 @@ def test_non_finite_attitude_gives_the_stop_command(probe):
 def test_reset_service_clears_memories(patient_probe):
     probe = patient_probe
     probe.esc.clear()
+    # roll -0.08 rad: inside the PID's integration band (0.10 rad since session 11; at -0.2 the
+    # band held the integral and the spread stood still: a clean clone's failure, 2026-12-21)
     sent = set(probe.run(2.0, action=(75, lambda: probe.reset_cli.call_async(
-        Trigger.Request())), roll=-0.2))
+        Trigger.Request())), roll=-0.08))
     assert probe.futures[0].done() and probe.futures[0].result().success
     spread = np.array([np.ptp(e) for _, s, e in probe.esc if s in sent])
     # The PID integral grows while the error persists and restarts at the reset.

@@ -7,15 +7,14 @@ The controller's safety edges as real processes (issue 23, items 10 and 12).
   /attitude sample waits, the answers are never silent longer than STALL_BOUND_MS (a re-sorted
   queue stalled them 223 ms).
 - kill -9 of the real-time plant_sim: the controller's own stop command goes out within 100 ms
-  of the last /attitude sample in 12 trials, but for one late watchdog (within 150 ms, a loaded
-  machine) and the stops held up by a DDS write the controller reported blocked (within 1.5 s;
-  2 of 12 in a clean clone at load 0.89);
+  of the last /attitude sample in every one of 12 trials;
   test/controller_timing.py says how it is timed; benchmarks/bench_controller_safety.py
   measures it beside two busy processes.
-- the held-up stop reproduced: a process killed (SIGKILL) while it floods a reader of
-  /esc_command (test/shm_flooder.py) can leave that reader's Fast DDS shared-memory port locked;
-  the controller's next write to it blocks ~1 s and nothing leaves the node. The controller
-  reports that write (log and /diagnostics), so a late stop says why.
+- processes killed (SIGKILL) while they flood a reader that also reads /esc_command
+  (test/shm_flooder.py, 4 x 3 kills): the controller's answers are never silent > 100 ms and no
+  write it reports took 100 ms. Over Fast DDS shared memory (the LOCALHOST range the project used
+  before) a killed writer left the reader's port locked and the controller's next write blocked
+  ~1 s; the project's transport is UDP on 127.0.0.1 (test_transport.py).
 - a last sample that was LATE_MS on the way (its stamp that much before its publication): the
   stop still within 100 ms of its stamp (counted from its arrival it left ~110 ms after it).
 """
@@ -27,8 +26,8 @@ from conftest import PYTHON, ROOT, spin_until
 import numpy as np
 import pytest
 
-from controller_timing import (answer_latencies, AttitudeLossTrials, held_up, load,
-                               longest_silence_ms, percentiles, write_stalls)
+from controller_timing import (answer_latencies, AttitudeLossTrials, load, longest_silence_ms,
+                               percentiles, write_stalls)
 
 # The longest /esc_command silence while a sample waits, during the flood. Measured on the
 # 2-core VM at load 9-15 (2026-12-20): before the fix 321 and 605 ms; after it 65-315 ms over 8
@@ -44,10 +43,8 @@ FLOOD = os.environ.get('QUAD_FLOOD_COUNT', '20000')
 
 TRIALS = int(os.environ.get('QUAD_ATTITUDE_LOSS_TRIALS', '12'))
 LATE_MS = 25        # plant_sim beside two busy processes, load ~10: the last sample 12-23 ms late
-# A stop over 100 ms with no blocked write: the watchdog's thread woke late on a loaded machine
-# (100.5-140.8 ms, 9 of 208 kills at load 3.9-12.9, 2026-12-20); at most one per run, within this.
-LATE_WATCHDOG_MS = 150.0
-FLOOD_KILLS = int(os.environ.get('QUAD_FLOOD_KILLS', '40'))
+FLOOD_ROUNDS = int(os.environ.get('QUAD_FLOOD_ROUNDS', '4'))
+FLOODERS = 3                # started together each round, killed 0.1 s apart
 
 
 @pytest.fixture
@@ -142,80 +139,57 @@ def test_plant_kill_stops_within_100ms_of_the_last_attitude(controller, start_no
     latencies = [trials.trial() for _ in range(TRIALS)]
     assert None not in latencies, latencies
     p50, p99, worst = percentiles(latencies)
-    print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
-          f'over {len(latencies)} kills, load {load()}')
-    # Slow stops (issue 23, 231 + 208 kills traced stage by stage): counted from the last
-    # sample's arrival, its transport delay put 3 of 60 at 98-109 ms (the watchdog counts from
-    # its stamp now); the first stop *after the kill* read 305 ms for a plant silent before it
-    # (the first stop after the last sample is taken now); the watchdog's thread waking late on
-    # a loaded machine (100-141 ms); and a DDS write blocked ~1 s (723, 875, 982, 1124 ms):
-    # Fast DDS waits on a reader's shared-memory port that a killed process left locked, and
-    # rclpy keeps the GIL meanwhile, so not even the watchdog runs (reproduced by the next test).
-    # The controller reports such a write; a slow stop must be one of these two, once each.
-    stalls = write_stalls(controller.log())
-    slow = [(round(ms, 1), d) for ms, d in zip(latencies, trials.details) if ms > 100.0]
-    held = [x for x in slow if held_up(x[1]['last_ns'], x[0], stalls)]
-    late = [x for x in slow if x not in held]
-    watchdog = [line.split(']: ')[-1] for line in controller.log().splitlines()
-                if 'no /attitude for' in line
-                and int(line.split('no /attitude for ')[1].split()[0]) > 95]
     ordered = [round(x, 1) for x in sorted(latencies)]
-    assert len(late) <= 1 and all(ms <= LATE_WATCHDOG_MS for ms, _ in late), (
-        late, ordered, watchdog, load())
-    # Held-up stops are not capped in number: a clean clone at load 0.89 (2026-12-21) had 2 of
-    # 12 (242 and 1005 ms), each reported by the controller as a blocked write. What this test
-    # holds is that every other stop is within 100 ms and every slow one is explained.
-    assert ordered[-1] <= 1500.0, (held, ordered, stalls, load())
+    print(f'stop after attitude loss: p50 {p50:.1f} ms, p99 {p99:.1f} ms, max {worst:.1f} ms '
+          f'over {len(latencies)} kills, load {load()}; all {ordered}')
+    # Slow stops (issue 23, 231 + 208 kills traced stage by stage) were: counted from the last
+    # sample's arrival, its transport delay (the watchdog counts from its stamp now); the first
+    # stop *after the kill* for a plant silent before it (the first stop after the last sample
+    # is taken now); and a DDS write blocked ~0.2-1 s (723, 875, 982, 1124 ms): under the
+    # LOCALHOST discovery range Fast DDS wrote through shared memory, and a process killed
+    # mid-write left the reader's port locked while rclpy kept the GIL. The project's transport
+    # is UDP on 127.0.0.1 now (test_transport.py): every stop within 100 ms. A write the
+    # controller reports (over 50 ms) may still happen on a loaded machine (one of 69 ms at
+    # load 6, 2026-12-21, all 12 stops within 88.4 ms); it is shown, not a failure by itself.
+    stalls = write_stalls(controller.log())
+    assert ordered[-1] <= 100.0, (
+        [d for ms, d in zip(latencies, trials.details) if ms > 100.0], ordered, stalls, load())
 
 
 @pytest.mark.serial
-def test_a_write_blocked_by_a_killed_process_is_reported(controller, probe, start_process):
+def test_killed_writers_do_not_block_the_controllers_writes(controller, probe, start_process):
+    """Kill flooding writers of the probe mid-write: /esc_command is never silent > 100 ms."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
     from std_msgs.msg import String
     node = probe.node
-    flood = []
-    node.create_subscription(String, '/shm_flood', flood.append,
+    flooding = set()
+    node.create_subscription(String, '/shm_flood', lambda m: flooding.add(m.data.split()[0]),
                              QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
-    sent = []                   # source timestamps of /esc_command [ns]
-    node.create_subscription(
-        JointState, 'esc_command', lambda m, info: sent.append(info['source_timestamp']),
-        QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE))
-
-    def feed(seconds):          # /attitude at 50 Hz; return the longest answer gap [ns]
-        n = len(sent)
-        nxt = end = time.monotonic()
-        end += seconds
-        while time.monotonic() < end:
-            probe.send_attitude()
-            nxt += 0.02
-            spin_until(node, lambda: False, max(0.0, nxt - time.monotonic()))
-        s = sent[n:]
-        return max(((b - a, a, b) for a, b in zip(s, s[1:])), default=(0, 0, 0))
-
-    for kill in range(1, FLOOD_KILLS + 1):
-        flooder = start_process(PYTHON, str(ROOT / 'test' / 'shm_flooder.py'))
-        n = len(flood)
-        assert spin_until(node, lambda: len(flood) > n + 20, 15.0)     # it writes to the probe
-        feed(0.4)
-        flooder.proc.kill()     # SIGKILL, maybe inside a write to the probe's port
-        flooder.proc.wait()
-        gap, begin, end = feed(1.5)
-        if gap > 500_000_000:
-            break
-    else:
-        pytest.skip(f'no write blocked in {FLOOD_KILLS} kills of the flooder (load {load()}): '
-                    'the lock is held a few microseconds per write')
-    spin_until(node, lambda: False, 0.5)
-    log = controller.log()
-    stalls = write_stalls(log)
-    print(f'kill {kill} of the flooder: /esc_command silent for {gap * 1e-6:.0f} ms; the '
-          f'controller reported {[(t, round((e - b) * 1e-6)) for t, b, e in stalls]} ms, '
-          f'load {load()}')
-    assert any(b < end and e > begin and e - b > 0.8 * gap for _, b, e in stalls), (
-        gap * 1e-6, stalls, log[-2000:])
+    silences, kills = [], 0
+    for _ in range(FLOOD_ROUNDS):
+        flooders = [start_process(PYTHON, str(ROOT / 'test' / 'shm_flooder.py'))
+                    for _ in range(FLOODERS)]
+        pids = {str(f.proc.pid) for f in flooders}
+        assert spin_until(node, lambda: pids <= flooding, 20.0), (pids, flooding)
+        # Each flooder writes to the probe's reader without pause; the controller's answers go
+        # to the same participant. The flooders die one after another while /attitude flows.
+        _, sent, answers = answer_latencies(probe, 0.8, during=[
+            (0.1 + 0.1 * k, f.proc.kill) for k, f in enumerate(flooders)])
+        kills += len(flooders)
+        for f in flooders:
+            f.proc.wait()
+        silences.append(round(longest_silence_ms(sent, answers), 1))
+        flooding.clear()
+    spin_until(node, lambda: False, 0.3)
+    stalls = write_stalls(controller.log())
+    print(f'{kills} flooder kills: longest /esc_command silence per round {silences} ms; '
+          f'blocked writes reported {stalls}, load {load()}')
+    # Over shared memory the write after such a kill blocked 923-999 ms; a reported write here
+    # (over 50 ms) may be the loaded machine, but none may reach 100 ms.
+    assert max(silences) <= 100.0, (silences, stalls, load())
+    assert all(e - b < 100_000_000 for _, b, e in stalls), (stalls, load())
     values, _ = _diagnostics(node)
-    assert int(values['write_stalls']) >= 1 and float(values['write_stall_max_ms']) > 500.0, values
+    assert float(values['write_stall_max_ms']) < 100.0, values
 
 
 @pytest.mark.serial

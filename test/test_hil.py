@@ -252,20 +252,25 @@ def test_fil_nonlinear_fopid_costs_what_the_simulation_does(tmp_path):
 def test_fil_second_episode_on_one_board_costs_as_the_first(tmp_path):
     """
     GIVEN one FIL board WHEN the same 4 s PID episode (seed 1000) is flown twice in a row
-    (--repeat 2) THEN the second costs what the first does, within 25 %.
+    (--repeat 2) THEN the second costs what the first does, within 12 %.
 
-    The 4 s episode ends at the 15 deg roll step. The runner armed the next attempt with the
-    controller still at that setpoint, so the 1 s spin-up ramp flew the stand to 15 deg; the
-    episode's reset then put the stand back at rest, which the firmware's complementary
-    filter cannot see: the episode began with a 15 deg tilt error decaying at the filter's
-    0.5 s (re-flown attempts: 5.52 / 5.65 against 2.30-2.43 deg s; this test on the old
-    runner: 2.60 then 4.84, +86 %). The runner now holds the episode's first setpoint before
-    arming (2.49 then 2.23). 25 %: single 4 s episodes have cost 2.23-2.60 (the noise the
-    controller sees depends on where in the board's 20 ms frame the wall-clock reset lands),
-    a 15 % spread; the carry-over is over three times that.
+    The 4 s episode ends at the 15 deg roll step. Two carry-overs made the second dearer:
+    - the runner armed the next attempt with the controller still at that setpoint, so the
+      1 s spin-up ramp flew the stand to 15 deg and the episode's reset hid that tilt from the
+      firmware's complementary filter (old runner: 2.60 then 4.84 deg s); it now holds the
+      episode's first setpoint before arming;
+    - the reset itself: the stand ends the episode at 15 deg, the reset puts it level, the
+      filter's estimate decays over its 0.5 s, and the controller (running while disarmed,
+      roll Ki 1.2 in the committed PID since 0fbedbb) integrated that decay, so the arming
+      kicked the stand to -12 deg (4.55, 5.88, 6.04 deg s for three in a row; CI failed on it,
+      5.90 vs 4.52). The runner now waits until the board reads the stand level, then resets
+      the controller again (4.54, 4.60, 4.57).
+    12 %: single 4 s episodes have cost 4.52-4.78 with these gains, a 6 % spread (the noise
+    the controller sees depends on where in the board's 20 ms frame the wall-clock reset
+    lands); the carry-over was +25-33 %, the old one +86 %.
     """
     out = _run('fil', 4.0, tmp_path, extra=('--repeat', '2'))
     episodes = json.loads((out / 'report.json').read_text())['episodes']
     first, second = episodes['pid_s1000']['J'], episodes['pid_s1000_r2']['J']
     print(f'FIL J first {first:.3f}, second on the same board {second:.3f}')
-    assert abs(second - first) <= 0.25 * first
+    assert abs(second - first) <= 0.12 * first

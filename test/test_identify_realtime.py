@@ -11,9 +11,13 @@ scenario:=identify` flies the 60 s scenario THEN the bag holds the whole setpoin
 truth (exit 0) or refuses with the reason (exit 2, one `error:` line) - never a wrong twin with
 exit 0 (issue 26: ixx +3.6 %, K_tm +5.7 %, CIs excluding the truth, exit 0).
 
-A real-time flight on this shared 2-core machine may be starved (the fail-safes stop the stand,
-or telemetry frames are lost): the flight is tried up to ATTEMPTS times; the outcome printed
-(pytest -s) says which way identify went and why.
+The flight is tried up to ATTEMPTS times until one is clean (the scenario finished, no
+disarm, the board missed at most MAX_MISSED of its periods); the outcome printed (pytest -s)
+says which branch ran, why, and the load. Before the bridge stamped /attitude with the board's
+sample time (clock_map), every flight here was refused for 8.8 % "missing" samples (batched
+frames shared a receipt stamp). Since, a clean flight's fit is refused because it does not
+explain the flight (worst residual 16.6x the hold's noise, issue 26: the within-CI branch is
+not reached yet on a realtime flight; the command latency, 5.3 ms median, is not modelled).
 """
 import os
 import signal
@@ -24,6 +28,7 @@ from conftest import executable, PYTHON, ROOT, spin_until
 from test_serial_e2e import _arm
 
 ATTEMPTS = 2
+MAX_MISSED = 30        # board periods missed (of ~3100): a few short gaps, fitted around
 NICE = ('nice', '-n', '-10')
 PLANT_FILE = ROOT / 'config' / 'plant_sim.yaml'
 TOPICS = ('/attitude', '/esc_command', '/attitude_setpoint', '/controller/state')
@@ -61,7 +66,14 @@ def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
                             str(bag), *TOPICS], stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True)
     spin_until(rclpy_node, lambda: False, timeout=3.0)        # the recorder subscribes
-    player = start_process(*NICE, executable('quad_scenarios', 'setpoint_player'),
+    # Not niced: the player sends its schedule ahead of time (transient local), so it is not
+    # time-critical; at -10 its start-up competed with the flight's processes (2 of the 4
+    # 100 ms stalls, bridge disarms, of flights at load 10-14 came during its start-up).
+    # As the docs: the player waits for the controller's reader itself (wait_for_nodes). When
+    # it started on the first matched reader, the recorder matched first and the controller
+    # (volatile, matched later) missed the whole schedule: a "clean" flight that held level
+    # (clean clone of bec04cc, UDP discovery: roll moved 0.43 deg, "roll was never excited").
+    player = start_process(executable('quad_scenarios', 'setpoint_player'),
                            '--ros-args', '-p', 'scenario:=identify')
     done = spin_until(rclpy_node, lambda: "finished" in player.log()
                       or not player.alive(), timeout=150.0)
@@ -71,7 +83,14 @@ def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
     disarmed = events.read_text().count('"armed": false') - armed_at
     for proc in (player, controller, bridge, board):
         proc.stop()
-    return bag, player, done, disarmed
+    return bag, player, done, disarmed, missed_periods(events)
+
+
+def missed_periods(events):
+    """Return how many 20 ms periods the virtual board missed (woke too late to sample)."""
+    import json
+    lines = [json.loads(line) for line in events.read_text().splitlines() if line.strip()]
+    return sum(e.get('periods', 0) for e in lines if e.get('event') == 'ticks_missed')
 
 
 def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process, tmp_path):
@@ -85,10 +104,13 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
     for attempt in range(1, ATTEMPTS + 1):
         run_dir = tmp_path / f'attempt{attempt}'
         run_dir.mkdir()
-        bag, player, done, disarmed = fly_identification(rclpy_node, start_process, run_dir,
-                                                         gains)
-        print(f'attempt {attempt}: finished={done} disarms={disarmed}\n{player.log()[-800:]}')
-        if done and player.proc.returncode in (None, 0) and not disarmed:
+        bag, player, done, disarmed, missed = fly_identification(
+            rclpy_node, start_process, run_dir, gains)
+        clean = (done and player.proc.returncode in (None, 0) and not disarmed
+                 and missed <= MAX_MISSED)
+        print(f'attempt {attempt}: finished={done} disarms={disarmed} board periods missed='
+              f'{missed} clean={clean} load={os.getloadavg()[0]:.1f}\n{player.log()[-800:]}')
+        if clean:
             break
     out = tmp_path / 'plant_sim.rt.yaml'
     ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
@@ -99,6 +121,9 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
         assert ident.returncode == 2
         errors = [line for line in ident.stderr.splitlines() if line.startswith('error: ')]
         assert len(errors) == 1, ident.stderr
+        if clean:   # a whole flight was recorded: only the fit itself may be refused
+            assert 'does not explain' in errors[0], errors[0]
+        print(f'branch: refused (clean flight: {clean}): {errors[0][:160]}')
         return
     import json
     report = json.loads(out.with_suffix('.report.json').read_text())
@@ -109,3 +134,4 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
     twin = resolve(load_plant_params(out))
     for name in fit.INERTIAS:
         assert abs(twin[name] / truth[name] - 1) <= 0.05, name
+    print(f'branch: within CIs (clean flight: {clean})')

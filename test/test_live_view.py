@@ -67,8 +67,9 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     start_node('quad_plant_sim', 'plant_sim', '--ros-args', '--params-file', PLANT_FILE,
                '-p', 'mode:=realtime', '-p', 'sensor.noise:=false')
     start_node('quad_attitude_control', 'controller', '--ros-args', '--params-file', PID_FILE)
-    # /attitude_setpoint is volatile: the player waits for the controller and the live view,
-    # else a view that joins later never sees the schedule (docs/logging.md)
+    # The player waits for the controller's reader (wait_for_nodes) and 2 readers in all: the
+    # live view too, so the schedule goes out while the view is subscribed (it would get the
+    # transient-local history later too, docs/logging.md)
     start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
                '-p', 'wait_for_subscribers:=2')
     view = start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',

@@ -20,10 +20,10 @@ import yaml
 from conftest import spin_until
 import pytest
 
-# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
-# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
-pytestmark = pytest.mark.serial
+# Serial (test/conftest.py, docs/testing.md), except `record -a --max-duration` (more than 50
+# of ~300 messages per topic, 6-30 s of wall time): the other tests count every best-effort
+# sample recorded or played (a played bag lost its first samples beside 3 other workers on
+# 2 cores in a clean-clone run, 2026-12-20).
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = HERE / 'counting_publisher.py'
@@ -96,6 +96,7 @@ def metadata(bag):
         'rosbag2_bagfile_information']
 
 
+@pytest.mark.serial
 def test_record_loses_nothing_and_both_readers_decode(start_process, tmp_path):
     bag = tmp_path / 'flight'
     log = record_counted(start_process, bag, *TOPICS)
@@ -120,6 +121,7 @@ def test_record_loses_nothing_and_both_readers_decode(start_process, tmp_path):
     assert [q['durability'] for q in qos['/plain/text']] == ['transient_local']
 
 
+@pytest.mark.serial
 def test_info_prints_rosbag2_format(start_process, tmp_path):
     bag = tmp_path / 'flight'
     record_counted(start_process, bag, '--topics', *TOPICS, count=50)
@@ -191,6 +193,7 @@ class Listener:
                 m.clock.sec * 1_000_000_000 + m.clock.nanosec), best_effort)
 
 
+@pytest.mark.serial
 def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
         start_process, rclpy_node, tmp_path):
     bag = tmp_path / 'flight'
@@ -199,8 +202,10 @@ def test_play_republishes_in_order_with_rate_topics_clock_and_loop(
     start_ns = meta['starting_time']['nanoseconds_since_epoch']
     duration_s = meta['duration']['nanoseconds'] * 1e-9
     listener = Listener(rclpy_node)
-    # all topics at twice the speed, with /clock
-    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '1')
+    # all topics at twice the speed, with /clock; --delay 3: with 1 s a clean clone's run (the
+    # machine shared with another test run) missed the first 63 of 100 /plain/imu messages,
+    # published before this process's reader had matched the new player (2026-12-21)
+    play = ros2_popen('bag', 'play', str(bag), '-r', '2', '--clock', '20', '--delay', '3')
     assert spin_until(rclpy_node, lambda: play.poll() is not None, timeout=60), 'play hung'
     spin_until(rclpy_node, lambda: False, timeout=0.5)
     assert play.returncode == 0, play.communicate()

@@ -149,6 +149,14 @@ def test_pulse_cost_through_serial_matches_plant_sim(rclpy_node, start_process, 
     _set_parameters(stand, params)
     arm = rclpy_node.create_client(SetBool, '/serial_bridge/arm')
     assert arm.wait_for_service(timeout_sec=10.0)
+    # The bridge's services are up before its port is open (it retries every 0.5 s): its
+    # ~/reset then refuses ("the serial port is not open"), as a clean clone's run saw
+    # (2026-12-21). Telemetry on /attitude means the port is open.
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import Imu
+    telemetry = []
+    rclpy_node.create_subscription(Imu, '/attitude', telemetry.append, qos_profile_sensor_data)
+    assert spin_until(rclpy_node, lambda: len(telemetry) >= 10, timeout=30.0), bridge.log()
     events = tmp_path / 'events.jsonl'
 
     def disarms():

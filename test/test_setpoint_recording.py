@@ -32,8 +32,10 @@ def test_a_recorder_started_after_the_burst_gets_the_whole_schedule(
     rclpy_node.create_subscription(          # the controller's QoS: reliable, volatile
         Vector3Stamped, SETPOINT, seen.append,
         QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
+    # No controller here: the player waits for this probe's reader instead (wait_for_nodes).
     player = start_node('quad_scenarios', 'setpoint_player', '--ros-args',
-                        '-p', 'scenario:=pulse', '-p', 'start_delay_s:=0.2')
+                        '-p', 'scenario:=pulse', '-p', 'start_delay_s:=0.2',
+                        '-p', f'wait_for_nodes:=/{rclpy_node.get_name()}')
     assert spin_until(rclpy_node, lambda: len(seen) >= len(changes), timeout=30), \
         (len(seen), player.log())
     bag = tmp_path / 'late'

@@ -20,10 +20,10 @@ from test_serial_bridge import _drop_and_stop, _first, CONTROLLER
 from test_serial_safety import _set
 from test_stand_setup import _start, SetupGraph
 
-# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
-# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
-pytestmark = pytest.mark.serial
+# Serial (test/conftest.py, docs/testing.md), except the limit refusals (a parameter refused
+# at once, nothing armed or requested): the bridge's 100 ms fail-safes and the 3 s request
+# timeouts run on the wall clock, and beside 3 other workers on 2 cores the stand tests
+# failed in a clean-clone run (2026-12-20).
 
 
 @pytest.fixture
@@ -47,6 +47,7 @@ def _controller(start_process, graph, tmp_path):
 
 
 # ---- item 1: the motor test's pulses --------------------------------------------------------
+@pytest.mark.serial
 def test_motor_test_spins_one_motor_at_its_pulse_whatever_esc_min_us(
         graph, start_node, start_process):
     # esc_min_us 1500 used to clamp every "stop" pulse (and the 1200 us test pulse) to 1500 us.
@@ -111,6 +112,7 @@ def test_motor_test_stops_within_100_ms_of_a_telemetry_loss(graph, start_node, s
 
 
 # ---- item 3: a controller publishing during the test ----------------------------------------
+@pytest.mark.serial
 def test_motor_test_while_a_controller_publishes_keeps_the_port(
         graph, start_node, start_process, tmp_path):
     # /esc_command during a test has no frame to send: that used to count as a failed write
@@ -124,6 +126,7 @@ def test_motor_test_while_a_controller_publishes_keeps_the_port(
 
 
 # ---- item 4: telemetry loss ends an ESC calibration -----------------------------------------
+@pytest.mark.serial
 def test_telemetry_loss_aborts_the_esc_calibration(graph, start_node, start_process):
     _start(start_node, start_process, graph)
     started = graph.call('esc_calibration/start', 'SetBool', data=True)
@@ -145,6 +148,7 @@ def test_telemetry_loss_aborts_the_esc_calibration(graph, start_node, start_proc
 
 
 # ---- item 5: every request its own reply ----------------------------------------------------
+@pytest.mark.serial
 def test_concurrent_requests_each_get_their_own_reply(graph, start_node, start_process):
     # Replies used to be read from the newest STATUS only: two requests at once, and one of
     # them "did not answer" while the board ran it (here: 2000 us on every output).
@@ -158,6 +162,7 @@ def test_concurrent_requests_each_get_their_own_reply(graph, start_node, start_p
     assert aborted.success, aborted.message
 
 
+@pytest.mark.serial
 def test_a_lost_request_is_sent_again_and_answered(graph, start_node, start_process):
     _start(start_node, start_process, graph)
     graph.spin(0.5)
@@ -171,6 +176,7 @@ def test_a_lost_request_is_sent_again_and_answered(graph, start_node, start_proc
     assert graph.call('esc_calibration/abort').success
 
 
+@pytest.mark.serial
 def test_an_unanswered_esc_calibration_start_leaves_the_board_at_the_stop_pulse(
         graph, start_node, start_process):
     # The board runs the start but every STATUS is lost: the bridge must not leave it at the
@@ -188,6 +194,7 @@ def test_an_unanswered_esc_calibration_start_leaves_the_board_at_the_stop_pulse(
 
 
 # ---- item 8: what the user reads is what the board applies ----------------------------------
+@pytest.mark.serial
 def test_a_setting_whose_request_was_lost_is_sent_again(graph, start_node, start_process):
     _start(start_node, start_process, graph)
     graph.spin(0.5)
@@ -203,6 +210,7 @@ def test_a_setting_whose_request_was_lost_is_sent_again(graph, start_node, start
     assert [e for e in graph.read_events() if e['event'] == 'request_lost']
 
 
+@pytest.mark.serial
 def test_arming_is_refused_while_the_board_has_not_confirmed_the_battery_floor(
         graph, start_node, start_process, tmp_path):
     # A board that never answers a request: battery_min_v is accepted but never applied.

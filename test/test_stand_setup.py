@@ -15,10 +15,10 @@ import pytest
 from conftest import PYTHON, spin_until
 from test_serial_bridge import CONTROLLER, Graph
 
-# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
-# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
-pytestmark = pytest.mark.serial
+# Serial (test/conftest.py, docs/testing.md), except the IMU calibration (services answered,
+# nothing armed): the motor tests and the ESC calibration stop on the bridge's 100 ms
+# fail-safes ("telemetry older than 100 ms" beside 3 other workers on 2 cores in a
+# clean-clone run, 2026-12-20).
 
 
 class SetupGraph(Graph):
@@ -63,13 +63,17 @@ def graph(rclpy_node, tmp_path):
     return SetupGraph(rclpy_node, tmp_path)
 
 
-@pytest.mark.parametrize('fault, expect', [
-    ((), 'motor 1: ok; motor 2: ok; motor 3: ok; motor 4: ok'),
-    (('--swap-motors', '2,3'), 'motors 2 and 3 are swapped'),
-    (('--reverse-motor', '4'), 'motor 4 spins the wrong way'),
+# The fault cases test the motors the fault is in (motor_test.motors): each motor takes 3-4 s
+# (its settle, 0.3 s of baseline, 1.5 s of spin), and the healthy case tests all four.
+@pytest.mark.serial
+@pytest.mark.parametrize('fault, motors, expect', [
+    ((), '[1,2,3,4]', 'motor 1: ok; motor 2: ok; motor 3: ok; motor 4: ok'),
+    (('--swap-motors', '2,3'), '[2,3]', 'motors 2 and 3 are swapped'),
+    (('--reverse-motor', '4'), '[4]', 'motor 4 spins the wrong way'),
 ])
-def test_motor_test_finds_the_wiring_faults(graph, start_node, start_process, fault, expect):
-    _start(start_node, start_process, graph, *fault)
+def test_motor_test_finds_the_wiring_faults(graph, start_node, start_process, fault, motors,
+                                            expect):
+    _start(start_node, start_process, graph, *fault, params=(f'motor_test.motors:={motors}',))
     n = len(graph.applied)
     result = graph.call('motor_test', timeout=60.0)
     print(f'motor test {fault}: {result.message}')
@@ -81,8 +85,9 @@ def test_motor_test_finds_the_wiring_faults(graph, start_node, start_process, fa
     assert graph.diagnostics()['armed'] == 'False'
 
 
+@pytest.mark.serial
 def test_esc_calibration_sequence_through_the_services(graph, start_node, start_process):
-    _start(start_node, start_process, graph)
+    _start(start_node, start_process, graph, params=('motor_test.motors:=[1]',))
     refused = graph.call('esc_calibration/start', 'SetBool', data=False)
     assert not refused.success and 'propeller' in refused.message
     n = len(graph.applied)
@@ -98,8 +103,10 @@ def test_esc_calibration_sequence_through_the_services(graph, start_node, start_
     graph.spin(0.3)
     tail = graph.applied_since(len(graph.applied) - 5)
     assert all(esc == [1000.0] * 4 and not f['esc_cal'] for esc, f in tail)
-    # Once armed (here: a motor test), the boot window of the calibration is closed.
-    graph.call('motor_test', timeout=60.0)
+    # Once armed (here: a motor test of one motor), the boot window of the calibration is
+    # closed.
+    tested = graph.call('motor_test', timeout=60.0)
+    assert tested.success and tested.message == 'motor 1: ok', tested.message
     late = graph.call('esc_calibration/start', 'SetBool', data=True)
     assert not late.success and 'armed' in late.message, late.message
 
@@ -119,8 +126,9 @@ def test_imu_calibration_is_stored_and_read_back(graph, start_node, start_proces
     assert graph.diagnostics()['imu_calibration_stored'] == 'True'
 
 
+@pytest.mark.serial
 def test_kill_latches_and_esc_applied_shows_the_ramp(graph, start_node, start_process,
-                                                      tmp_path):
+                                                     tmp_path):
     _start(start_node, start_process, graph)
     script = tmp_path / 'pd_controller.py'
     script.write_text(CONTROLLER)
@@ -129,14 +137,18 @@ def test_kill_latches_and_esc_applied_shows_the_ramp(graph, start_node, start_pr
     n = len(graph.applied)
     armed = graph.arm_when_fresh()
     assert armed.success, armed.message
-    graph.spin(2.0)
-    esc = [e for e, f in graph.applied_since(n) if f['armed']]
+
+    def armed_esc():
+        return [e for e, f in graph.applied_since(n) if f['armed']]
     # The PD controller asks ~1400 us at once; the board's ramp (1 s to 2000 us) brings the
     # pins up over ~0.4 s: the first armed frames are far below, later ones at the command.
+    spin_until(graph.node, lambda: len(armed_esc()) > 15 and max(armed_esc()[-1]) > 1300,
+               timeout=5.0)
+    esc = armed_esc()
     assert esc and max(esc[0]) < 1100 and max(esc[-1]) > 1300
     assert sorted(max(e) for e in esc[:15]) == [max(e) for e in esc[:15]]
     graph.fault('kill')
-    graph.spin(1.0)
+    graph.spin(1.0)                 # the kill latches: still stopped a second later
     tail = graph.applied_since(len(graph.applied) - 10)
     assert all(f['killed'] and not f['armed'] and e == [1000.0] * 4 for e, f in tail)
     again = graph.arm(True)
@@ -145,6 +157,7 @@ def test_kill_latches_and_esc_applied_shows_the_ramp(graph, start_node, start_pr
     assert diag['kill_latched'] == 'True' and 'kill' in diag['disarm_reason']
 
 
+@pytest.mark.serial
 def test_setup_parameters_apply_live_or_are_refused_with_the_reason(graph, start_node,
                                                                     start_process, tmp_path):
     # Merge of issues 15 and 16: a limit change rebuilds the link's limits and must keep the
@@ -181,6 +194,7 @@ def test_setup_parameters_apply_live_or_are_refused_with_the_reason(graph, start
     assert ramp == '500', ramp
 
 
+@pytest.mark.serial
 def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start_process):
     # Issue 16 item 4: the board's battery sense reaches the controller's mixer. The virtual
     # board measures 14.5 V: the controller flies with it (supply_v is the law's own value),
@@ -210,4 +224,3 @@ def test_the_controller_mixes_with_the_measured_battery(graph, start_node, start
     assert spin_until(graph.node, lambda: supply('old'), timeout=20.0), controller.log()
     assert float(supply('old')['supply_v']) == 16.8
     assert 'mixer supply voltage 14.50 V: measured' in controller.log()
-

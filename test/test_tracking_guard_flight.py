@@ -31,7 +31,7 @@ def test_lost_tracking_stops_the_flight(start_node, rclpy_node):
         Vector3Stamped, itf.absolute(itf.SETPOINT_TOPIC), lambda m: None, 100)
     player = start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p',
                         'scenario:=pulse', '-p', 'start_delay_s:=0.2', '-p',
-                        'guard_bound_deg:=5.0')
+                        'guard_bound_deg:=5.0', '-p', f'wait_for_nodes:=/{rclpy_node.get_name()}')
     msg = Imu()
     msg.header.frame_id = itf.FRAME_ID
     msg.orientation.w = 1.0

@@ -15,10 +15,9 @@ import yaml
 from quad_attitude_control.params import SPECS
 from test_controller_node import _double, _string, NODE, Probe
 
-# The whole module runs in the serial pass (test/conftest.py, docs/testing.md): its nodes run
-# on the wall clock (the bridge's 100 ms fail-safes, real-time playback or discovery), and
-# beside 3 other workers on 2 cores they failed in a clean-clone run (2026-12-20).
-pytestmark = pytest.mark.serial
+# Serial (test/conftest.py, docs/testing.md): the bumpless switch, which judges 50 Hz commands
+# flown on the wall clock (it failed beside 3 other workers on 2 cores in a clean-clone run,
+# 2026-12-20). The other tests read parameters back, with no time bound: parallel pass.
 
 
 def _tuned(variant, name):
@@ -107,6 +106,7 @@ def test_switch_to_a_variant_without_gains_is_refused_with_the_reason(controller
         'adaptive_it2_fopid', '', SPECS['roll.kp'].default]
 
 
+@pytest.mark.serial
 def test_switch_with_the_loaded_gains_is_bumpless(controller):
     p = controller('-p', 'roll.torque_limit:=0.3', '-p', 'pitch.torque_limit:=0.3')
     request = SetParameters.Request(parameters=[_string('variant', 'adaptive_it2_nl_fopid')])

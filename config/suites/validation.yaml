@@ -7,7 +7,9 @@
 # The training suite's delay margin flies `steps` with 2 more samples on the stand itself; here
 # the same delay flies other manoeuvres (pulse, yaw_step) and the heavy stand.
 # saturating_gust: a 1 N m roll gust (5-11 s) pins the stand on its +35 deg stop by design;
-# stop_until_s 11 judges the return: a set that winds up and slams onto the opposite stop fails.
+# stop_until_s 11 judges the return: a set that winds up and slams onto the opposite stop fails;
+# windup_excess_deg 2.5: its return may undershoot at most 2.5 deg more than the same gains
+# without integral action (quad_tuning.acceptance.windup_check).
 description: other manoeuvres, plants outside the training ensemble, a gust
 plants:
   nominal: {}
@@ -30,4 +32,4 @@ members:
   - {scenario: disturbance_step, plant: weak}
   - {scenario: yaw_step, plant: light}
   - {scenario: pulse, plant: heavy_late2}
-  - {scenario: saturating_gust, plant: nominal, stop_until_s: 11.0}
+  - {scenario: saturating_gust, plant: nominal, stop_until_s: 11.0, windup_excess_deg: 2.5}

@@ -18,13 +18,19 @@ A watchdog thread publishes the stop command watchdog.STOP_LEAD_S (15 ms) before
 from its header stamp: watchdog.transport_delay), and every watchdog_s while none comes, so
 the stop leaves within watchdog_s of the last sample (watchdog.py); any non-finite input gives
 the stop command too. A DDS write of an answer or the stop that blocks longer than
-watchdog.WRITE_STALL_S (Fast DDS on a reader's shared-memory port left locked by a killed
-process: up to 1 s, during which nothing leaves the node) is logged with its system-clock start
-and counted in /diagnostics (write_stalls, write_stall_max_ms). The mixer's supply voltage is
+watchdog.WRITE_STALL_S (e.g. Fast DDS shared memory, not the project's transport: a reader's
+port left locked by a killed process, up to 1 s, during which nothing leaves the node) is
+logged with its system-clock start and counted in /diagnostics (write_stalls,
+write_stall_max_ms). The mixer's supply voltage is
 the stand's measured battery (/battery, from serial_bridge with the battery sense on) while a
 fresh, plausible reading exists, else battery_v (supply.py; `battery_source: fixed` ignores the
 topic); /diagnostics says which (supply_v, supply_source) and warns when a measurement went
-stale or is implausible.
+stale or is implausible. While the stand reports itself disarmed (/esc_applied from
+serial_bridge, its `armed` flag 0) the law's memories are held at reset, so an arming starts
+from a clean law, as PX4 resets its rate integrators while disarmed: a controller that ran
+on a resting, tilted stand had integrated the error for as long as the stand stood, and the
+arming kicked the stand (FIL: -12 deg after 0.5 s of a decaying estimate, roll Ki 1.2). No
+/esc_applied (plant_sim) = armed; /diagnostics says which (stand_armed).
 
 Per sample the node reads /attitude as CDR bytes and publishes both answers from pre-serialized
 templates (wire.py): rclpy's message conversions were most of a lockstep step.
@@ -166,6 +172,9 @@ class AttitudeController(NamedParameterErrors, Node):
             Vector3Stamped, itf.SETPOINT_TOPIC, self._on_setpoint,
             QoSProfile(depth=itf.SETPOINT_QOS_DEPTH, reliability=reliable), raw=True)
         self.create_subscription(BatteryState, itf.BATTERY_TOPIC, self._on_battery,
+                                 QoSProfile(depth=10, reliability=reliable))
+        self._stand_armed = None        # None: no /esc_applied seen (plant_sim): taken as armed
+        self.create_subscription(JointState, itf.ESC_APPLIED_TOPIC, self._on_applied,
                                  QoSProfile(depth=10, reliability=reliable))
         self.create_service(Trigger, '~/reset', self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -338,6 +347,18 @@ class AttitudeController(NamedParameterErrors, Node):
             self._supply_kind = kind
         self._supply_why = (volts, why, warn)
 
+    def _on_applied(self, msg):
+        """Keep the stand's arming state from the board's applied pulses (its `armed` flag)."""
+        names = list(msg.name)
+        if 'armed' not in names or names.index('armed') >= len(msg.effort):
+            return
+        armed = bool(msg.effort[names.index('armed')] > 0.5)
+        with self._lock:
+            was, self._stand_armed = self._stand_armed, armed
+        if was is not None and was != armed:
+            self.get_logger().info('stand armed: the law starts from clean memories' if armed
+                                   else 'stand disarmed: the law\'s memories held at reset')
+
     def _on_setpoint(self, data):
         setpoint = wire.read_vector3_stamped(data)
         if setpoint is None:                # not little-endian CDR: let rclpy decode it
@@ -400,6 +421,8 @@ class AttitudeController(NamedParameterErrors, Node):
             self._publish_esc(stamp, self._last_esc)
             return
         r = self.setpoints.at(stamp_ns)
+        if self._stand_armed is False:
+            self.law.reset()            # nothing integrates on a stand that is not flying
         esc = self.law.step(r, y, w)[0]
         self._last_esc = esc = tuple(esc.tolist())
         sig = self.law.signal_row()
@@ -426,8 +449,9 @@ class AttitudeController(NamedParameterErrors, Node):
         for what, took, start in stalls:
             self.get_logger().warn(
                 f'DDS write of {what} blocked {took * 1e3:.0f} ms (from {start:.3f} s, system '
-                f'clock): no answer and no stop left the node meanwhile (likely Fast DDS waiting '
-                f'~1 s on a reader\'s shared-memory port that a killed process left locked)')
+                f'clock): no answer and no stop left the node meanwhile (with Fast DDS shared '
+                f'memory, e.g. the LOCALHOST discovery range: a reader\'s port that a killed '
+                f'process left locked; docs/ros_interface.md, Transport)')
 
     def _on_attitude_lost(self, since_s):
         """Watchdog thread: no /attitude for since_s [s]: publish the stop command."""
@@ -496,6 +520,8 @@ class AttitudeController(NamedParameterErrors, Node):
             ('failsafe', str(failsafe).lower()),
             ('supply_v', f'{self.law.supply_voltage():.3f}'),
             ('supply_source', why),
+            ('stand_armed', {None: 'unknown (no /esc_applied): taken as armed', True: 'true',
+                             False: 'false: memories held at reset'}[self._stand_armed]),
             ('samples', str(self._count)),
             ('watchdog_stops', str(self._watchdog.expiries)),
             ('write_stalls', str(stalls)),

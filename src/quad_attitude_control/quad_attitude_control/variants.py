@@ -40,6 +40,12 @@ integrators also stand still while the fuzzy stage's proportional input is outsi
 the actuators is not saturated in the actuators' sense (the torque stays inside the ESC range
 while the error is 35 deg), and integrating there wound the suite-tuned sets (lambda ~1.1)
 into a slam onto the opposite stop; inside the band a constant torque is still held.
+The band holds for at most I_HOLD_MAX_S in a row (S_HOLD counts the time outside it): a gust
+and a constant torque look alike until time tells them apart. Without the limit a constant
+torque whose proportional-only error lies outside the band was never integrated out - the
+stand sat tilted for good (committed sets of 0fbedbb, hold_torque with its roll torque raised:
+it2_fopid 15.7 deg under 0.12 N m, PID 20.9 deg under 0.2 N m). A gust that pins the stand
+longer than I_HOLD_MAX_S is integrated after it: the limit is the longest gust held.
 """
 import math
 
@@ -54,7 +60,7 @@ from .fractional import (J_EXP, K_EXACT, MS_INT1, MS_INT2, MS_NBASE, MS_PREV, MS
 from .fuzzy import km_block, merged_firing_block, W_BLOCK_SIZE, W_YL, W_YR
 from .mixer import esc_pulse, mix_saturating
 from .nonlinear import nonlinear_term
-from .pid import pid_step
+from .pid import I_BAND_RAD, pid_step
 from .vexp import exp_inplace
 
 VARIANT_IDS = {'it2_fopid': 0, 'it2_nl_fopid': 1, 'adaptive_it2_fopid': 2,
@@ -62,6 +68,7 @@ VARIANT_IDS = {'it2_fopid': 0, 'it2_nl_fopid': 1, 'adaptive_it2_fopid': 2,
 V_PID = 4
 BLOCK = 32
 I_BAND = 0.5        # |v1| at and beyond which I^lambda does not integrate (module docstring)
+I_HOLD_MAX_S = 8.0  # [s] the band holds at most this long in a row (module docstring)
 
 # Global columns of P: the raw global parameters in params.py order (variant excluded), then
 # derived values. Literal here so the cached kernel can never see a stale layout.
@@ -87,8 +94,8 @@ NP = NG + 3 * NA
 M_FIRST, M_SWITCH = 0, 1
 MG = 2
 S_PREV_R, S_KP, S_KD, S_DLP, S_PINT, S_PDLP, S_UPREV, S_UOFF = 0, 1, 2, 3, 4, 5, 6, 7
-S_UE, S_UT, S_LAM, S_SAT = 8, 9, 10, 11
-S_OPD = 12
+S_UE, S_UT, S_LAM, S_SAT, S_HOLD = 8, 9, 10, 11, 12
+S_OPD = 13
 S_OPI = S_OPD + MS_SIZE
 MA = S_OPI + MS_SIZE
 NM = MG + 3 * MA
@@ -118,6 +125,14 @@ def reset_memory(P, M):
         M[n, M_FIRST] = 1.0
         for ax in range(3):
             _restart_axis(P[n], NG + ax * NA, M[n], MG + ax * MA)
+
+
+@njit(cache=True, inline='always')
+def _band_hold(MT, row, c, outside, ts):
+    """Return whether the integration band holds this step; keep its time in MT[row, c]."""
+    held = MT[row, c] + ts if outside else 0.0
+    MT[row, c] = held
+    return outside and held <= I_HOLD_MAX_S
 
 
 @njit(cache=True, inline='always')
@@ -375,11 +390,13 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
             if not fuzzy:
                 for j in range(nb):
                     c = a + j
+                    band = _band_hold(MT, s + S_HOLD, c, abs(ev[ax, j]) >= I_BAND_RAD,
+                                      PT[G_TS, c])
                     u, MT[s + S_PINT, c], MT[s + S_PDLP, c] = pid_step(
                         ev[ax, j], edv[ax, j], MT[s + S_PINT, c], MT[s + S_PDLP, c],
                         PT[G_TS, c], PT[o + A_PKP, c], PT[o + A_PKI, c], PT[o + A_PKD, c],
                         PT[o + A_PDCOEF, c], PT[o + A_PILIM, c], PT[o + A_TLIM, c],
-                        MT[s + S_SAT, c])
+                        MT[s + S_SAT, c], band)
                     tq[ax, j] = u
                 if signals:
                     for j in range(nb):
@@ -411,8 +428,9 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                         MT[s + S_DLP, c] = dwv[j]
                 # I^lambda: 1 or 2 integrators (integral_step), frozen while the last step's
                 # torque was cut in the direction of w (S_SAT, anti-windup), while the error is
-                # outside the integration band (|v1| >= I_BAND; ev holds v1 here) or while the
-                # integral term has no gain (nothing to hold; no state to kick on a re-tune).
+                # outside the integration band (|v1| >= I_BAND; ev holds v1 here; at most
+                # I_HOLD_MAX_S in a row) or while the integral term has no gain (nothing to
+                # hold; no state to kick on a re-tune).
                 oo = o + A_OPI
                 ss = s + S_OPI
                 gi = o + (A_NL + 4 if nonlin else A_K2)
@@ -420,8 +438,8 @@ def _law_step_t(variant, PT, MT, nc, r, y, ydot, esc_us, sigT, signals):
                     c = a + j
                     w = fz[3 * ax, j]
                     gain = PT[gi, c] + PT[gi + 1, c] if nonlin else PT[gi, c]
-                    hold = (MT[s + S_SAT, c] * w > 0.0 or gain == 0.0
-                            or abs(ev[ax, j]) >= I_BAND)
+                    band = _band_hold(MT, s + S_HOLD, c, abs(ev[ax, j]) >= I_BAND, PT[G_TS, c])
+                    hold = MT[s + S_SAT, c] * w > 0.0 or gain == 0.0 or band
                     i1 = MT[ss + MS_INT1, c]
                     i2 = MT[ss + MS_INT2, c]
                     two = PT[oo + OP_N, c] > 1.5

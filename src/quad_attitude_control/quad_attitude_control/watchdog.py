@@ -15,12 +15,13 @@ from the arrival, a last sample delayed 12-23 ms on the way (plant_sim and the c
 two busy processes, load ~10) put the stop 98-109 ms after the sample's stamp: the lead covers
 the thread's wake-up, not the transport as well.
 
-`WriteStalls` times the node's DDS writes. A write can block ~1 s after a process that shares
-Fast DDS shared memory with a reader was killed (SIGKILL) while it wrote to that reader's port
-(the port's lock left held; docs/controller.md), and rclpy's publish keeps the GIL meanwhile:
-no answer and no stop can leave the node, the watchdog's thread does not even run. The stop is
-then late by up to a second (issue 23: the plant-kill outliers of 723-1124 ms); the node cannot
-push it through, but it says so.
+`WriteStalls` times the node's DDS writes. Over Fast DDS shared memory a write blocks ~1 s
+after a process was killed (SIGKILL) while it wrote to the same reader's port (the port's lock
+left held; docs/controller.md), and rclpy's publish keeps the GIL meanwhile: no answer and no
+stop can leave the node, the watchdog's thread does not even run (issue 23: plant-kill stops
+of 723-1124 ms under the LOCALHOST range). The project's transport is UDP on 127.0.0.1 without
+shared memory now (docs/ros_interface.md, "Transport"); the report stays for a graph run with
+other DDS settings, or another cause: the node cannot push a stop through, but it says so.
 """
 import threading
 import time

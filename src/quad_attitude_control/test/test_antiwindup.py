@@ -153,3 +153,36 @@ def test_the_pid_integral_stands_still_outside_its_band():
     assert (tr[:, 1] == 0.0).all(), tr[:5, 1]
     _, _, back = _hold_error('pid', {}, 0.99 * I_BAND_RAD, 20, M=M, P=P)
     assert (np.diff(back[:, 1]) > 0.0).all() and back[0, 1] > 0.0
+
+
+# samples of I_HOLD_MAX_S at the default 50 Hz (at most 60 s: a law without the limit fails)
+_STEPS_HELD = int(round(min(v.I_HOLD_MAX_S, 60.0) * 50))
+
+
+@pytest.mark.parametrize('variant', FUZZY + ('pid',))
+def test_the_band_holds_for_at_most_i_hold_max_s_in_a_row(variant):
+    """
+    An error held outside the band longer than I_HOLD_MAX_S: held that long, integrated after.
+
+    A gust and a constant torque look alike until time tells them apart. Held for good (the
+    band without a time limit), a constant torque whose proportional-only error lies outside the
+    band left the stand tilted for good (committed it2_fopid at 15.7 deg under 0.12 N m). A
+    return inside the band restarts the count: the next excursion is held as long again.
+    """
+    from quad_attitude_control.pid import I_BAND_RAD
+    if variant == 'pid':
+        p = {'roll.pid_kp': 0.1, 'roll.pid_ki': 0.1, 'roll.pid_kd': 0.0,
+             'roll.pid_i_limit': 100.0}
+        e_out, e_in, col = 1.01 * I_BAND_RAD, 0.99 * I_BAND_RAD, 1
+    else:
+        p = {'roll.kp': 2.0, 'roll.k1': 0.01, 'roll.k11': 0.01, 'roll.k2': 0.01,
+             'roll.k21': 0.01, 'roll.lam': 0.5, 'roll.gamma_p': 0.0, 'roll.gamma_d': 0.0}
+        e_out, e_in, col = 1.01 * v.I_BAND / 2.0, 0.99 * v.I_BAND / 2.0, 0
+    P, M, tr = _hold_error(variant, p, e_out, _STEPS_HELD + 50)
+    assert (tr[:, 2] == 0.0).all()               # no torque cut: only the band acts
+    assert (tr[:_STEPS_HELD - 1, col] == 0.0).all(), 'integrated inside the hold time'
+    assert (np.diff(tr[_STEPS_HELD + 1:, col]) > 0.0).all(), 'still held after the hold time'
+    # back inside the band once, then out again: held again from the start of the count
+    _, _, back = _hold_error(variant, {}, e_in, 1, M=M, P=P)
+    _, _, again = _hold_error(variant, {}, e_out, 20, M=M, P=P)
+    assert (again[:, col] == back[-1, col]).all()

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from quad_attitude_control.paths import config_dir
+from quad_attitude_control.ros_domain import loopback_transport
 from quad_experiments import demo_inputs, figures, provenance, report
 from quad_experiments.startup_watch import Ticker
 from quad_plant_sim.inputs import InputError, report as input_error
@@ -306,7 +307,7 @@ def run_demo(argv):
         return input_error('make demo', exc)
     label = demo_inputs.scenario_label(args.scenario)
     os.environ.setdefault('ROS_DOMAIN_ID', str(60 + os.getpid() % 40))
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    loopback_transport()
     started = time.monotonic()
     procs = GraphProcesses(out / 'logs')
     rclpy.init()

@@ -37,6 +37,7 @@ import numpy as np
 
 from quad_attitude_control import wire
 from quad_attitude_control.paths import config_dir, results_dir
+from quad_attitude_control.ros_domain import loopback_transport
 from quad_experiments import figures, report, stats
 from quad_experiments.demo_run import DEMO_SEED, ros_value, versions
 from quad_scenarios.metrics import axis_metrics
@@ -45,6 +46,9 @@ from quad_scenarios.scenario import load_scenario
 ATTEMPTS = 3
 MIN_COVERAGE = 0.95
 RAMP_WAIT_S = 1.2           # the board's spin-up ramp (1 s) after arming, and a margin
+SETTLE_DEG = 0.2            # the board's roll and pitch read level within this after a reset,
+SETTLE_SAMPLES = 10         # for this many samples in a row (0.2 s at 50 Hz),
+SETTLE_TIMEOUT_S = 10.0     # or this much node time has passed (then a warning; flown anyway)
 NICE = ('nice', '-n', '-10')    # the real-time chain at a raised priority where permitted
 BOARDS = {'hil': 'virtual_arduino', 'fil': 'fil_board'}
 
@@ -232,6 +236,9 @@ class Flight:
                                                           reliability=ReliabilityPolicy.RELIABLE),
                                  raw=True)
         self.hops = {'frame_to_attitude_ms': [], 'attitude_to_esc_command_ms': []}
+        self.level_run = 0          # /attitude samples in a row with roll, pitch within SETTLE_DEG
+        node.create_subscription(Imu, itf.absolute(itf.ATTITUDE_TOPIC, node.get_namespace()),
+                                 self._on_attitude, qos_profile_sensor_data)
         for msgtype, topic, key in ((Imu, itf.ATTITUDE_TOPIC, 'frame_to_attitude_ms'),
                                     (JointState, itf.ESC_TOPIC, 'attitude_to_esc_command_ms')):
             node.create_subscription(msgtype, itf.absolute(topic, node.get_namespace()),
@@ -242,6 +249,39 @@ class Flight:
             if self.recording and not self.sim_time:
                 self.hops[key].append((time.time_ns() - wire.stamp_ns(data)) * 1e-6)
         return record
+
+    def _on_attitude(self, msg):
+        from quad_attitude_control.interface import quaternion_to_euler
+        o = msg.orientation
+        roll, pitch, _ = quaternion_to_euler(o.x, o.y, o.z, o.w)
+        level = max(abs(roll), abs(pitch)) <= np.radians(SETTLE_DEG)
+        self.level_run = self.level_run + 1 if level else 0
+
+    def settle(self, log=sys.stderr):
+        """
+        After the stand's reset: wait until the board's own estimate reads the stand level.
+
+        An episode ends with the stand wherever the scenario left it (pulse: 15 deg of roll);
+        the reset puts the plant back at rest, level, in one step, which the firmware's
+        complementary filter sees only through its accelerometer path (tau 0.5 s). Armed at
+        once, the controller (running while the stand is disarmed) had integrated that decay
+        - 15 deg over 0.5 s, Ki 1.2 on roll - and the arming flew the stand to -12 deg: 4 s PID
+        episodes on one FIL board cost 4.55, 5.88, 6.04 deg s, the first one on a fresh board
+        (2026-12-21). Waits for SETTLE_SAMPLES samples in a row within SETTLE_DEG (the noise
+        is ~0.05 deg), at most SETTLE_TIMEOUT_S of node time (then a warning: the stand may
+        rest tilted); the caller then resets the controller again. Return whether it settled.
+        """
+        self.level_run = 0
+        clock = self.node.get_clock()
+        end = clock.now().nanoseconds + int(SETTLE_TIMEOUT_S * 1e9)
+        deadline = time.monotonic() + 3 * SETTLE_TIMEOUT_S + 30.0
+        while self.level_run < SETTLE_SAMPLES:
+            if clock.now().nanoseconds > end or time.monotonic() > deadline:
+                log.write(f'  warning: the board did not read the reset stand level within '
+                          f'{SETTLE_DEG} deg in {SETTLE_TIMEOUT_S:.0f} s; flying anyway.\n')
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
 
     def _on_esc(self, data):
         if self.recording and not wire.stamp_ns(data):
@@ -319,6 +359,8 @@ class Flight:
         for attempt in range(1, ATTEMPTS + 1):
             self.hold(first)
             self.session.reset()
+            if self.settle(log):
+                self.session.reset()    # the controller integrated the estimate's decay
             self.arm(True)
             self.spin_node_time(RAMP_WAIT_S)
             before = stand.disarms()
@@ -583,7 +625,7 @@ def run(argv=None):
     seeds = list(range(DEMO_SEED, DEMO_SEED + args.seeds))
     if 'ROS_DOMAIN_ID' not in os.environ:
         os.environ['ROS_DOMAIN_ID'] = private_domain()
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    loopback_transport()
     settings = {'path': args.path, 'board': BOARDS[args.path], 'scenario': args.scenario,
                 'link_delay_s': args.link_delay,
                 'duration_s': scenario.duration_s, 'seeds': seeds, 'repeat': args.repeat,

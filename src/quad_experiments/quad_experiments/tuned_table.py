@@ -29,7 +29,8 @@ def _reason_kinds(rejected):
             if not text:                     # not a member's: the gamma = 0 check
                 member, text = 'gamma = 0 better on the 10-minute flight', ''
             member = member.replace('validation ', '')
-            kind = ('limit cycle' if 'limit cycle' in text else 'stop' if 'stop' in text
+            kind = ('limit cycle' if 'limit cycle' in text else 'windup' if 'winds up' in text
+                    else 'stop' if 'stop' in text
                     else 'settle' if 'settle' in text else text.split(' (')[0])
             kinds.setdefault(f'{member} {kind}'.strip(), set()).add(r['source'])
     return ', '.join(f'{k} ({len(v)})' for k, v in sorted(kinds.items()))

@@ -67,6 +67,7 @@ def run(args, command):
             f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled')
     delays = (0, 1) if args.delay == 'auto' else (int(args.delay),)
     ident = identify(rec, base, free, args.window_s, delays, progress=say)
+    check_explained(rec, ident, refuse=free == list(fit.FREE))
     values = dict(ident.values, **ident.noise_params)
     values['sensor.delay_samples'] = ident.delay
     if abs(rec.rate_hz - base['rate_hz']) > 1e-6 * rec.rate_hz:
@@ -80,6 +81,37 @@ def run(args, command):
     write_plant_file(args.out, base_path, values, '\n'.join(lines))
     rep = report.write(args.out, rec, ident, command, seconds)
     return rep
+
+
+MAX_NOISE_RATIO = 2.0
+"""A twin whose worst angle residual exceeds this many times the hold's noise is refused."""
+
+
+def check_explained(rec, ident, refuse=True):
+    """
+    Refuse a fit that does not explain the flight down to the sensor noise (IdentifyError).
+
+    The CIs assume residuals at the noise measured on the hold: a fit of a lockstep rehearsal
+    has 0.97x; issue 26's realtime flight through serial_bridge had 6.9x and later 16.6x, with
+    the truth outside nearly every CI, and was written with exit 0. With --fix the user holds
+    some values at the base file's (which may not be the stand's): then only a warning.
+    """
+    from . import report
+    if not ident.hold:
+        return
+    ratio = report.noise_ratio(report.residual_rms(ident.fit), ident.sigma[0])
+    if ratio > MAX_NOISE_RATIO and not refuse:
+        print(f'warning: the worst angle residual is {ratio:.1f}x the sensor noise on the hold '
+              '(--fix holds values the stand may not have); the CIs assume about 1x.',
+              file=sys.stderr)
+    elif ratio > MAX_NOISE_RATIO:
+        raise IdentifyError(
+            f'the fitted twin does not explain {rec.source}: its worst angle residual is '
+            f'{ratio:.1f}x the sensor noise on the hold (a fit that explains a flight is about '
+            f'1x; the limit is {MAX_NOISE_RATIO:g}x), so its values and CIs cannot be trusted. '
+            'The stand or the recording does something the model lacks (e.g. commands that '
+            'reach the motors well after the sample they answer); fly again, or check the '
+            'recording.')
 
 
 def check_inputs(args):

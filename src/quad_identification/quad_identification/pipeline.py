@@ -39,6 +39,19 @@ class Identification:
     problem: fit.Problem = None
 
 
+def unwrap_gaps(angle):
+    """
+    Return `angle` [rad] unwrapped across its finite samples, NaN (a gap) kept in place.
+
+    np.unwrap turns everything after the first NaN into NaN: a flight with one missing sample
+    then "never moved" in yaw after it (a clean realtime flight was refused so, issue 26).
+    """
+    out = np.array(angle, dtype=float)
+    ok = np.isfinite(out)
+    out[ok] = np.unwrap(out[ok])
+    return out
+
+
 def diff_noise(rec, first, end):
     """Return (sigma_att, sigma_rate) from second differences of samples [first, end)."""
     def sigma(x):
@@ -46,14 +59,14 @@ def diff_noise(rec, first, end):
         d2 = d2[np.all(np.isfinite(d2), axis=1)]
         return float(np.sqrt(np.mean(d2 ** 2) / 6.0)) if len(d2) else np.nan
     att = rec.att.copy()
-    att[:, 2] = np.unwrap(att[:, 2])
+    att[:, 2] = unwrap_gaps(att[:, 2])
     return sigma(att), sigma(rec.rates)
 
 
 def axis_ranges_deg(rec, end):
     """Return (attitude range, setpoint range or NaN) per axis [deg] over samples [0, end)."""
     att = rec.att[:end].copy()
-    att[:, 2] = np.unwrap(att[:, 2])
+    att[:, 2] = unwrap_gaps(att[:, 2])
     moved = np.degrees(np.nanmax(att, axis=0) - np.nanmin(att, axis=0))
     sp = rec.setpoint[:end]
     if np.all(np.isnan(sp)):

@@ -22,6 +22,12 @@ def residual_rms(result):
             for j, a in enumerate(AXES)}
 
 
+def noise_ratio(residual_rms_by_axis, hold_noise_att_rad):
+    """Return the worst axis's angle residual RMS over the attitude noise of the hold."""
+    worst = max(r['angle_deg'] for r in residual_rms_by_axis.values())
+    return worst / np.degrees(hold_noise_att_rad)
+
+
 def summary(ident, rec, command, seconds):
     """Return the JSON-able report of an Identification."""
     res = ident.fit
@@ -59,8 +65,7 @@ def markdown(report):
               '|---|---|---|']
     for axis, r in report['residual_rms'].items():
         lines.append(f"| {axis} | {r['angle_deg']:.3f} | {r['rate_deg_s']:.3f} |")
-    worst = max(r['angle_deg'] for r in report['residual_rms'].values())
-    ratio = worst / np.degrees(n['attitude_rad'])
+    ratio = noise_ratio(report['residual_rms'], n['attitude_rad'])
     lines += ['', f'Worst angle residual / hold noise: {ratio:.2f} '
               '(about 1: the twin explains the flight down to the sensor noise; well above 1: '
               'the stand does something the model lacks, see the figure).']

@@ -165,6 +165,11 @@ def test_missing_samples_split_the_recording_and_missing_commands_are_held(tmp_p
     w = fit.cut_windows(rec, 50, 1, 50)
     for a in w.starts:                                    # no window spans the gap
         assert a + 51 <= 1000 or a >= 1005
+    # yaw moves after the gap (34-50 s): np.unwrap had made all of it NaN, "never excited"
+    from quad_identification.pipeline import axis_ranges_deg, diff_noise
+    moved, commanded = axis_ranges_deg(rec, rec.n)
+    assert moved[2] > 10.0 and commanded[2] > 10.0
+    assert np.all(np.isfinite(diff_noise(rec, *find_hold(rec))))
     _copy_bag(tmp_path / 'full', tmp_path / 'noesc', lambda topic, i: topic != '/esc_command')
     with pytest.raises(ValueError, match='no /esc_command'):
         read_recording(tmp_path / 'noesc')
@@ -202,3 +207,19 @@ def test_missing_commands_are_counted_in_the_refusal(tmp_path):
               lambda topic, i: not (topic == '/esc_command' and i % 11 == 0))
     with pytest.raises(ValueError, match=r'273 of 3000 /attitude samples \(9\.1%'):
         read_recording(tmp_path / 'some')
+
+
+def test_a_twin_that_does_not_explain_the_flight_is_refused(tmp_path, capsys):
+    # Issue 26: a realtime flight's fit left residuals 6.9x (then 16.6x) the hold's noise, the
+    # truth outside nearly every CI, and was written with exit 0. Here 2.2 s of the yaw
+    # excitation lose their commands (held over, as the ESCs would): the stand flew commands
+    # the fit does not know, so no twin can explain the flight down to the noise.
+    fly_to_bag(tmp_path / 'full', 'identify', None, 'pid')
+    _copy_bag(tmp_path / 'full', tmp_path / 'held',
+              lambda topic, i: not (topic in ('/esc_command', '/controller/state')
+                                    and 2000 <= i < 2110))
+    out = tmp_path / 'p.yaml'
+    assert cli.main([str(tmp_path / 'held'), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert 'does not explain' in err and 'x the sensor noise on the hold' in err, err
+    assert not out.exists()

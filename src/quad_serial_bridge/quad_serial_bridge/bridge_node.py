@@ -49,6 +49,7 @@ from quad_attitude_control import interface as itf
 from quad_attitude_control.command_check import by_name
 from quad_attitude_control.param_names import NamedParameterErrors
 from quad_attitude_control.spinning import set_realtime_priority
+from .clock_map import ClockMap
 from .link import LinkConfig, LinkSupervisor
 from .loop_timing import GcPauses, Window
 from .protocol import BoardClock
@@ -131,8 +132,11 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
         # On simulated time the board's clock is the simulation's (fil_board publishes it on
         # /clock): the frame's own t_us stamps /attitude exactly. The receipt time on /clock
         # carries the clock's delivery lag in wall time (stamps 2-40 ms apart, not 20; issue 24).
+        # On wall time the board's clock, mapped onto the host's (clock_map), stamps it too: the
+        # receipt time gave a batch of queued frames one stamp (issue 26).
         self._board_stamps = bool(self.get_parameter('use_sim_time').value)
         self._board_clock = BoardClock()
+        self._clock_map = ClockMap()
         group = ReentrantCallbackGroup()
         self.pub = self.create_publisher(Imu, itf.ATTITUDE_TOPIC, qos_profile_sensor_data)
         self.diag_pub = self.create_publisher(DiagnosticArray, itf.DIAGNOSTICS_TOPIC, 10)
@@ -205,6 +209,7 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
             with self.lock:
                 self.ser = ser
                 self.link.port_opened(time.monotonic())
+            self._board_clock, self._clock_map = BoardClock(), ClockMap()   # maybe a new board
             self._missing_logged = False
             self.get_logger().info(f"Serial port '{self.port_name}' open; disarmed.")
         try:
@@ -224,8 +229,8 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
                 # The firmware's own watchdog (or a HELLO) disarmed: say so, as _tick does.
                 self.get_logger().warning(f'Disarmed: {reason}; motors at the stop pulse. '
                                           'Call ~/arm to re-arm.')
-            for msg in telemetry:
-                self._publish_attitude(msg)
+            for msg, stamp_ns in zip(telemetry, self._sample_stamps(telemetry)):
+                self._publish_attitude(msg, stamp_ns)
 
     def _lose_port(self, why):
         with self.lock:
@@ -253,12 +258,18 @@ class SerialBridge(NamedParameterErrors, StandSetup, Node):
             return False
 
     # ---- ROS side ------------------------------------------------------------------------------
-    def _publish_attitude(self, t):
-        msg = Imu()
+    def _sample_stamps(self, telemetry):
+        """Return the sample time [ns] of each frame of one read (all observed first)."""
+        board = [self._board_clock.stamp_ns(t.t_us) for t in telemetry]
         if self._board_stamps:
-            stamp_ns = self._board_clock.stamp_ns(t.t_us)
-        else:
-            stamp_ns = self.get_clock().now().nanoseconds - int(FRAME_TIME_S * 1e9)
+            return board
+        now_ns = self.get_clock().now().nanoseconds
+        for board_ns in board:
+            self._clock_map.observe(board_ns, now_ns, int(FRAME_TIME_S * 1e9))
+        return [self._clock_map.stamp_ns(board_ns) for board_ns in board]
+
+    def _publish_attitude(self, t, stamp_ns):
+        msg = Imu()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
         msg.header.frame_id = itf.FRAME_ID
         o = msg.orientation

@@ -365,10 +365,15 @@ class VirtualArduino:
             self._watchdog(now)
             self._maybe_reconnect(now)
             if now >= next_tick:
-                self._tick(now)
+                self._tick(now, next_tick)
                 next_tick += self.period_s
-                if now - next_tick > self.period_s:
-                    next_tick = now + self.period_s
+                behind = int((now - next_tick) / self.period_s)
+                if behind > 0:
+                    # Woke more than a period late: the stand lives on through the periods
+                    # missed (no telemetry for them, as a board whose loop stalled), so its
+                    # time stays the clock's and the grid of t_us keeps its phase.
+                    self._integrate_missed(now, behind)
+                    next_tick += behind * self.period_s
             while self.delayed and self.delayed[0][0] <= now:
                 self._send(self.delayed.popleft()[1])
 
@@ -447,7 +452,13 @@ class VirtualArduino:
         for j in range(k):
             self.stand.advance(self.motors(applied_at(snap, t0 + (j + 1) * h)), 1)
 
-    def _tick(self, now):
+    def _integrate_missed(self, now, periods):
+        """Advance the stand `periods` whole periods with the outputs as they are now."""
+        self._advance(self.logic.snapshot(), now, now, periods * self.stand.substeps_per_step)
+        self.log('ticks_missed', t=now, periods=periods)
+
+    def _tick(self, now, scheduled):
+        """One period: integrate, then the telemetry of the sample due at `scheduled` [s]."""
         self._integrate(now)
         if self._boot_at is not None:
             return      # in the bootloader: the firmware does not run
@@ -465,7 +476,9 @@ class VirtualArduino:
             self._write_eeprom()
             self._send_status(now)
         (roll, pitch, yaw), (p, q, r) = self.logic.correct(att, rates)
-        t_us = int((now - self.t0) * 1e6) & 0xFFFFFFFF
+        # The board's loop samples on its timer's grid: t_us is the time the sample was due,
+        # not this process's (late, under load) wake-up (issue 26: stamps off the grid).
+        t_us = int(round((scheduled - self.t0) * 1e6)) & 0xFFFFFFFF
         cmd_seq = self.logic.cmd_seq if self._frozen_echo is None else self._frozen_echo
         msg = P.Telemetry(t_us, roll, pitch, yaw, p, q, r, self.logic.flags(),
                           cmd_seq, self.logic.applied(now))

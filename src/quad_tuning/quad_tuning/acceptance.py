@@ -121,6 +121,59 @@ def episode_checks(run, stop_until_s=0.0):
             'iae_deg_s': float(np.sum(np.abs(err)) * dt)}
 
 
+INTEGRAL_GAINS = ('k2', 'k21', 'k22', 'pid_ki')   # every variant's integral gains (design.py)
+PINNED_DEG = 30.0         # [deg] an axis beyond this just before the release was pinned there
+FINAL_S = 3.0             # [s] the final level is the mean over the flight's last FINAL_S
+
+
+def without_integral(params):
+    """Return the same gains with every integral gain 0 (k2, k21, k22, pid_ki): nothing to wind."""
+    return {k: (0.0 if str(k).split('.')[-1] in INTEGRAL_GAINS else x)
+            for k, x in params.items()}
+
+
+def return_undershoot(run, release_s):
+    """
+    Return the worst undershoot [deg] after a release from a stop, over roll and pitch.
+
+    An axis counts if it sat beyond PINNED_DEG before `release_s` (the member's stop_until_s:
+    the gust is over by then); its undershoot is how far it passes its final level (mean over
+    the last FINAL_S) on the other side after the last sample beyond PINNED_DEG (0 if it never
+    does). 0.0 if no axis was pinned.
+    """
+    dt = float(run['dt'])
+    y = np.degrees(np.asarray(run['y_true'])[:, :2])
+    k = min(int(round(release_s / dt)), len(y))
+    final = y[-int(round(FINAL_S / dt)):].mean(axis=0)
+    worst = 0.0
+    for j in range(2):
+        pinned = np.flatnonzero(np.abs(y[:k, j]) >= PINNED_DEG)
+        if pinned.size == 0:
+            continue
+        last = int(pinned[-1])
+        side = math.copysign(1.0, y[last, j])
+        worst = max(worst, float(np.max(side * (final[j] - y[last:, j]))))
+    return worst
+
+
+def windup_check(variant, params, member, plant_params, run, seed=None):
+    """
+    Return {'ok', 'undershoot_deg', 'undershoot_no_integral_deg', 'excess_deg', 'limit_deg'}.
+
+    run: the set's own flight of `member` (longrun.fly); the same member is flown with
+    `without_integral(params)` on the same seed and the undershoots after member.stop_until_s
+    are compared: excess <= member.windup_excess_deg passes.
+    """
+    from .longrun import fly
+    free = fly(variant, without_integral(params), member.scenario, plant_params, seed=seed)
+    under = return_undershoot(run, member.stop_until_s)
+    under_free = return_undershoot(free, member.stop_until_s)
+    excess = under - under_free
+    return {'ok': bool(excess <= member.windup_excess_deg), 'undershoot_deg': under,
+            'undershoot_no_integral_deg': under_free, 'excess_deg': excess,
+            'limit_deg': float(member.windup_excess_deg)}
+
+
 def validate(variant, params, suite='validation', plant_params=None, seed=None):
     """
     Fly `params` on every member of the validation suite; return the per-member verdicts.
@@ -135,8 +188,18 @@ def validate(variant, params, suite='validation', plant_params=None, seed=None):
     base = default_plant_params() if plant_params is None else plant_params
     members, reasons = {}, []
     for m in s.members:
-        got = episode_checks(fly(variant, params, m.scenario, m.plant_params(base), seed=seed),
-                             m.stop_until_s)
+        plant = m.plant_params(base)
+        run = fly(variant, params, m.scenario, plant, seed=seed)
+        got = episode_checks(run, m.stop_until_s)
+        if m.windup_excess_deg is not None:
+            w = windup_check(variant, params, m, plant, run, seed=seed)
+            got['windup'] = w
+            if not w['ok']:
+                got['ok'] = False
+                got['reasons'].append(
+                    f'winds up: the return from the stop undershoots {w["undershoot_deg"]:.1f} '
+                    f'deg, {w["excess_deg"]:.1f} deg more than without integral action (limit '
+                    f'{w["limit_deg"]:g} deg)')
         members[m.label] = got
         reasons += [f'{m.label}: {why}' for why in got['reasons']]
     return {'suite': s.describe(), 'ok': not reasons, 'members': members, 'reasons': reasons}

@@ -32,8 +32,10 @@ from quad_scenarios import metrics
 AXES = ('roll', 'pitch', 'yaw')
 
 PENALTY = metrics.PENALTY_COST   # [deg s], a candidate that leaves the envelope
+PRUNE_MARGIN = 1e-12     # relative: a candidate stops only this far above its bound
 RAD2DEG = 180.0 / math.pi
 BLOCK = 150              # candidates per block (DESIGN §10: ~150 per block over 2 threads)
+MIN_BLOCK = 8            # a batch is split over the threads only into blocks this large
 
 
 # The attitude as the controller node receives it: /attitude carries a quaternion, so the
@@ -188,6 +190,17 @@ def episode_costs(variant, P, Pp, Dp, X0, S0, rng0, noise, R, n_sub, h, ts, stop
                        status[a:z])
 
 
+def blocks(n, block=BLOCK, min_block=MIN_BLOCK):
+    """
+    Return how many blocks `Episodes.costs` cuts n candidates into (at most `block` each).
+
+    At least one per thread while each keeps `min_block` candidates: a batch of 120 (4 GWO
+    runs, or what the bound leaves of 300 after the first members) in one block of 150 would
+    fly on one of the two cores. Exact: a candidate's cost does not depend on its block.
+    """
+    return max(1, -(-n // block), min(numba.get_num_threads(), n // min_block))
+
+
 SET_INDEX = {'NL': 0, 'NM': 1, 'NS': 2, 'Z': 3, 'PS': 4, 'PM': 5, 'PL': 6}
 
 
@@ -283,16 +296,18 @@ class Episodes:
         """
         Return (J [N] deg s, status [N]) of packed controllers P [N, NP] on this scenario.
 
-        The candidates are ordered by i mod B (B blocks), so consecutive blocks interleave
-        candidates of every run, and the blocks are scheduled one at a time to whichever thread
-        is free, so blocks whose candidates stop early do not leave a thread idle (a
-        candidate's result does not depend on its block: test_block_kernel.py).
+        The candidates are ordered by i mod B (B blocks, `blocks`), so consecutive blocks
+        interleave candidates of every run, and the blocks are scheduled one at a time to
+        whichever thread is free, so blocks whose candidates stop early do not leave a thread
+        idle (a candidate's result does not depend on its block: test_block_kernel.py).
         """
         n = P.shape[0]
         st = self.stand
         rep = lambda a: np.ascontiguousarray(np.repeat(a, n, axis=0))  # noqa: E731
         bound = np.full(n, np.inf) if bound is None else np.asarray(bound, dtype=float)
-        order = np.argsort(np.arange(n) % max(1, -(-n // block)), kind='stable')
+        nb = blocks(n, block)
+        block = -(-n // nb)
+        order = np.argsort(np.arange(n) % nb, kind='stable')
         out = np.empty(n)
         status = np.zeros(n, dtype=np.int64)
         with numba.parallel_chunksize(1):
@@ -353,6 +368,15 @@ class BatchEvaluator:
     random numbers). With `bound`, the episodes run one after the other and a candidate stops
     as soon as its cost so far, sum J_e / K, exceeds its bound (the remaining episodes can only
     add to it); its J is then that partial sum, above the bound.
+
+    With a finite bound the episodes fly in the order that has cut candidates soonest
+    (`flight_order`: the episodes whose completed flights cost most per step first), and a
+    candidate's J is still the sum in the suite's order, bit for bit what the suite's order
+    gives: a candidate that flies every episode gets the same J_e in any order, and one that
+    stops is above its bound either way (`PRUNE_MARGIN` keeps rounding out of that). Only
+    for bounds below PENALTY / K: a candidate that fails an episode gets the PENALTY plus what
+    it flew before in the suite's order, so under a larger bound (a GWO run whose leaders are
+    all penalised, early on) it flies in the suite's order.
     """
 
     accepts_bound = True
@@ -376,6 +400,9 @@ class BatchEvaluator:
         self.packer = Packer(space, base)
         self.block, self.check_every = block, check_every
         self.last_status = None
+        self.steps = np.array([ep.R.shape[0] for ep in self.all_episodes], dtype=float)
+        self.rate_sum = np.zeros(len(self.all_episodes))    # sum of J_e / steps_e, done flights
+        self.rate_count = np.zeros(len(self.all_episodes))
 
     def __call__(self, X, bound=None):
         """Return J [N] (deg s, see the class); with `bound`, candidates above it may stop."""
@@ -385,6 +412,58 @@ class BatchEvaluator:
             J, self.last_status = self.episodes.costs(vid, P, bound, self.block,
                                                       self.check_every)
             return J
+        if bound is None:
+            J, self.last_status = self._in_order(vid, P, None)
+            return J
+        bound = np.asarray(bound, dtype=float)
+        n = P.shape[0]
+        J = np.empty(n)
+        status = np.empty(n, dtype=np.int64)
+        # a penalised candidate is above a bound below PENALTY / K whatever it flew before
+        fast = bound < PENALTY / len(self.seeds)
+        for rows, fly in ((fast, self._pruned), (~fast, self._in_order)):
+            if np.any(rows):
+                J[rows], status[rows] = fly(vid, np.ascontiguousarray(P[rows]), bound[rows])
+        self.last_status = status
+        return J
+
+    def flight_order(self):
+        """Return the episode indices, those whose done flights cost most per step first."""
+        rate = self.rate_sum / np.maximum(self.rate_count, 1.0)
+        return np.argsort(-rate, kind='stable')
+
+    def _pruned(self, vid, P, bound):
+        """Return (J, status): flown in `flight_order`, J summed in the suite's order."""
+        k = float(len(self.seeds))
+        n, ne = P.shape[0], len(self.all_episodes)
+        limit = bound * k * (1.0 + PRUNE_MARGIN)
+        Je = np.zeros((n, ne))
+        part = np.zeros(n)
+        status = np.full(n, ST_DONE, dtype=np.int64)
+        live = np.arange(n)
+        for e in self.flight_order():
+            J, st = self.all_episodes[e].costs(vid, np.ascontiguousarray(P[live]),
+                                               limit[live] - part[live], self.block,
+                                               self.check_every)
+            Je[live, e] = J
+            part[live] += J
+            status[live] = np.where(st != ST_DONE, st, status[live])
+            done = st == ST_DONE
+            self.rate_sum[e] += float(np.sum(J[done])) / self.steps[e]
+            self.rate_count[e] += float(np.sum(done))
+            live = live[done]
+            if live.size == 0:
+                break
+        total = np.zeros(n)
+        for e in range(ne):                  # the suite's order: the J of the class, bit for bit
+            total += Je[:, e]
+        J = total / k
+        cut = status != ST_DONE
+        J[cut] = np.maximum(part[cut] / k, np.nextafter(bound[cut], np.inf))
+        return J, status
+
+    def _in_order(self, vid, P, bound):
+        """Return (J [N], status [N]) with the episodes flown in the suite's order."""
         k = float(len(self.seeds))
         n = P.shape[0]
         total = np.zeros(n)
@@ -399,8 +478,7 @@ class BatchEvaluator:
             live = live[st == ST_DONE]
             if live.size == 0:
                 break
-        self.last_status = status
-        return total / k
+        return total / k, status
 
 
 def reference_episode(variant, params, scenario='pulse', plant_params=None, noise=None,

@@ -422,8 +422,8 @@ class GraphSession:
                                         f't = {at:.2f} s of the episode (stalled graph).')
             raise GraphError(f'the episode did not finish within {timeout_s} s of wall time.')
         self.pause(True)
-        # A reliable sample dropped on the way (shared-memory queue full) is repaired after the
-        # writer's next heartbeat, up to ~3 s later: wait for the episode to be complete.
+        # A reliable sample dropped on the way (a full queue or socket buffer) is repaired after
+        # the writer's next heartbeat, up to ~3 s later: wait for the episode to be complete.
         rec = self._recording
 
         def complete():

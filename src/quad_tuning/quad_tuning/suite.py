@@ -13,7 +13,9 @@ A suite is a YAML file in config/suites (DESIGN §7, "Tuned for a stand"):
 
 A member is one scenario (config/scenarios) flown on one plant of the suite; a validation
 member may add `stop_until_s` (the acceptance's stop check starts there: a gust beyond the
-actuators pins the stand on its stop by design, and what is judged is the return). The plant keys
+actuators pins the stand on its stop by design, and what is judged is the return) and, with it,
+`windup_excess_deg` (the acceptance's windup check: the return's undershoot may exceed that of the
+same gains without integral action by at most this much; quad_tuning.acceptance). The plant keys
 scale the base stand's (config/plant_sim.yaml or an identified twin) inertias ixx, iyy, izz
 (`inertia_scale`), motor constants K_tm and K_em together (`motor_constant_scale`: for a DC
 motor in SI units they are one constant), set the battery voltage (`battery_v`), add samples
@@ -51,6 +53,7 @@ class Member:
     plant_name: str
     plant: dict                 # the suite's plant keys (PLANT_KEYS)
     stop_until_s: float = 0.0   # acceptance: touching a stop before this time is by design
+    windup_excess_deg: float = None   # acceptance: the return's undershoot beyond no-integral
 
     @property
     def label(self):
@@ -128,16 +131,20 @@ def load_suite(name_or_path):
     members, seen = [], set()
     for row in rows:
         if (not isinstance(row, dict) or not {'scenario', 'plant'} <= set(row)
-                or set(row) - {'scenario', 'plant', 'stop_until_s'}):
+                or set(row) - {'scenario', 'plant', 'stop_until_s', 'windup_excess_deg'}):
             raise SuiteError(f'{path}: each member is {{scenario: NAME, plant: NAME}} '
-                             f'(optionally stop_until_s: SECONDS), got {row!r}.')
-        try:
-            stop_until = float(row.get('stop_until_s', 0.0))
-        except (TypeError, ValueError):
-            stop_until = float('nan')
+                             '(optionally stop_until_s: SECONDS, windup_excess_deg: DEG), '
+                             f'got {row!r}.')
+        stop_until = _number(row.get('stop_until_s', 0.0))
         if not stop_until >= 0.0:
             raise SuiteError(f'{path}: stop_until_s must be a number of seconds >= 0, '
                              f'got {row!r}.')
+        windup = row.get('windup_excess_deg')
+        if windup is not None:
+            windup = _number(windup)
+            if not (windup >= 0.0 and stop_until > 0.0):
+                raise SuiteError(f'{path}: windup_excess_deg must be a number of degrees >= 0 '
+                                 f'on a member with stop_until_s > 0 (the release), got {row!r}.')
         if row['plant'] not in plants:
             raise SuiteError(f"{path}: member plant '{row['plant']}' is not in plants "
                              f'({", ".join(plants)}).')
@@ -145,8 +152,16 @@ def load_suite(name_or_path):
         if row['scenario'] not in seen:
             seen.add(row['scenario'])
             digest.update(scenario_path(row['scenario']).read_bytes())
-        members.append(Member(scenario, row['plant'], plants[row['plant']], stop_until))
+        members.append(Member(scenario, row['plant'], plants[row['plant']], stop_until, windup))
     return Suite(path.stem, path, digest.hexdigest(), str(doc.get('description', '')), members)
+
+
+def _number(value):
+    """Return float(value), or nan where it is not a number (the caller's check refuses it)."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return float('nan')
 
 
 def _check_plant(path, pname, plant):

@@ -159,8 +159,52 @@ def _costs(cost, X, bound):
                       dtype=float)
 
 
+class KnownCosts:
+    """
+    cost(X, bound) that flies only the rows whose exact cost it does not know yet.
+
+    A row equal (bit for bit) to one whose exact cost was seen gets that cost without a
+    flight: the evaluator is deterministic, a candidate's cost does not depend on the batch
+    it flies in, and a cost at or below its bound is exact (the bound only stops candidates
+    above it). In the refinement that is every probe clipped back onto its start (a
+    coordinate on its bound: the nested points have 20-23 there) and a probe back onto the
+    point a start just left. `reused` counts the rows answered so, `flown` the others.
+    """
+
+    def __init__(self, cost, x=(), j=()):
+        """Wrap `cost` (cost(X) or, with accepts_bound, cost(X, bound)); x [m, d], j [m] known."""
+        self.cost = cost
+        self.known = {}
+        self.reused = self.flown = 0
+        for xi, ji in zip(x, j):
+            self.remember(xi, ji)
+
+    def remember(self, x, j):
+        """Record the exact cost j of the design vector x."""
+        self.known[np.asarray(x, dtype=float).tobytes()] = float(j)
+
+    def __call__(self, X, bound):
+        """Return J [M] of X [M, d]; rows with J <= bound are exact, the others above it."""
+        X = np.asarray(X, dtype=float)
+        bound = np.asarray(bound, dtype=float)
+        J = np.empty(X.shape[0])
+        keys = [row.tobytes() for row in X]
+        fly = [i for i, k in enumerate(keys) if k not in self.known]
+        for i, k in enumerate(keys):
+            if k in self.known:
+                J[i] = self.known[k]
+        self.reused += X.shape[0] - len(fly)
+        self.flown += len(fly)
+        if fly:
+            J[fly] = _costs(self.cost, X[fly], bound[fly])
+            for i in fly:
+                if J[i] <= bound[i]:
+                    self.known[keys[i]] = float(J[i])
+        return J
+
+
 def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64,
-           progress=None, multiples=(1.0, 2.0, 4.0)):
+           progress=None, multiples=(1.0, 2.0, 4.0), stats=None):
     """
     Batched pattern search from the rows of `starts` [m, d] with costs [m]; return (x, J, n).
 
@@ -179,9 +223,14 @@ def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64
     committed GWO bests (K = 2 seeds, 2-core VM, quiet): it2_fopid 26.53 -> 25.03 deg s in
     100 plain iterations (71 s), -> 24.33 in 30 combined ones (24 s) and 24.08 in 100;
     adaptive_it2_nl_fopid 24.86 -> 23.99 in 100 plain iterations (182 s) or 40 combined (78 s).
+
+    A probe whose exact cost is known (the start itself, when the clip puts the probe back on
+    it) is not flown again (KnownCosts): the same search, fewer flights. `stats` (a dict), if
+    given, gets 'flown' and 'reused' (probes answered without a flight).
     """
     x = np.array(starts, dtype=float, ndmin=2)
     j = np.array(costs, dtype=float, ndmin=1)
+    known = KnownCosts(cost, x, j)
     m, d = x.shape
     span = space.upper - space.lower
     steps = np.full(m, float(step))
@@ -197,16 +246,15 @@ def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64
         delta = steps[act, None, None] * span * eye
         probes = np.clip(np.concatenate([x[act, None, :] + delta, x[act, None, :] - delta],
                                         axis=1), space.lower, space.upper)
-        pj = _costs(cost, probes.reshape(a * 2 * d, d),
-                    np.repeat(j[act], 2 * d)).reshape(a, 2 * d)
+        pj = known(probes.reshape(a * 2 * d, d), np.repeat(j[act], 2 * d)).reshape(a, 2 * d)
         plus, minus, now = pj[:, :d], pj[:, d:], j[act, None]
         sign = np.where((plus < now) & (plus <= minus), 1.0,
                         np.where((minus < now) & (minus < plus), -1.0, 0.0))
         move = steps[act, None] * span * sign                                  # [a, d]
         combined = np.clip(x[act, None, :] + mult[None, :, None] * move[:, None, :],
                            space.lower, space.upper)                          # [a, k, d]
-        cj = _costs(cost, combined.reshape(a * mult.size, d),
-                    np.repeat(j[act], mult.size)).reshape(a, mult.size)
+        cj = known(combined.reshape(a * mult.size, d),
+                   np.repeat(j[act], mult.size)).reshape(a, mult.size)
         evaluations += a * (2 * d + mult.size)
         for k, i in enumerate(act):
             bp, bc = int(np.argmin(pj[k])), int(np.argmin(cj[k]))
@@ -221,6 +269,8 @@ def refine(cost, space, starts, costs, iterations, step=0.05, min_step=0.05 / 64
         done = t + 1
         if progress is not None:
             progress(t, j, evaluations)
+    if stats is not None:
+        stats.update(flown=known.flown, reused=known.reused)
     return x, j, done
 
 
@@ -388,8 +438,25 @@ def _checks(space, params, plant_params, validation_suite):
     return reasons, figures
 
 
+class StageClock:
+    """Wall and process CPU time [s] of each stage of one variant (summary['stage_times_s'])."""
+
+    def __init__(self):
+        """Start the clock of the first stage now."""
+        self.times = {}
+        self._wall, self._cpu = time.monotonic(), time.process_time()
+
+    def mark(self, stage):
+        """Add the time since the previous mark to `stage` (the first: since the start)."""
+        wall, cpu = time.monotonic(), time.process_time()
+        got = self.times.setdefault(stage, {'wall': 0.0, 'cpu': 0.0})
+        got['wall'] = round(got['wall'] + wall - self._wall, 3)
+        got['cpu'] = round(got['cpu'] + cpu - self._cpu, 3)
+        self._wall, self._cpu = wall, cpu
+
+
 def _choose(space, result, refined, nested, accept, plant_params, validate=None,
-            validation_suite=None, sink=None):
+            validation_suite=None, sink=None, clock=None):
     """
     Return (params, chosen dict, rejected list): the best candidate that passes the checks.
 
@@ -402,7 +469,8 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None,
     With `accept`, the candidates are tried in rank order until one passes the acceptance
     (`_checks`: the validation suite, the 10-minute long run, for an adaptive variant its
     adaptation switched off); every rejected one is reported (`sink` or stderr) and listed with
-    its reasons; a candidate equal to one already tried is skipped.
+    its reasons; a candidate equal to one already tried is skipped. `clock` (StageClock): marks
+    'validation seeds' after the ranking (the acceptance is the caller's next mark).
     """
     options = []
     if refined is not None:
@@ -419,6 +487,8 @@ def _choose(space, result, refined, nested, accept, plant_params, validate=None,
         for o, j in zip(options, jv):
             o.append(float(j))
             o[0] = (k * o[0] + v * float(j)) / (k + v)
+    if clock is not None:
+        clock.mark('validation seeds')
     options.sort(key=lambda o: o[0])
     rejected = []
     tried = []
@@ -543,6 +613,7 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
     for v in variants:
         steal0 = _steal_ticks()
         started = time.monotonic()
+        clock = StageClock()
         space = load_space(v, bounds if (bounds and len(variants) == 1) else None)
         cost = make_evaluator(evaluator, space, train_on, **options)
         nested_pt = None
@@ -572,8 +643,10 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
             initial = np.array([pt[0] for pt in points])
             its = warm_iterations
         progress = Progress(v, its, sink=sink)
+        clock.mark('setup and start points')
         result, seconds, cpu = tune_variant(space, cost, agents, its, runs, seed,
                                             schedule, progress, initial)
+        clock.mark('gwo')
         summary = variant_summary(space, result, seconds, dict(settings, iterations=its), cpu)
         if nested_pt is not None:
             summary['nested'] = {'source': nested_src, 'cost': nested_pt[1], 'exact': exact,
@@ -591,8 +664,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
             def refine_progress(t, j, evaluations, told=told, best_so_far=best_so_far):
                 best_so_far.append(float(np.min(j)))
                 told(t, j, evaluations)
+            probes = {}
             rx, rj, done = refine(cost, space, result.best_x[top], result.best_cost[top],
-                                  refine_iterations, progress=refine_progress)
+                                  refine_iterations, progress=refine_progress, stats=probes)
             refined = (rx, rj)
             if sink is None and done < refine_iterations:
                 print(file=sys.stderr)          # end the progress line of a converged search
@@ -605,7 +679,9 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
                 'last_quarter_change': float(
                     best_so_far[max(0, int(round(0.75 * done)) - 1)] - best_so_far[-1])
                 if best_so_far else 0.0,
-                'wall_time_s': round(time.monotonic() - t0, 3)}
+                'wall_time_s': round(time.monotonic() - t0, 3),
+                'probes_flown': probes['flown'], 'probes_reused': probes['reused']}
+            clock.mark('refinement')
         validate = None
         if validation_seeds and evaluator == 'batch':
             validate = make_evaluator(evaluator, space, train_on,
@@ -614,7 +690,8 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
         params, chosen, rejected = _choose(space, result, refined,
                                            [(x, j, src) for x, j, src, _, _ in points],
                                            accept, plant_params, validate, validation_suite,
-                                           sink)
+                                           sink, clock)
+        clock.mark('acceptance')
         summary['chosen'] = chosen
         summary['rejected'] = rejected
         if params is not None and evaluator == 'batch':
@@ -626,11 +703,13 @@ def run(variants, agents=30, iterations=100, runs=30, seed=1, evaluator='batch',
             summary['heldout_best_rejected'] = dict(heldout_gap(
                 space, space.to_params(np.array(top['vector'])), train_on, plant_params,
                 top['train_cost'], evaluator_options), source=top['source'])
+        clock.mark('held-out seeds')
         steal1 = _steal_ticks()
         summary['steal_pct'] = round(100.0 * (steal1[0] - steal0[0])
                                      / max(1, steal1[1] - steal0[1]), 2)
         # Everything of this variant: GWO, refinement, validation, the long run, held-out seeds.
         summary['total_wall_time_s'] = round(time.monotonic() - started, 3)
+        summary['stage_times_s'] = clock.times
         write_variant(out_dir, space, result, summary, params)
         if params is None:
             msg = (f'{v}: no tuned set passed the acceptance ({len(rejected)} candidates '
@@ -697,6 +776,7 @@ def summary_of(summaries, costs=None, command=''):
                              'evaluations_per_s': s['evaluations_per_s'],
                              'threads': s.get('threads'),
                              'steal_pct': s.get('steal_pct'),
+                             'stage_times_s': s.get('stage_times_s'),
                              'chosen': {k: (s.get('chosen') or {}).get(k)
                                         for k in ('source', 'train_cost')},
                              'nested': s.get('nested'),

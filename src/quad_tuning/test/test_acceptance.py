@@ -1,4 +1,5 @@
 """Acceptance on the validation suite: the limit-cycle detector, settling, rejection reasons."""
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -7,6 +8,7 @@ import yaml
 
 from quad_tuning import acceptance, longrun, tune
 from quad_tuning.design import load_space
+from quad_tuning.outputs import load_parameter_file
 from quad_tuning.suite import load_suite
 
 # The PID committed in config/tuned before the training suite (tuned on `pulse` alone, Ki = 0):
@@ -84,6 +86,56 @@ def test_the_validation_gust_rejects_a_set_that_slams_onto_the_opposite_stop():
     out = acceptance.validate('it2_fopid', SUITE_IT2_FOPID, suite=val)
     assert out['ok'], out['reasons']
     assert out['members']['saturating_gust@nominal']['peak_roll_pitch_deg'] < 10.0
+
+
+def gust_member(limit_deg=2.5):
+    """Return the validation suite's saturating_gust@nominal alone, with a windup limit."""
+    one = load_suite('validation')
+    member = [replace(m, windup_excess_deg=limit_deg) for m in one.members
+              if m.label == 'saturating_gust@nominal']
+    assert member and member[0].stop_until_s == 11.0
+    return type(one)(one.name, one.path, one.digest, one.description, member), member[0]
+
+
+def test_the_validation_gust_refuses_an_integral_that_winds_up_on_the_release():
+    """
+    saturating_gust@nominal's windup check: the return may undershoot 2.5 deg beyond no-integral.
+
+    The suite PID committed at 0fbedbb (roll Ki 1.20; data/) integrates inside its band on the
+    way into the stop and back out: off the stops and settled, so the stop and settling checks
+    pass it; the windup check refuses it (+10.9 deg on the 0.25 rad band it was tuned with,
+    +3.1 deg on today's 0.10 rad band). With its roll Ki cut to 0.15 it passes, and the
+    suite-tuned it2_fopid of e7101ed passes. config/suites/validation.yaml sets this limit
+    (since session 11), so such a PID is never written.
+    """
+    val, member = gust_member()
+    pid = load_parameter_file(Path(__file__).parent / 'data' / 'suite_0fbedbb_pid.yaml')
+    out = acceptance.validate('pid', pid, suite=val)
+    w = out['members']['saturating_gust@nominal']['windup']
+    assert not out['ok'] and w['excess_deg'] > 2.5, w
+    assert any('winds up: the return from the stop undershoots' in r for r in out['reasons'])
+    assert not any('touches a stop' in r or 'settle' in r for r in out['reasons'])
+    tamed = dict(pid, **{'roll.pid_ki': 0.15})
+    out = acceptance.validate('pid', tamed, suite=val)
+    assert out['ok'], out['reasons']
+    assert out['members']['saturating_gust@nominal']['windup']['excess_deg'] <= 2.5
+    out = acceptance.validate('it2_fopid', SUITE_IT2_FOPID, suite=val)
+    assert out['ok'] and out['members']['saturating_gust@nominal']['windup']['excess_deg'] < 2.5
+
+
+def test_return_undershoot_counts_only_a_pinned_axis_past_its_final_level():
+    dt = 0.02
+    t = np.arange(0.0, 20.0, dt)
+    roll = np.where(t < 10.0, 35.0, 35.0 * np.exp(-(t - 10.0)) - 4.0 * np.exp(-(t - 15.0) ** 2))
+    run = {'dt': dt, 'y_true': np.radians(np.c_[roll, 0.5 * np.sin(t), 0 * t])}
+    got = acceptance.return_undershoot(run, 10.0)
+    assert 3.5 < got < 4.1, got          # roll only: pitch never sat beyond 30 deg
+    assert acceptance.return_undershoot(run, 5.0) == got
+    run['y_true'][:, 0] *= -1.0           # pinned on the other stop: the other side counts
+    assert abs(acceptance.return_undershoot(run, 10.0) - got) < 1e-9
+    assert acceptance.return_undershoot({'dt': dt, 'y_true': 0 * run['y_true']}, 10.0) == 0.0
+    assert acceptance.without_integral({'roll.k21': 1.0, 'roll.pid_ki': 2.0, 'roll.k1': 3.0}) \
+        == {'roll.k21': 0.0, 'roll.pid_ki': 0.0, 'roll.k1': 3.0}
 
 
 def test_acceptance_rejects_a_known_bad_candidate_with_its_reason():

@@ -14,6 +14,7 @@ from quad_attitude_control import params as cparams
 from quad_attitude_control.paths import config_dir
 from quad_scenarios.scenario import load_scenario
 from quad_tuning import longrun
+from quad_tuning.acceptance import without_integral
 from quad_tuning.outputs import load_parameter_file
 
 NO_LEAKAGE = {f'{a}.{k}': 0.0 for a in ('roll', 'pitch', 'yaw') for k in ('sigma_p', 'sigma_d')}
@@ -106,8 +107,7 @@ def test_a_constant_torque_is_held_without_growth(variant, scenario):
     assert out['cycles'] == (20 if scenario == 'pulse_10min_torque' else 120)
     assert out['last_vs_first'] <= 0.10, iae
     assert iae.max() <= 1.10 * iae[0], iae
-    if variant != 'pid':        # the committed PID has no integral action (pid_ki 0)
-        assert abs(hold_offset_deg(run)) <= 0.5
+    assert abs(hold_offset_deg(run)) <= 0.5     # the PID too: it has integral action now
 
 
 def test_the_pid_with_integral_action_holds_a_constant_torque():
@@ -135,6 +135,38 @@ def test_saturating_steps_under_a_constant_torque_do_not_grow(variant):
     assert longrun.summary(run, params)['last_vs_first'] <= 0.10
 
 
+LARGE_TORQUE = """duration_s: 30.0
+rate_hz: 50
+setpoints_deg: {roll: [[0, 0]], pitch: [[0, 0]], yaw: [[0, 0]]}
+plant:
+  noise: true
+  initial_attitude_deg: [0, 0, 0]
+  disturbance: {step_time_s: 1.0, step_torque_roll: %r}
+"""
+
+
+@pytest.mark.parametrize('variant,torque', [('it2_fopid', 0.12), ('it2_nl_fopid', 0.12),
+                                            ('adaptive_it2_fopid', 0.2), ('pid', 0.2)])
+def test_a_large_constant_torque_is_integrated_out_after_the_bands_hold(variant, torque,
+                                                                        tmp_path):
+    """
+    A constant torque whose proportional-only error lies outside the band: held, then removed.
+
+    The band holds the integral while the error is outside it, at most I_HOLD_MAX_S (8 s) in
+    a row (variants.py). Without the limit the committed gains sat tilted for good: it2_fopid
+    15.7 deg under 0.12 N m, adaptive_it2_fopid 9.8 deg and the PID 20.9 deg under 0.2 N m
+    after 30 s (2026-12-21). Now: tilted while the band holds, level within 0.5 deg over the
+    last 5 s (the adaptive sets return slowest: 6.7 deg at 10 s, 1.3 at 20 s, 0.1 at 30 s).
+    """
+    from quad_attitude_control.variants import I_HOLD_MAX_S
+    path = tmp_path / 'large_torque.yaml'
+    path.write_text(LARGE_TORQUE % torque)
+    run = longrun.fly(variant, tuned(variant), str(path), seed=1000)
+    t, y = run['t'], np.degrees(run['y_true'][:, 0])
+    assert y[(t > 2.0) & (t < 1.0 + I_HOLD_MAX_S)].min() >= 5.0    # outside the band, held
+    assert np.abs(y[t >= 25.0]).max() <= 0.5, np.abs(y[t >= 25.0]).max()
+
+
 def gust_return(variant, params):
     """Fly saturating_gust; return (y roll [deg], t, undershoot below the final level [deg])."""
     run = longrun.fly(variant, params, 'saturating_gust')
@@ -142,12 +174,6 @@ def gust_return(variant, params):
     y = np.degrees(run['y_true'][:, 0])
     final = y[t >= t[-1] - 3.0].mean()
     return run, y, t, final - y[t >= 8.0].min()
-
-
-def without_integral(params):
-    """Return the same gains with every integral gain 0 (k2, k21, k22, pid_ki): nothing to wind."""
-    return {k: (0.0 if k.split('.')[-1] in ('k2', 'k21', 'k22', 'pid_ki') else x)
-            for k, x in params.items()}
 
 
 @pytest.mark.parametrize('limit', ['torque_limit', 'esc_range'])
@@ -165,9 +191,11 @@ def test_the_stand_returns_from_a_saturating_gust_without_windup(variant, limit)
     slammed onto -35 deg, excess ~35 deg) and the anti-windup that froze only at
     +-torque_limit (`esc_range`, pulse-tuned sets: 3.7-6.1 deg). `esc_range`: esc_max_us 1600
     and torque_limit 2 N m, so only the mixer's ESC range (0.35 N m of roll) limits the torque.
-    Not the PID: the suite-tuned PID (roll Ki 1.2) integrates on the way into the stop, inside
-    its band, and its return undershoots 10.6 deg (14.8 with `esc_range`) more than without
-    integral (docs/controller.md; the acceptance's gust member checks only the stop).
+    Not the PID: on its 0.25 rad band the suite-tuned PID (roll Ki 1.2) integrated on the way
+    into the stop and its return undershot 10.6 deg (14.8 with `esc_range`) more than without
+    integral; the PID re-tuned on the 0.10 rad band measures +2.3 deg on seed 1000, too close
+    to 2.5 for a test on other seeds - the acceptance's windup limit (validation.yaml) judges
+    it on the validation seeds before it is written (docs/controller.md).
     """
     params = tuned(variant)
     if limit == 'esc_range':

@@ -80,6 +80,19 @@ def test_a_member_may_say_until_when_its_stop_is_by_design(tmp_path):
             suites.load_suite(tmp_path / 's.yaml')
 
 
+def test_a_windup_limit_needs_a_release_time(tmp_path):
+    text = 'members:\n  - {scenario: pulse, plant: p%s}\nplants:\n  p: {}\n'
+    (tmp_path / 's.yaml').write_text(text % ', stop_until_s: 11, windup_excess_deg: 2.5')
+    assert suites.load_suite(tmp_path / 's.yaml').members[0].windup_excess_deg == 2.5
+    (tmp_path / 's.yaml').write_text(text % '')
+    assert suites.load_suite(tmp_path / 's.yaml').members[0].windup_excess_deg is None
+    for bad in (', windup_excess_deg: 2.5', ', stop_until_s: 11, windup_excess_deg: -1',
+                ', stop_until_s: 11, windup_excess_deg: much'):
+        (tmp_path / 's.yaml').write_text(text % bad)
+        with pytest.raises(suites.SuiteError, match='windup_excess_deg'):
+            suites.load_suite(tmp_path / 's.yaml')
+
+
 @pytest.mark.parametrize('plant, columns', [
     ({'inertia_scale': 1.3}, ('model.ixx', 'model.iyy', 'model.izz')),
     ({'motor_constant_scale': 0.85}, ('model.motor_torque_constant',
@@ -163,8 +176,10 @@ def test_robust_protocol_trains_on_the_suite_and_names_it(tmp_path):
 # limits: these random-start candidates saturate, so their costs moved from the values of
 # e4840a3: pid run 1 44.8399 -> 44.5461, it2_fopid 396.30 / 761.18 -> 345.68 / 874.47), and
 # again at 30e6da8 (the integration bands of I^lambda and of the PID's integral: pid
-# 54.155 / 44.546 -> 47.692 / 89.741, it2_fopid 345.68 / 874.47 -> 343.06 / 2726.23).
-PAPER_GOLDEN = {'pid': [47.69222912956234, 89.74056291039915],
+# 54.155 / 44.546 -> 47.692 / 89.741, it2_fopid 345.68 / 874.47 -> 343.06 / 2726.23), and in
+# session 11 (the PID's band 0.25 -> 0.10 rad: pid 47.692 / 89.741 -> 42.184 / 64.611; the
+# bands' 8 s hold limit left it2_fopid's runs bit for bit).
+PAPER_GOLDEN = {'pid': [42.18377496271635, 64.61091767711108],
                 'it2_fopid': [343.05683587174127, 2726.2327171003103]}
 
 

@@ -157,11 +157,13 @@ def test_refinement_stops_when_converged_and_never_gets_worse():
 
 def test_pid_equivalent_flies_close_to_the_pid(tmp_path):
     """
-    The it2_fopid start made from a PID flies its steps within 40 % of the PID's IAE.
+    The it2_fopid start made from a PID flies its steps within 50 % of the PID's IAE.
 
     Within 25 % before the integration bands (5907b1f, 30e6da8); with them 54.3 (PID) against
     74.0 deg s (+36 %): the fuzzy set integrates w (P and D inputs) and the PID e, and each band
-    holds a different integral. A start for GWO, not a copy of the PID.
+    holds a different integral; since the PID's band is 0.10 rad (session 11; the fuzzy band is
+    0.25 rad at the equivalent's input scale) 51.7 against 74.0 (+43 %). A start for GWO, not a
+    copy of the PID.
     """
     from quad_tuning.acceptance import episode_checks
     from quad_tuning.design import pid_equivalent
@@ -177,7 +179,7 @@ def test_pid_equivalent_flies_close_to_the_pid(tmp_path):
     b = episode_checks(fly('it2_fopid', {k: v for k, v in it2.items() if k != 'variant'},
                            'steps', noise=False))
     assert a['ok'] and b['ok'], (a['reasons'], b['reasons'])
-    assert 0.75 < b['iae_deg_s'] / a['iae_deg_s'] < 1.40, (a['iae_deg_s'], b['iae_deg_s'])
+    assert 0.75 < b['iae_deg_s'] / a['iae_deg_s'] < 1.50, (a['iae_deg_s'], b['iae_deg_s'])
 
 
 def test_robust_study_tunes_pid_first_and_starts_it2_fopid_at_its_equivalent(tmp_path):

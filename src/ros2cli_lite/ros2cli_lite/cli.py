@@ -7,40 +7,40 @@ as ros2cli does. A reader that closes the pipe (`ros2 node info /n | head`) ends
 quietly with exit code 0: the reader had what it wanted, so there is no traceback.
 """
 import argparse
+import importlib
 import os
 import signal
 import sys
 
-from ros2cli_lite import bag as bag_command
-from ros2cli_lite import node as node_command
-from ros2cli_lite import param as param_command
-from ros2cli_lite import run as run_command
-from ros2cli_lite import service as service_command
-from ros2cli_lite import topic as topic_command
-from ros2cli_lite.interfaces import CliError
+from ros2cli_lite.errors import CliError
 
-COMMANDS = {
-    'bag': bag_command,
-    'node': node_command,
-    'param': param_command,
-    'run': run_command,
-    'service': service_command,
-    'topic': topic_command,
-}
+COMMANDS = ('bag', 'daemon', 'node', 'param', 'run', 'service', 'topic')
+"""The commands; each is the module ros2cli_lite.<name>, imported only when it is used."""
 
 
-def build_parser():
-    """Return the `ros2` parser with one sub-parser per command (each with its verbs)."""
+def build_parser(argv=None):
+    """
+    Return the `ros2` parser with one sub-parser per command (each with its verbs).
+
+    With `argv` naming a command, only that command's module is imported (the others get a
+    bare sub-parser): importing them all (rosbags, numpy, rclpy) took a warm `ros2 node list`
+    about 1 s.
+    """
     parser = argparse.ArgumentParser(
         prog='ros2', description='ros2 is an extensible command-line tool for ROS 2.',
         formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(
         title='Commands', metavar='Call `ros2 <command> -h` for more detailed usage.',
         dest='_command')
-    for name, module in COMMANDS.items():
+    given = next((a for a in argv or () if not a.startswith('-')), None)
+    for name in COMMANDS:
+        if given in COMMANDS and name != given:
+            commands.add_parser(name)
+            continue
+        module = importlib.import_module(f'ros2cli_lite.{name}')
+        summary = module.__doc__.strip().splitlines()[0]
         sub = commands.add_parser(
-            name, help=module.__doc__.splitlines()[0].rstrip('.'),
-            description=module.__doc__.splitlines()[0],
+            name, help=summary.rstrip('.'), description=summary,
             formatter_class=argparse.RawDescriptionHelpFormatter)
         sub.set_defaults(_parser=sub)
         module.add_arguments(sub)
@@ -51,7 +51,8 @@ def main(argv=None):
     """Run `ros2 <command> [<verb>] ...` with `argv` (default: sys.argv[1:]); return the code."""
     # ros2cli's default: line-buffered stdout, so piped output arrives line by line.
     sys.stdout.reconfigure(line_buffering=True)
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     if args._command is None:
         parser.print_help()

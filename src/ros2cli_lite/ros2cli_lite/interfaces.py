@@ -11,11 +11,8 @@ import importlib
 import sys
 
 import numpy
+from ros2cli_lite.errors import CliError  # noqa: F401 (its home before errors.py)
 import yaml
-
-
-class CliError(RuntimeError):
-    """An error the user caused; the command prints its text on stderr and exits with 1."""
 
 
 def get_interface(type_name, kind):

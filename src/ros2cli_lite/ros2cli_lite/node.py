@@ -5,12 +5,10 @@ Various node related sub-commands.
 """
 import sys
 
-from rclpy.action.graph import get_action_client_names_and_types_by_node
-from rclpy.action.graph import get_action_server_names_and_types_by_node
-from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 from ros2cli_lite.graph import absolute_node_name
 from ros2cli_lite.graph import add_spin_time_argument
-from ros2cli_lite.graph import CliNode
+from ros2cli_lite.graph import open_graph
+from ros2cli_lite.graph import topic_or_service_is_hidden
 
 DUPLICATE_WARNING = (
     'WARNING: Be aware that there are nodes in the graph that share an exact name, which can '
@@ -40,8 +38,8 @@ def add_arguments(parser):
 
 def list_main(args):
     """Print the full name of every node, sorted, one per line."""
-    with CliNode() as cli:
-        cli.spin_for(args.spin_time)
+    with open_graph(args) as cli:
+        cli.discover(args.spin_time)
         names = sorted(n.full_name for n in cli.node_names(include_hidden=args.all))
     if args.count_nodes:
         print(len(names))
@@ -62,25 +60,27 @@ def _print_section(title, names_and_types, include_hidden):
 
 
 def info_main(args):
-    """Print the subscribers, publishers, services and actions of one node."""
+    """
+    Print the subscribers, publishers, services and actions of one node.
+
+    A warm daemon that knows the node answers at once; otherwise wait (at most --spin-time)
+    for the node, then until its endpoints stop changing.
+    """
     wanted = absolute_node_name(args.node_name)
-    with CliNode() as cli:
-        cli.wait_until(lambda: cli.find_node(wanted, True) is not None, args.spin_time)
+    with open_graph(args) as cli:
+        warm = cli.is_warm(args.spin_time)
+        if not (warm and cli.find_node(wanted, True)):
+            # A fresh view (or a node that may be starting): wait for it, then for its endpoints.
+            cli.wait_until(lambda: cli.find_node(wanted, True) is not None, args.spin_time)
         target = cli.find_node(wanted, include_hidden=True)
         if target is None:
             return f"Unable to find node '{args.node_name}'"
-        node, key = cli.node, (target.name, target.namespace)
-        sections = [
-            ('Subscribers', node.get_subscriber_names_and_types_by_node),
-            ('Publishers', node.get_publisher_names_and_types_by_node),
-            ('Service Servers', node.get_service_names_and_types_by_node),
-            ('Service Clients', node.get_client_names_and_types_by_node),
-        ]
-        cli.settle(args.spin_time, lambda: tuple(
-            tuple(sorted((n, tuple(t)) for n, t in getter(*key))) for _, getter in sections))
-        found = [(title, getter(*key)) for title, getter in sections]
-        found.append(('Action Servers', get_action_server_names_and_types_by_node(node, *key)))
-        found.append(('Action Clients', get_action_client_names_and_types_by_node(node, *key)))
+        key = (target.name, target.namespace)
+        if not warm:
+            cli.settle(args.spin_time, lambda: tuple(
+                tuple(sorted((n, tuple(t)) for n, t in found))
+                for _, found in cli.node_endpoints(*key)[:4]))
+        found = cli.node_endpoints(*key)
     print(wanted)
     for title, names_and_types in found:
         _print_section(title, names_and_types, args.include_hidden)

@@ -8,8 +8,7 @@ import time
 
 from ros2cli_lite.graph import add_spin_time_argument
 from ros2cli_lite.graph import CliNode
-from ros2cli_lite.interfaces import get_service
-from ros2cli_lite.interfaces import set_message_fields
+from ros2cli_lite.graph import open_graph
 import yaml
 
 
@@ -43,8 +42,8 @@ def add_arguments(parser):
 
 def list_main(args):
     """Print every service name (and its types with -t), sorted, one per line."""
-    with CliNode() as cli:
-        cli.spin_for(args.spin_time)
+    with open_graph(args) as cli:
+        cli.discover(args.spin_time)
         services = cli.service_names_and_types(args.include_hidden_services)
     if args.count_services:
         print(len(services))
@@ -58,6 +57,9 @@ def call_main(args):
     """Call the service once (or at --rate Hz until Ctrl-C) and print request and response."""
     if args.rate is not None and args.rate <= 0:
         return 'rate must be greater than zero'
+    # Imported here: numpy and the interfaces would cost `service list` 0.5 s.
+    from ros2cli_lite.interfaces import get_service
+    from ros2cli_lite.interfaces import set_message_fields
     srv = get_service(args.service_type)
     values = yaml.safe_load(args.values)
     request = srv.Request()

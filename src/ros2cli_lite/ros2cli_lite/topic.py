@@ -7,7 +7,7 @@ from ros2cli_lite import topic_echo
 from ros2cli_lite import topic_hz
 from ros2cli_lite import topic_pub
 from ros2cli_lite.graph import add_spin_time_argument
-from ros2cli_lite.graph import CliNode
+from ros2cli_lite.graph import open_graph
 # The helper lives below the verbs (topic_types); kept importable from here for callers.
 from ros2cli_lite.topic_types import wait_for_topic_type  # noqa: F401
 
@@ -34,8 +34,8 @@ def add_arguments(parser):
 
 def list_main(args):
     """Print every topic name (and its types with -t), sorted, one per line."""
-    with CliNode() as cli:
-        cli.spin_for(args.spin_time)
+    with open_graph(args) as cli:
+        cli.discover(args.spin_time)
         topics = cli.topic_names_and_types(args.include_hidden_topics)
     if args.count_topics:
         print(len(topics))
