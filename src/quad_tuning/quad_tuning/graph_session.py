@@ -29,6 +29,10 @@ from quad_logging.bag import BagBuffer, TYPESTORE, bag_qos, exact_cdr
 
 
 RECORD_QUEUE_DEPTH = 20000
+# Wall time a lockstep episode waits for the samples the middleware repairs: in all, and with
+# no sample arriving (nothing more is coming).
+REPAIR_WAIT_S = 60.0
+REPAIR_STALL_S = 5.0
 NEXT_STAMP = re.compile(r'next sample stamp (\d+) ns')
 
 
@@ -423,13 +427,28 @@ class GraphSession:
             raise GraphError(f'the episode did not finish within {timeout_s} s of wall time.')
         self.pause(True)
         # A reliable sample dropped on the way (a full queue or socket buffer) is repaired after
-        # the writer's next heartbeat, up to ~3 s later: wait for the episode to be complete.
+        # the writer's next heartbeat: wait for the episode to be complete, the controller's
+        # answers included (the CI machine's recorder once lost 81 % of /controller/state in a
+        # burst and the bag went out 0.05 s later). /controller/state is repairable (keep last
+        # RECORD_QUEUE_DEPTH), /esc_command (keep last 1) is not, so the state is waited for.
         rec = self._recording
 
-        def complete():
-            return sum(t0 <= s <= end_ns for s in rec['attitude']) >= scenario.n_samples
+        def in_episode(stamps):
+            return sum(t0 <= s <= end_ns for s in stamps)
 
-        self._spin_until(complete, 0.2 if self.max_missing_fraction else 6.0)
+        def complete():
+            return (in_episode(rec['attitude']) >= scenario.n_samples
+                    and in_episode(rec['signals'].keys() | rec['esc'].keys())
+                    >= scenario.n_samples)
+
+        if self.max_missing_fraction:
+            self._spin_until(complete, 0.2)
+        else:
+            # Repairs come in rounds (a starved recorder: 6-16 s here): wait while they make
+            # progress, up to REPAIR_WAIT_S in all.
+            stuck = _unchanged_for(lambda: (len(rec['attitude']), len(rec['signals'])),
+                                   REPAIR_STALL_S)
+            self._spin_until(lambda: complete() or stuck(), REPAIR_WAIT_S)
         self._spin_until(lambda: False, 0.05)          # the last commands and states
         rec, self._recording = self._recording, None
         if not rec['esc'] and not rec['signals']:
