@@ -121,13 +121,22 @@ def _table(head, rows):
     return '\n'.join(lines + ['| ' + ' | '.join(str(c) for c in r) + ' |' for r in rows])
 
 
+def _trained_on(suite):
+    """Name a study's training suite (its name and sha256) or scenario in one cell."""
+    if isinstance(suite, dict):
+        sha = suite.get('sha256')
+        return f"suite {suite.get('name')}" + (f' (sha256 {sha[:12]})' if sha else '')
+    return str(suite)
+
+
 def markdown(doc):
     """Return the re-tune study as Markdown: per group the orderings and the spreads."""
     names = list(doc['studies'])
     n = len(doc['settings']['seeds'])
     md = [f'# Orderings across {len(names)} re-tunes ({n} held-out seeds, the same for all)', '']
     md += [_table(['study', 'GWO seed', 'protocol', 'trained on'],
-                  [[s, d['seed'], d['protocol'], d['suite']] for s, d in doc['studies'].items()]),
+                  [[s, d['seed'], d['protocol'], _trained_on(d['suite'])]
+                   for s, d in doc['studies'].items()]),
            '']
     for g, d in doc['groups'].items():
         md += [f"## {g}: {len(d['members'])} members ({', '.join(d['members'])})", '',
@@ -142,13 +151,16 @@ def markdown(doc):
                 + [f"{r['mean']:.2f}", f"{r['min']:.2f}..{r['max']:.2f}", f"{r['spread']:.2f}",
                    f"{r['first']}/{len(names)}"] for v, r in d['variants'].items()]
         md += [_table(head, rows), '']
-    tuner = [[s] + [f'{x:.2f}' if x is not None else '–' for x in d['heldout'].values()]
+    # Columns by variant name: a merged summary.json lists its variants in another order.
+    cols = [v for v in ALL_VARIANTS
+            if any(v in d['heldout'] for d in doc['studies'].values())]
+    tuner = [[s] + [f'{x:.2f}' if x is not None else '–'
+                    for x in (d['heldout'].get(v) for v in cols)]
              for s, d in doc['studies'].items()]
-    first = next(iter(doc['studies'].values()))['heldout']
-    if first:
+    if cols:
         md += ["The tuner's own held-out figure (summary.json variants.<v>.heldout.mean "
                '[deg s], on its training scenario or suite):', '',
-               _table(['study'] + list(first), tuner), '']
+               _table(['study'] + cols, tuner), '']
     return '\n'.join(md)
 
 

@@ -62,3 +62,21 @@ def test_one_study_or_an_empty_folder_is_refused(tmp_path):
     (tmp_path / 'b').mkdir()
     with pytest.raises(ValueError, match='holds no'):
         retunes.run([tmp_path / 'a', tmp_path / 'b'], n_seeds=2)
+
+
+def test_the_tuners_own_figures_sit_under_their_variants_whatever_the_summarys_order():
+    # A --merge'd summary.json lists pid last; the table's columns follow the header's names.
+    doc = {'studies': {'a': {'seed': 1, 'protocol': 'robust', 'suite': 'train',
+                             'heldout': {'pid': 1.0, 'it2_fopid': 2.0}},
+                       'b': {'seed': 2, 'protocol': 'robust', 'suite': 'train',
+                             'heldout': {'it2_fopid': 4.0, 'pid': 3.0}}},
+           'groups': {}, 'settings': {'seeds': [1000]}}
+    md = retunes.markdown(doc)
+    table = md[md.index("The tuner's own"):].splitlines()
+    head = next(line for line in table if line.startswith('| study'))
+    rows = [line for line in table if line.startswith('| a ') or line.startswith('| b ')]
+    cols = [c.strip() for c in head.strip('|').split('|')]
+    for row in rows:
+        cells = dict(zip(cols, (c.strip() for c in row.strip('|').split('|'))))
+        want = doc['studies'][cells['study']]['heldout']
+        assert {v: float(cells[v]) for v in want} == want
