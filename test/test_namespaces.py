@@ -80,9 +80,20 @@ def test_two_namespaced_graphs_run_side_by_side(rclpy_node, start_process):
     assert not node.get_publishers_info_by_topic('/esc_command')
 
 
-def _clock_nodes(node, topic):
-    return (_names(node.get_publishers_info_by_topic(topic)),
-            _names(node.get_subscriptions_info_by_topic(topic)))
+def _clock_nodes(node, topic, timeout=10.0):
+    """
+    Return the node names of `topic`'s publishers and subscribers, once every one is known.
+
+    An endpoint can be discovered before its participant's node names arrive: rclpy then names
+    it _NODE_NAMESPACE_UNKNOWN_/_NODE_NAME_UNKNOWN_ for a moment (a clean clone's serial pass,
+    2026-12-21), so the probe waits for the names before it judges them.
+    """
+    def read():
+        return (_names(node.get_publishers_info_by_topic(topic)),
+                _names(node.get_subscriptions_info_by_topic(topic)))
+
+    spin_until(node, lambda: not any('_UNKNOWN_' in n for n in set().union(*read())), timeout)
+    return read()
 
 
 def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_process):
