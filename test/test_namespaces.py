@@ -118,7 +118,9 @@ def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_proce
             Imu, f'/{ns}/attitude',
             lambda m, ns=ns: att[ns].append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
                                              m.orientation.x)),
-            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+            # Deep: lockstep outruns this probe, and keep-last 1000 dropped the 4 s the roll
+            # check reads (cc22: no stand2 sample between t_start + 2 and + 6 s).
+            QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE))
     graphs = {}
 
     def start(ns):

@@ -94,8 +94,14 @@ def test_motor_test_stops_within_100_ms_of_a_telemetry_loss(graph, start_node, s
             t_reply = time.monotonic()
             result = future.result()
             assert not result.success and 'telemetry' in result.message, result.message
-            events = graph.read_events()
-            fault, stop = _drop_and_stop(events, t_fault)
+            # The board stamps a frame when it reads it and writes the event line after: beside
+            # two busy processes the line can land after the reply (cc22: None at once).
+            deadline = time.monotonic() + 2.0
+            while True:
+                fault, stop = _drop_and_stop(graph.read_events(), t_fault)
+                if stop is not None or time.monotonic() > deadline:
+                    break
+                graph.spin(0.05)
             assert stop is not None and stop['event'] == 'outputs', stop
             assert stop['t'] <= t_reply
             latencies.append((stop['t'] - fault['last_telemetry_t']) * 1e3)
