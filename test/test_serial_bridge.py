@@ -166,6 +166,21 @@ def _drop_and_stop(events, t_fault):
     return fault, stop
 
 
+def _wait_drop_and_stop(graph, t_fault, timeout_s=2.0):
+    """
+    `_drop_and_stop` of the board's event file once its stop is written (or after timeout_s).
+
+    The board stamps a frame when it reads it and writes the event line after: beside two busy
+    processes the line can land after the bridge's reply (a clean clone's serial pass).
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        fault, stop = _drop_and_stop(graph.read_events(), t_fault)
+        if stop is not None or time.monotonic() > deadline:
+            return fault, stop
+        graph.spin(0.05)
+
+
 @pytest.fixture
 def graph(rclpy_node, tmp_path):
     return Graph(rclpy_node, tmp_path)

@@ -16,7 +16,7 @@ import time
 import pytest
 
 from conftest import PYTHON, spin_until
-from test_serial_bridge import _drop_and_stop, _first, CONTROLLER
+from test_serial_bridge import _first, _wait_drop_and_stop, CONTROLLER
 from test_serial_safety import _set
 from test_stand_setup import _start, SetupGraph
 
@@ -94,14 +94,7 @@ def test_motor_test_stops_within_100_ms_of_a_telemetry_loss(graph, start_node, s
             t_reply = time.monotonic()
             result = future.result()
             assert not result.success and 'telemetry' in result.message, result.message
-            # The board stamps a frame when it reads it and writes the event line after: beside
-            # two busy processes the line can land after the reply (cc22: None at once).
-            deadline = time.monotonic() + 2.0
-            while True:
-                fault, stop = _drop_and_stop(graph.read_events(), t_fault)
-                if stop is not None or time.monotonic() > deadline:
-                    break
-                graph.spin(0.05)
+            fault, stop = _wait_drop_and_stop(graph, t_fault)
             assert stop is not None and stop['event'] == 'outputs', stop
             assert stop['t'] <= t_reply
             latencies.append((stop['t'] - fault['last_telemetry_t']) * 1e3)
