@@ -350,9 +350,10 @@ class AttitudeController(NamedParameterErrors, Node):
     def _on_applied(self, msg):
         """Keep the stand's arming state from the board's applied pulses (its `armed` flag)."""
         names = list(msg.name)
-        if 'armed' not in names or names.index('armed') >= len(msg.effort):
+        at = names.index('armed') if 'armed' in names else len(msg.effort)
+        if at >= len(msg.effort):
             return
-        armed = bool(msg.effort[names.index('armed')] > 0.5)
+        armed = bool(msg.effort[at] > 0.5)
         with self._lock:
             was, self._stand_armed = self._stand_armed, armed
         if was is not None and was != armed:
