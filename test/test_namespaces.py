@@ -118,9 +118,11 @@ def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_proce
             Imu, f'/{ns}/attitude',
             lambda m, ns=ns: att[ns].append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
                                              m.orientation.x)),
-            # Deep: lockstep outruns this probe, and keep-last 1000 dropped the 4 s the roll
-            # check reads (cc22: no stand2 sample between t_start + 2 and + 6 s).
-            QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE))
+            # stand2 deep: lockstep outruns this probe, and keep-last 1000 dropped the 4 s the
+            # roll check reads (cc22); stand1 shallow: a deep backlog of stand1's 200 s ahead
+            # kept the probe from stand2's newest sample (stand2_after 0.0).
+            QoSProfile(depth=20000 if ns == 'stand2' else 1000,
+                       reliability=ReliabilityPolicy.RELIABLE))
     graphs = {}
 
     def start(ns):
