@@ -7,17 +7,25 @@ identification flight's acceptance (quad_identification.flight.identification_ac
 batch flight of config/scenarios/identify.yaml on the default stand never loses tracking), armed
 through /serial_bridge/arm, WHEN `ros2 bag record` is started and then `setpoint_player
 scenario:=identify` flies the 60 s scenario THEN the bag holds the whole setpoint schedule, and
-`python -m quad_identification` either lands every fitted parameter within its 95 % CI of the
-truth (exit 0) or refuses with the reason (exit 2, one `error:` line) - never a wrong twin with
-exit 0 (issue 26: ixx +3.6 %, K_tm +5.7 %, CIs excluding the truth, exit 0).
+`python -m quad_identification --command-lag-ms auto` (as docs/your_stand.md says for a stand
+flown in real time) either lands every fitted parameter within its 95 % CI of the truth (exit 0)
+or refuses with the reason (exit 2, one `error:` line) - never a wrong twin with exit 0 (issue
+26: ixx +3.6 %, K_tm +5.7 %, CIs excluding the truth, exit 0).
 
 The flight is tried up to ATTEMPTS times until one is clean (the scenario finished, no
 disarm, the board missed at most MAX_MISSED of its periods); the outcome printed (pytest -s)
 says which branch ran, why, and the load. Before the bridge stamped /attitude with the board's
 sample time (clock_map), every flight here was refused for 8.8 % "missing" samples (batched
 frames shared a receipt stamp). Since, a clean flight's fit is refused because it does not
-explain the flight (worst residual 16.6x the hold's noise, issue 26: the within-CI branch is
-not reached yet on a realtime flight; the command latency, 5.3 ms median, is not modelled).
+explain the flight (worst residual 5.7-16.6x the hold's noise): the within-CI branch is not
+reached on a realtime flight. The cause, measured 2026-12-21 (docs/your_stand.md): each
+command reaches the board at its own time, 2-9 ms after its sample (median 4 ms), and the
+pivot's stick-slip makes a millisecond matter; a constant lag, fitted (auto), does not explain
+it (5.8x), and no recording carries each command's time. The same flight with the board's
+`--apply tick` (commands held from the sample, as lockstep) is explained (< 2x) but its CIs
+are too narrow for the truth (ixx -0.09 % +- 0.07 %); unit tests in quad_identification show
+both mechanisms on batch flights (a steady 5 ms lag: found and within the CIs; lags that vary
+per command: refused).
 """
 import os
 import signal
@@ -114,7 +122,8 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
             break
     out = tmp_path / 'plant_sim.rt.yaml'
     ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
-                            str(out)], capture_output=True, text=True, timeout=600)
+                            str(out), '--command-lag-ms', 'auto'],
+                           capture_output=True, text=True, timeout=600)
     print(ident.stdout[-3000:], ident.stderr[-1500:])
     assert 'no /attitude_setpoint' not in ident.stderr      # the schedule is in the bag now
     if ident.returncode != 0:

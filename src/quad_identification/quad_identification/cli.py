@@ -34,6 +34,11 @@ def build_parser():
                    help='longest shooting window [s] (the fit starts at 1 s and doubles)')
     p.add_argument('--delay', choices=('auto', '0', '1'), default='auto',
                    help='sensor delay in samples (auto: the one that fits better)')
+    p.add_argument('--command-lag-ms', default='0',
+                   help='how long after its sample a command reaches the motors [ms], within '
+                        'one sample period, or auto (the one that fits best, in steps of '
+                        'integration.substep_s); default 0: the lockstep graph. A stand flown in '
+                        'real time: auto (docs/your_stand.md)')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
@@ -66,7 +71,9 @@ def run(args, command):
         say(f'{rec.source}: {rec.n} samples at {rec.rate_hz:.1f} Hz ({rec.n / rec.rate_hz:.1f} '
             f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled')
     delays = (0, 1) if args.delay == 'auto' else (int(args.delay),)
-    ident = identify(rec, base, free, args.window_s, delays, progress=say)
+    lags = command_lags(args.command_lag_ms, base, rec.rate_hz)
+    ident = identify(rec, base, free, args.window_s, delays, progress=say, lags=lags)
+    lag = int(ident.lag)
     check_explained(rec, ident, refuse=free == list(fit.FREE))
     values = dict(ident.values, **ident.noise_params)
     values['sensor.delay_samples'] = ident.delay
@@ -78,9 +85,38 @@ def run(args, command):
     lines += [f'  {n} = {ident.values[n]:.6g} +- {ident.ci95[n]:.2g}' for n in ident.values]
     lines += [f'  sensor.delay_samples = {ident.delay}; noise from the hold: attitude '
               f'{ident.sigma[0]:.3g} rad, rate {ident.sigma[1]:.3g} rad/s']
+    lag_ms = lag * base['integration.substep_s'] * 1e3
+    if lag:
+        lines += [f'  (fitted with the commands reaching the motors {lag_ms:g} ms after their '
+                  'sample; plant_sim and the batch evaluator apply them at the sample)']
     write_plant_file(args.out, base_path, values, '\n'.join(lines))
-    rep = report.write(args.out, rec, ident, command, seconds)
+    rep = report.write(args.out, rec, ident, command, seconds, lag_ms)
     return rep
+
+
+def command_lags(text, base, rate_hz):
+    """Return the candidate command lags [sub-steps] of --command-lag-ms (ValueError if bad)."""
+    h = base['integration.substep_s']
+    n_sub = max(1, int(round(1.0 / (rate_hz * h))))
+    if text == 'auto':
+        return 'auto'          # identify's coarse-to-fine search over [0, n_sub)
+    period_ms = 1e3 / rate_hz
+    lag = int(round(parse_lag_ms(text) * 1e-3 / h))
+    if lag >= n_sub:
+        raise ValueError(f'--command-lag-ms must be below {period_ms:g} ms (one sample period '
+                         f'at {rate_hz:g} Hz), got {text}.')
+    return (lag,)
+
+
+def parse_lag_ms(text):
+    """Return --command-lag-ms as a float >= 0 (ValueError with the option's name)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float('nan')
+    if not value >= 0.0:      # NaN too
+        raise ValueError(f'--command-lag-ms takes a number of ms >= 0 or auto, got {text!r}.')
+    return value
 
 
 MAX_NOISE_RATIO = 2.0
@@ -95,6 +131,9 @@ def check_explained(rec, ident, refuse=True):
     has 0.97x; issue 26's realtime flight through serial_bridge had 6.9x and later 16.6x, with
     the truth outside nearly every CI, and was written with exit 0. With --fix the user holds
     some values at the base file's (which may not be the stand's): then only a warning.
+    The cause on that path: each command reaches the motors at its own time in the period (2-9
+    ms after its sample), the fit holds it a fixed --command-lag-ms; the pivot's stick-slip
+    turns a millisecond of difference into degrees (docs/your_stand.md).
     """
     from . import report
     if not ident.hold:
@@ -109,15 +148,18 @@ def check_explained(rec, ident, refuse=True):
             f'the fitted twin does not explain {rec.source}: its worst angle residual is '
             f'{ratio:.1f}x the sensor noise on the hold (a fit that explains a flight is about '
             f'1x; the limit is {MAX_NOISE_RATIO:g}x), so its values and CIs cannot be trusted. '
-            'The stand or the recording does something the model lacks (e.g. commands that '
-            'reach the motors well after the sample they answer); fly again, or check the '
-            'recording.')
+            'The stand or the recording does something the model lacks: on a stand flown in '
+            'real time, commands that reach the motors at varying times after the sample '
+            'they answer (the fit holds each one --command-lag-ms after it; the pivot '
+            'friction makes a millisecond matter); fly again, or check the recording.')
 
 
 def check_inputs(args):
     """Check --base, --out and --fix before anything is read (the bag: read_recording)."""
     if args.base is not None:
         inputs.plant_file(args.base, '--base')
+    if args.command_lag_ms != 'auto':       # the period is checked with the bag
+        parse_lag_ms(args.command_lag_ms)
     if Path(args.out).is_dir():
         raise inputs.InputError(f'--out: {args.out} is a folder; pass the plant file to write '
                                 '(e.g. config/plant_sim.mystand.yaml).')

@@ -7,7 +7,9 @@ the recorded ESC commands, so an error in one window cannot make the next diverg
 unknowns are plant parameters (flat config/plant_sim.yaml names, scaled to ~1 and bounded).
 The residual of a sample is (simulated - measured) / sigma for the three angles and the three
 rates; the sensor's delay shifts the measured samples (delay_samples = d: the sample published
-at t_k is the true state at t_(k-d)).
+at t_k is the true state at t_(k-d)); the command lag (sub-steps per sample, kernels'
+docstring) runs the previous command for the first part of each period, as on a stand flown in
+real time.
 
 Levenberg-Marquardt with the window states eliminated by the Schur complement (the Jacobian is
 block-sparse: a window's state acts on that window only), finite differences for the Jacobian
@@ -50,15 +52,22 @@ def scale_and_bounds(name, base):
 
 @dataclass
 class Windows:
-    """The measured samples of M windows of W samples: meas [M, W, 6], esc [M, W, 4]."""
+    """M windows of W samples: meas [M, W, 6], esc [M, W + 1, 4] (the one before first too)."""
 
     starts: np.ndarray
     meas: np.ndarray
     esc: np.ndarray
     delay: int
+    lags: np.ndarray = None      # [M, W] command lag of each sample [sub-steps]
 
 
-def cut_windows(rec, window, delay, skip):
+def sample_lags(lag, n):
+    """Return the command lag of each of n samples [sub-steps] from one value or n values."""
+    lags = np.broadcast_to(np.asarray(lag), (n,)).astype(np.int64)
+    return np.ascontiguousarray(lags)
+
+
+def cut_windows(rec, window, delay, skip, lag=0):
     """Return Windows of `window` samples inside the recording's gap-free segments."""
     starts = []
     for first, end in rec.segments:
@@ -71,7 +80,9 @@ def cut_windows(rec, window, delay, skip):
         raise ValueError('the recording is shorter than one identification window.')
     obs = np.concatenate([rec.att, rec.rates], axis=1)
     idx = starts[:, None] + np.arange(window)[None, :]
-    return Windows(starts, obs[idx + delay], np.ascontiguousarray(rec.esc[idx]), delay)
+    cmd = np.concatenate([np.maximum(idx[:, :1] - 1, 0), idx], axis=1)
+    return Windows(starts, obs[idx + delay], np.ascontiguousarray(rec.esc[cmd]), delay,
+                   np.ascontiguousarray(sample_lags(lag, rec.n)[idx]))
 
 
 @dataclass
@@ -98,16 +109,26 @@ class FitResult:
 
 
 class Problem:
-    """The least-squares problem of one recording, one delay and one set of free parameters."""
+    """The least-squares problem of one recording, delay, command lag and free parameter set."""
 
     def __init__(self, rec, base, free=FREE, window_s=1.0, delay=1, sigma=(3e-3, 2e-2),
-                 skip_s=1.0):
-        """Cut the windows; base: resolved plant parameters, sigma: (att [rad], rate [rad/s])."""
+                 skip_s=1.0, lag=0):
+        """
+        Cut the windows; base: resolved plant parameters, sigma: (att [rad], rate [rad/s]).
+
+        lag: the command lag [sub-steps of integration.substep_s], one value or one per sample,
+        each within [0, sub-steps per sample).
+        """
         self.rec, self.base, self.free = rec, dict(base), list(free)
         self.h = float(base['integration.substep_s'])
         self.n_sub = max(1, int(round(1.0 / (rec.rate_hz * self.h))))
+        self.lags = sample_lags(lag, rec.n)
+        if self.lags.min() < 0 or self.lags.max() >= self.n_sub:
+            raise ValueError(f'command lag {self.lags.max() * self.h * 1e3:g} ms: must be within '
+                             f'[0, {self.n_sub * self.h * 1e3:g}) ms (one sample).')
         self.window = max(5, int(round(window_s * rec.rate_hz)))
-        self.win = cut_windows(rec, self.window, int(delay), int(round(skip_s * rec.rate_hz)))
+        self.win = cut_windows(rec, self.window, int(delay), int(round(skip_s * rec.rate_hz)),
+                               self.lags)
         self.Pp0 = plant.pack_plant({k: v for k, v in base.items() if k in PLANT_INDEX})
         self.cols = np.array([PLANT_INDEX[n] for n in self.free], dtype=np.int64)
         sb = np.array([scale_and_bounds(n, base[n]) for n in self.free]).reshape(-1, 3)
@@ -141,7 +162,7 @@ class Problem:
         unique = {k: i for i, k in reversed(list(enumerate(keys)))}
         firsts = sorted(set(unique.values()))
         runs = kernels.rotor_pass(np.ascontiguousarray(Pp[firsts]), self.rec.esc, self.n_sub,
-                                  self.h)[:, self.win.starts]
+                                  self.h, self.lags)[:, self.win.starts]
         where = {i: j for j, i in enumerate(firsts)}
         return runs[[where[unique[k]] for k in keys]]
 
@@ -154,9 +175,12 @@ class Problem:
                  plant.X_YAW_RATE]] = S
         X0[..., plant.X_W1:plant.X_W1 + 4] = self._rotors(Pp)
         esc = np.ascontiguousarray(np.broadcast_to(self.win.esc, (G,) + self.win.esc.shape)
-                                   .reshape(G * M, self.window, 4))
+                                   .reshape(G * M, self.window + 1, 4))
+        lags = np.ascontiguousarray(np.broadcast_to(self.win.lags, (G,) + self.win.lags.shape)
+                                    .reshape(G * M, self.window))
         out = kernels.simulate_windows(np.ascontiguousarray(np.repeat(Pp, M, axis=0)),
-                                       X0.reshape(G * M, plant.NX), esc, self.n_sub, self.h)
+                                       X0.reshape(G * M, plant.NX), esc, self.n_sub, self.h,
+                                       lags)
         return out.reshape(G, M, self.window, kernels.OUT)
 
     def residuals(self, pred):

@@ -49,12 +49,15 @@ def random_stand(seed, base=None):
     return out
 
 
-def fly(scenario, plant_params, controller_params, variant='pid', noise=None):
+def fly(scenario, plant_params, controller_params, variant='pid', noise=None, lags=None):
     """
     Fly `scenario` once; return {t [K] s, r [K,3], y [K,3], rates [K,3], esc [K,4], true [K,3]}.
 
     y and rates are what /attitude publishes (the angles pass the message's quaternion), true
     the stand's true attitude at each sample time. `noise` (bool) overrides the scenario's.
+    lags: the command lag [sub-steps], one value or one per sample (default 0): the command
+    answering sample k reaches the motors that many sub-steps after it, the previous one runs
+    until then (a stand flown in real time; quad_identification.kernels).
     """
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
@@ -69,6 +72,9 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None):
     t = scenario.sample_times()
     R = scenario.setpoints(t)
     K = len(t)
+    from .fit import sample_lags
+    lags = sample_lags(0 if lags is None else lags, K)
+    n_sub = stand.substeps_per_step
     y, rates, esc, true = (np.empty((K, n)) for n in (3, 3, 4, 3))
     for k in range(K):
         true[k] = stand.true_attitude()[0]
@@ -76,7 +82,9 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None):
         y[k] = itf.quaternion_to_euler(*itf.euler_to_quaternion(*att[0]))
         rates[k] = w[0]
         esc[k] = law.step(R[k], y[k], rates[k])[0]
-        stand.advance(esc[k])
+        if lags[k] and k:
+            stand.advance(esc[k - 1], n_substeps=int(lags[k]))
+        stand.advance(esc[k], n_substeps=n_sub - int(lags[k]) if k else n_sub)
     return {'t': t, 'r': R, 'y': y, 'rates': rates, 'esc': esc, 'true': true}
 
 
@@ -133,12 +141,12 @@ def to_bag(run, scenario, path):
     return bag.write(path)
 
 
-def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid'):
+def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', lags=None):
     """
     Fly `scenario` with a controller parameter file (name in config/controller or a path).
 
     Returns the run (see `fly`). plant_params: flat plant parameters (default
-    config/plant_sim.yaml).
+    config/plant_sim.yaml); lags: the command lag (see `fly`).
     """
     from quad_scenarios.scenario import load_scenario
     from quad_tuning.batch_eval import default_plant_params
@@ -146,7 +154,7 @@ def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid'):
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     variant, gains = controller_params(controller)
     run = fly(sc, default_plant_params() if plant_params is None else plant_params, gains,
-              variant)
+              variant, lags=lags)
     to_bag(run, sc, path)
     return run
 

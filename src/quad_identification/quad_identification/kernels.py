@@ -6,6 +6,11 @@ re-implements it). `rotor_pass` runs the motors through the whole recording (the
 do not depend on the attitude in the model, Eqs. 4-6 and the DC motor), `simulate_windows`
 flies many short windows at once, one row each: the rows of a Jacobian (one parameter set per
 column) are one call.
+
+The command lag: on a stand flown in real time the command answering sample k reaches the
+motors some sub-steps after that sample (the controller, the link, the board's read). `lags`
+give, per sample, how many sub-steps of its period still run the previous command (0 <= lag <
+n_sub; all 0 is the lockstep graph and the batch evaluator: a command holds from its sample).
 """
 import numpy as np
 from numba import njit
@@ -16,13 +21,14 @@ OUT = 6      # per sample: roll, pitch, yaw [rad], p, q, r [rad/s]
 
 
 @njit(cache=True)
-def rotor_pass(Pp, esc, n_sub, h):
+def rotor_pass(Pp, esc, n_sub, h, lags):
     """
     Return rotor speeds [S, K, 4] [rad/s] at every sample of esc [K, 4] for each Pp row [S].
 
     Starts at the steady speed of the first command (a recording may begin with the motors
-    running); command k is held from sample k to k + 1 as the plant does. The attitude part of
-    the state is kept at rest: it does not act on the motors.
+    running); command k holds from lags[k] sub-steps after sample k until lags[k + 1] after
+    sample k + 1 (int64 [K], the module's docstring). The attitude part of the state is kept
+    at rest: it does not act on the motors.
     """
     S, K = Pp.shape[0], esc.shape[0]
     out = np.empty((S, K, 4))
@@ -38,22 +44,28 @@ def rotor_pass(Pp, esc, n_sub, h):
         for s in range(S):
             for j in range(4):
                 out[s, k, j] = X[s, plant.X_W1 + j]
-                e[s, j] = esc[k, j]
             for j in range(6):
                 X[s, j] = 0.0
-        plant.plant_advance(Pp, X, e, d, n_sub, h)
+        if lags[k] > 0:        # e still holds command k - 1
+            plant.plant_advance(Pp, X, e, d, lags[k], h)
+        for s in range(S):
+            for j in range(4):
+                e[s, j] = esc[k, j]
+        plant.plant_advance(Pp, X, e, d, n_sub - lags[k], h)
     return out
 
 
 @njit(cache=True)
-def simulate_windows(Pp, X0, esc, n_sub, h):
+def simulate_windows(Pp, X0, esc, n_sub, h, lags):
     """
     Fly M windows of W samples; return the true state [M, W, OUT] at each sample time.
 
     Pp [M, NPP] and X0 [M, NX] per row (X0 = attitude, rates and rotor speeds at the window's
-    first sample); esc [M, W, 4] the commands held after each sample. No disturbance torque.
+    first sample); esc [M, W + 1, 4]: esc[m, 0] the command of the sample before the window,
+    esc[m, k + 1] the command answering sample k, in force from lags[m, k] sub-steps after it
+    (int64 [M, W], the module's docstring). No disturbance torque.
     """
-    M, W = esc.shape[0], esc.shape[1]
+    M, W = esc.shape[0], esc.shape[1] - 1
     X = X0.copy()
     out = np.empty((M, W, OUT))
     e = np.empty((M, 4))
@@ -66,8 +78,19 @@ def simulate_windows(Pp, X0, esc, n_sub, h):
             out[m, k, 3] = X[m, plant.X_ROLL_RATE]
             out[m, k, 4] = X[m, plant.X_PITCH_RATE]
             out[m, k, 5] = X[m, plant.X_YAW_RATE]
-            for j in range(4):
-                e[m, j] = esc[m, k, j]
-        if k + 1 < W:
-            plant.plant_advance(Pp, X, e, d, n_sub, h)
+        if k + 1 == W:
+            break
+        # the period in pieces between the rows' distinct lags (one piece for all-zero lags):
+        # in a piece a row runs the previous command until its own lag, then its new one
+        cuts = np.unique(np.append(lags[:, k], n_sub))
+        start = 0
+        for c in cuts:
+            if c <= start:
+                continue
+            for m in range(M):
+                which = k if start < lags[m, k] else k + 1
+                for j in range(4):
+                    e[m, j] = esc[m, which, j]
+            plant.plant_advance(Pp, X, e, d, c - start, h)
+            start = c
     return out

@@ -15,6 +15,7 @@ from .recording import find_hold
 
 AXES = ('roll', 'pitch', 'yaw')
 MIN_RANGE_DEG = 2.0          # an axis that moved less than this was not excited
+LAG_STEP = 4                 # lags='auto': the coarse grid's step [sub-steps]
 NOISE_NAMES = ('sensor.attitude_noise_std', 'sensor.vibration_attitude',
                'sensor.rate_noise_std', 'sensor.vibration_rate')
 
@@ -37,6 +38,8 @@ class Identification:
     noise_params: dict
     mean_rotor_speed: float        # [rad/s] on the hold
     problem: fit.Problem = None
+    lag: object = 0                # command lag chosen [sub-steps]: one value or one per sample
+    costs_by_lag: dict = None      # normalised SSR of the short-window fit per candidate lag
 
 
 def unwrap_gaps(angle):
@@ -163,9 +166,12 @@ def carry_states(old, problem):
     return states
 
 
-def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=None):
+def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=None, lags=(0,)):
     """
     Return the Identification of Recording `rec` starting from resolved `base` values.
+
+    lags: candidate command lags [sub-steps], each one value or one per sample (fit.Problem);
+    the short windows choose among them as among the delays.
 
     Short windows first (robust from a poor start; they also choose the delay), then longer
     windows from that solution (more information on friction, which short windows leave to
@@ -187,31 +193,60 @@ def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=Non
         return None
 
     results = {}
-    for d in delays:
-        problem = fit.Problem(rec, base, free, schedule[0], d, sigma)
-        results[d] = (problem, fit.solve(problem, max_iter=20,
-                                         progress=say(f'delay {d}, {schedule[0]:g} s')))
-    delay = min(results, key=lambda d: results[d][1].ssr / results[d][1].windows.meas.size)
-    problem, res = results[delay]
+
+    def short_fit(d, i, lag):
+        name = f', command lag {lag} sub-steps' if np.ndim(lag) == 0 else ''
+        problem = fit.Problem(rec, base, free, schedule[0], d, sigma, lag=lag)
+        results[d, i] = (problem, fit.solve(
+            problem, max_iter=20, progress=say(f'delay {d}{name}, {schedule[0]:g} s')))
+
+    if isinstance(lags, str) and lags == 'auto':
+        # every LAG_STEP-th sub-step, then each one around the best (the cost is smooth in it)
+        n_sub = max(1, int(round(1.0 / (rec.rate_hz * base['integration.substep_s']))))
+        lags = tuple(range(n_sub))
+        for d in delays:
+            for i in range(0, n_sub, LAG_STEP):
+                short_fit(d, i, i)
+        d_best, i_best = min(results, key=lambda k: _norm(results[k][1]))
+        for i in range(max(0, i_best - LAG_STEP + 1), min(n_sub, i_best + LAG_STEP)):
+            if (d_best, i) not in results:
+                short_fit(d_best, i, i)
+    else:
+        for i, lag in enumerate(lags):
+            for d in delays:
+                short_fit(d, i, lag)
+    norm = {key: _norm(r) for key, (_, r) in results.items()}
+    delay, best = min(norm, key=norm.get)
+    lag = lags[best]
+    problem, res = results[delay, best]
     for w in schedule[1:]:
-        problem, res = _refit(rec, base, free, w, delay, sigma, res, say(f'{w:g} s windows'))
+        problem, res = _refit(rec, base, free, w, delay, sigma, res, say(f'{w:g} s windows'),
+                              lag)
     if hold:
         measured = _hold_residual_sigma(res, hold)
         if measured:
             sigma = tuple(max(s, f) for s, f in zip(measured, floor))
             problem, res = _refit(rec, base, free, schedule[-1], delay, sigma, res,
-                                  say('weighted by the hold noise'))
+                                  say('weighted by the hold noise'), lag)
     _check_identified(res)
     values = dict(zip(res.names, res.values))
     full = dict(base, **values)
     wbar = _mean_rotor_speed(problem, full, first, end)
     noise = _noise_params(base, sigma, wbar)
+    by_delay = {d: min(r.ssr for (dd, _), (_, r) in results.items() if dd == d) for d in delays}
+    by_lag = {int(lags[i]) if np.ndim(lags[i]) == 0 else i:
+              min(c for (_, j), c in norm.items() if j == i) for i in {j for _, j in norm}}
     return Identification(values, dict(zip(res.names, res.ci95)), delay, sigma, hold, res,
-                          {d: r.ssr for d, (_, r) in results.items()}, noise, wbar, problem)
+                          by_delay, noise, wbar, problem, lag, by_lag)
 
 
-def _refit(rec, base, free, window_s, delay, sigma, old, progress):
-    problem = fit.Problem(rec, base, free, window_s, delay, sigma)
+def _norm(res):
+    """Return a fit's sum of squared normalised residuals per measured value."""
+    return res.ssr / res.windows.meas.size
+
+
+def _refit(rec, base, free, window_s, delay, sigma, old, progress, lag=0):
+    problem = fit.Problem(rec, base, free, window_s, delay, sigma, lag=lag)
     return problem, fit.solve(problem, fit_x(old, problem), carry_states(old, problem),
                               progress=progress)
 
@@ -223,5 +258,5 @@ def fit_x(res, problem):
 
 def _mean_rotor_speed(problem, values, first, end):
     Pp = problem._rows((np.array([values[n] for n in problem.free]) / problem.scales)[None])
-    w = kernels.rotor_pass(Pp, problem.rec.esc, problem.n_sub, problem.h)[0]
+    w = kernels.rotor_pass(Pp, problem.rec.esc, problem.n_sub, problem.h, problem.lags)[0]
     return float(np.mean(w[first:end]))

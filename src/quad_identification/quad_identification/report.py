@@ -28,8 +28,8 @@ def noise_ratio(residual_rms_by_axis, hold_noise_att_rad):
     return worst / np.degrees(hold_noise_att_rad)
 
 
-def summary(ident, rec, command, seconds):
-    """Return the JSON-able report of an Identification."""
+def summary(ident, rec, command, seconds, command_lag_ms=0.0):
+    """Return the JSON-able report of an Identification (fitted with that command lag)."""
     res = ident.fit
     return {
         'command': command, 'recording': rec.source, 'samples': rec.n, 'rate_hz': rec.rate_hz,
@@ -38,8 +38,10 @@ def summary(ident, rec, command, seconds):
         'parameters': {n: {'value': float(ident.values[n]), 'ci95': float(ident.ci95[n]),
                            'unit': BY_NAME[n].unit} for n in res.names},
         'at_bound': res.at_bound,
-        'sensor.delay_samples': ident.delay,
+        'sensor.delay_samples': ident.delay, 'command_lag_ms': float(command_lag_ms),
         'normalised_ssr_by_delay': {str(d): float(c) for d, c in ident.costs_by_delay.items()},
+        'normalised_ssr_by_command_lag_substeps': {
+            str(k): float(c) for k, c in (ident.costs_by_lag or {}).items()},
         'noise_on_hold': {'attitude_rad': ident.sigma[0], 'rate_rad_s': ident.sigma[1],
                           'hold_samples': list(ident.hold) if ident.hold else None,
                           'mean_rotor_speed_rad_s': ident.mean_rotor_speed},
@@ -54,7 +56,9 @@ def markdown(report):
              f"`{report['command']}`", '',
              f"{report['samples']} samples at {report['rate_hz']:g} Hz, {report['windows']} "
              f"windows of {report['window_samples']} samples, sensor delay "
-             f"{report['sensor.delay_samples']} sample(s), {report['identify_seconds']:.1f} s.",
+             f"{report['sensor.delay_samples']} sample(s), commands in force "
+             f"{report.get('command_lag_ms', 0.0):g} ms after their sample, "
+             f"{report['identify_seconds']:.1f} s.",
              '', '| parameter | value | 95 % CI | unit |', '|---|---|---|---|']
     for name, p in report['parameters'].items():
         lines.append(f"| {name} | {p['value']:.5g} | +- {p['ci95']:.2g} | {p['unit']} |")
@@ -99,13 +103,13 @@ def plot(path, rec, result):
     plt.close(fig)
 
 
-def write(out, rec, ident, command, seconds):
+def write(out, rec, ident, command, seconds, command_lag_ms=0.0):
     """Write <out>.report.json, .report.md and .fit.png next to the parameter file."""
     out = Path(out)
     stem = out.with_suffix('')
     fig = stem.with_name(stem.name + '.fit.png')
     plot(fig, rec, ident.fit)
-    report = summary(ident, rec, command, seconds)
+    report = summary(ident, rec, command, seconds, command_lag_ms)
     report['figure'] = fig.name
     stem.with_name(stem.name + '.report.json').write_text(json.dumps(report, indent=2) + '\n')
     stem.with_name(stem.name + '.report.md').write_text(markdown(report))

@@ -130,6 +130,9 @@ def test_cli_writes_file_and_report(tmp_path, capsys):
 @pytest.mark.parametrize('argv, match', [
     (['nowhere', '--out', 'x.yaml'], 'does not exist'),
     (['BAG', '--out', 'x.yaml', '--fix', 'model.mass'], 'not fitted'),
+    (['BAG', '--out', 'x.yaml', '--command-lag-ms', '-1'], 'ms >= 0 or auto'),
+    (['BAG', '--out', 'x.yaml', '--command-lag-ms', 'soon'], 'ms >= 0 or auto'),
+    (['BAG', '--out', 'x.yaml', '--command-lag-ms', 'nan'], 'ms >= 0 or auto'),
 ])
 def test_cli_bad_input_one_sentence(tmp_path, capsys, argv, match):
     argv = [str(tmp_path / 'bag') if a == 'BAG' else a for a in argv]
@@ -223,3 +226,70 @@ def test_a_twin_that_does_not_explain_the_flight_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert 'does not explain' in err and 'x the sensor noise on the hold' in err, err
     assert not out.exists()
+
+
+def test_cli_refuses_a_command_lag_of_a_whole_period(tmp_path, capsys):
+    fly_to_bag(tmp_path / 'bag', 'identify', None, 'pid')
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(tmp_path / 'p.yaml'), '--quiet',
+                     '--command-lag-ms', '20']) == 2
+    assert 'must be below 20 ms (one sample period at 50 Hz)' in capsys.readouterr().err
+
+
+def test_a_command_lag_flown_and_fitted_gives_the_stand_exactly(tmp_path):
+    # The fit's kernels hold the previous command for the lag's sub-steps as the stand does:
+    # noise-free, the optimum at the flown lag is the truth.
+    from quad_identification.pipeline import identify
+    from quad_plant_sim.params import resolve
+    truth = dict(random_stand(9), **{'sensor.noise': False})
+    sc = load_scenario('identify')
+    sc.plant['sensor.noise'] = False
+    fly_to_bag(tmp_path / 'bag', sc, truth, 'pid', lags=7)
+    ident = identify(read_recording(tmp_path / 'bag'), resolve({}), lags=(7,))
+    t = resolve(truth)
+    assert ident.delay == 1 and ident.lag == 7
+    for name, value in ident.values.items():
+        assert abs(value - t[name]) <= 1e-6 * max(abs(t[name]), 1e-3), (name, value, t[name])
+
+
+def test_a_constant_command_lag_is_found_and_the_stand_lands_within_its_cis(tmp_path, capsys):
+    # A stand whose commands all reach the motors 5 ms after their sample (a real-time link
+    # with a steady latency). Fitted as if at the sample (the default, lockstep's) the twin
+    # does not explain the flight and is refused; `--command-lag-ms auto` finds the 5 ms and
+    # lands the parameters within their 95 % CIs (measured 2026-12-21: |z| <= 1.3 for 10 of
+    # 11, iyy 2.3).
+    import json
+    from quad_plant_sim.params import resolve
+    truth = random_stand(7)
+    fly_to_bag(tmp_path / 'bag', 'identify', truth, 'pid', lags=5)
+    out = tmp_path / 'p.yaml'
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet']) == 2
+    assert 'does not explain' in capsys.readouterr().err and not out.exists()
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet',
+                     '--command-lag-ms', 'auto']) == 0
+    report = json.loads(out.with_suffix('.report.json').read_text())
+    assert report['command_lag_ms'] == 5.0
+    costs = report['normalised_ssr_by_command_lag_substeps']
+    assert min(costs, key=costs.get) == '5' and costs['0'] > 1.2 * costs['5']
+    t = resolve(truth)
+    z = {n: abs(p['value'] - t[n]) / (p['ci95'] / 1.96) for n, p in report['parameters'].items()}
+    assert sum(v > 1.96 for v in z.values()) <= 1 and max(z.values()) < 3.0, z
+    assert 'reaching the motors 5 ms after their sample' in out.read_text()
+
+
+def test_commands_taking_effect_at_varying_times_are_refused_with_the_reason(tmp_path, capsys):
+    # What a stand flown in real time through serial_bridge does (issue 26): each command
+    # reaches the motors at its own time, 2-9 ms after its sample (the virtual board's arrival
+    # times, 2026-12-21: median 4 ms). The pivot's stick-slip turns a millisecond into
+    # degrees; no one lag explains the flight (the realtime bag: 5.7x the hold's noise at
+    # lag 0, 5.8x at the best), so the twin is refused whatever lag is given.
+    rng = np.random.default_rng(26)
+    counts = np.array([62, 730, 1423, 724, 207, 48, 13, 5])      # 2..9 ms, the board's
+    lags = rng.choice(np.arange(2, 10), 3000, p=counts / counts.sum())
+    fly_to_bag(tmp_path / 'bag', 'identify', random_stand(7), 'pid', lags=lags)
+    out = tmp_path / 'p.yaml'
+    for lag in ('4', 'auto'):
+        assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet',
+                         '--command-lag-ms', lag]) == 2
+        err = capsys.readouterr().err
+        assert 'does not explain' in err and 'varying times' in err, err
+        assert not out.exists()
