@@ -39,7 +39,8 @@ ATTEMPTS = 2
 MAX_MISSED = 30        # board periods missed (of ~3100): a few short gaps, fitted around
 NICE = ('nice', '-n', '-10')
 PLANT_FILE = ROOT / 'config' / 'plant_sim.yaml'
-TOPICS = ('/attitude', '/esc_command', '/attitude_setpoint', '/controller/state')
+TOPICS = ('/attitude', '/esc_command', '/attitude_setpoint', '/controller/state',
+          '/esc_applied')
 
 
 def _stop(proc, timeout=30):
@@ -51,13 +52,14 @@ def _stop(proc, timeout=30):
         return proc.communicate()
 
 
-def fly_identification(rclpy_node, start_process, tmp_path, gains_file):
+def fly_identification(rclpy_node, start_process, tmp_path, gains_file, apply='arrival'):
     """Fly identify.yaml through the bridge as the docs say; return (bag, player log, board)."""
     from std_srvs.srv import SetBool
     link = str(tmp_path / 'stand')
     events = tmp_path / 'events.jsonl'
     board = start_process(*NICE, PYTHON, '-m', 'quad_serial_bridge.virtual_arduino', '--link',
-                          link, '--plant-params', str(PLANT_FILE), '--events', str(events))
+                          link, '--plant-params', str(PLANT_FILE), '--events', str(events),
+                          '--apply', apply)
     assert spin_until(rclpy_node, lambda: os.path.exists(link), timeout=30.0), board.log()
     bridge = start_process(*NICE, executable('quad_serial_bridge', 'serial_bridge'),
                            '--ros-args', '--params-file',
@@ -101,12 +103,50 @@ def missed_periods(events):
     return sum(e.get('periods', 0) for e in lines if e.get('event') == 'ticks_missed')
 
 
-def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process, tmp_path):
+def _identify(bag, out):
+    """Run the CLI as docs/your_stand.md says; return (exit status, its error lines, report)."""
+    import json
+    ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
+                            str(out), '--command-lag-ms', 'auto'],
+                           capture_output=True, text=True, timeout=600)
+    print(ident.stdout[-3000:], ident.stderr[-1500:])
+    assert 'no /attitude_setpoint' not in ident.stderr      # the schedule is in the bag now
+    errors = [line for line in ident.stderr.splitlines() if line.startswith('error: ')]
+    if ident.returncode != 0:
+        assert ident.returncode == 2 and len(errors) == 1, ident.stderr
+        return 2, errors, None
+    return 0, errors, json.loads(out.with_suffix('.report.json').read_text())
+
+
+def assert_within_cis(report, out):
+    """
+    Assert the twin's parameters hold the truth (config/plant_sim.yaml) within their CIs.
+
+    11 parameters, each with a 95 % CI: even exact CIs leave one or more outside in 43 % of
+    flights, three or more in 1.5 %. So: at most 2 beyond 1.96 sigma, none beyond 4 (the
+    wrong twins of issue 26 were 8-23 sigma off), the inertias within 5 %.
+    """
     from quad_identification import fit
-    from quad_identification.flight import identification_acceptance
     from quad_identification.params_file import load_plant_params
     from quad_plant_sim.params import resolve
     from quad_tuning.batch_eval import default_plant_params
+    truth = resolve(default_plant_params())
+    z = {n: abs(p['value'] - truth[n]) / (p['ci95'] / 1.96)
+         for n, p in report['parameters'].items()}
+    assert max(z.values()) < 4.0 and sum(v > 1.96 for v in z.values()) <= 2, \
+        f'identify exited 0 with the truth outside the CIs: {z}'
+    twin = resolve(load_plant_params(out))
+    for name in fit.INERTIAS:
+        assert abs(twin[name] / truth[name] - 1) <= 0.05, name
+    return z
+
+
+def _clean(player, done, disarmed, missed):
+    return done and player.proc.returncode in (None, 0) and not disarmed and missed <= MAX_MISSED
+
+
+def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process, tmp_path):
+    from quad_identification.flight import identification_acceptance
     gains = identification_acceptance()
     print(f'flying {gains}')
     for attempt in range(1, ATTEMPTS + 1):
@@ -114,33 +154,55 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
         run_dir.mkdir()
         bag, player, done, disarmed, missed = fly_identification(
             rclpy_node, start_process, run_dir, gains)
-        clean = (done and player.proc.returncode in (None, 0) and not disarmed
-                 and missed <= MAX_MISSED)
+        clean = _clean(player, done, disarmed, missed)
         print(f'attempt {attempt}: finished={done} disarms={disarmed} board periods missed='
               f'{missed} clean={clean} load={os.getloadavg()[0]:.1f}\n{player.log()[-800:]}')
         if clean:
             break
     out = tmp_path / 'plant_sim.rt.yaml'
-    ident = subprocess.run([sys.executable, '-m', 'quad_identification', str(bag), '--out',
-                            str(out), '--command-lag-ms', 'auto'],
-                           capture_output=True, text=True, timeout=600)
-    print(ident.stdout[-3000:], ident.stderr[-1500:])
-    assert 'no /attitude_setpoint' not in ident.stderr      # the schedule is in the bag now
-    if ident.returncode != 0:
-        assert ident.returncode == 2
-        errors = [line for line in ident.stderr.splitlines() if line.startswith('error: ')]
-        assert len(errors) == 1, ident.stderr
+    rc, errors, report = _identify(bag, out)
+    if rc != 0:
         if clean:   # a whole flight was recorded: only the fit itself may be refused
             assert 'does not explain' in errors[0], errors[0]
         print(f'branch: refused (clean flight: {clean}): {errors[0][:160]}')
         return
-    import json
-    report = json.loads(out.with_suffix('.report.json').read_text())
-    truth = resolve(default_plant_params())
-    missed = {n: (p['value'], p['ci95'], truth[n]) for n, p in report['parameters'].items()
-              if abs(p['value'] - truth[n]) > p['ci95']}
-    assert not missed, f'identify exited 0 with the truth outside the CIs: {missed}'
-    twin = resolve(load_plant_params(out))
-    for name in fit.INERTIAS:
-        assert abs(twin[name] / truth[name] - 1) <= 0.05, name
-    print(f'branch: within CIs (clean flight: {clean})')
+    z = assert_within_cis(report, out)
+    print(f'branch: within CIs (clean flight: {clean}): {z}')
+
+
+def test_identify_a_realtime_flight_whose_commands_hold_from_their_sample(
+        rclpy_node, start_process, tmp_path):
+    """
+    The same path with the virtual board's `--apply tick`: each command holds from the sample it
+    answers (as in lockstep), so the command lag is exactly 0 and the rest of the real-time
+    path is what is tested - the pty, serial_bridge's whole-microsecond commands and its
+    stamps, DDS, `ros2 bag record`, the identification of a serial flight (/esc_applied in the
+    bag: --link auto reads it as one). THEN the twin lands within its CIs (measured 2026-12-21,
+    load 0.6: 0.98x the hold's noise, |z| <= 1.6; fitted with the unrounded commands it was
+    1.97x, exit 0, the truth up to 23 sigma away). A flight the fit refuses is flown once more
+    (a command later than the next sample holds a period late here); refused twice fails.
+    """
+    from quad_identification.flight import identification_acceptance
+    gains = identification_acceptance()
+    refusals = []
+    for attempt in range(1, ATTEMPTS + 1):
+        run_dir = tmp_path / f'attempt{attempt}'
+        run_dir.mkdir()
+        bag, player, done, disarmed, missed = fly_identification(
+            rclpy_node, start_process, run_dir, gains, apply='tick')
+        clean = _clean(player, done, disarmed, missed)
+        print(f'attempt {attempt}: clean={clean} missed={missed} load={os.getloadavg()[0]:.1f}')
+        if not clean:
+            refusals.append(f'flight not clean (finished={done}, disarms={disarmed}, '
+                            f'missed={missed})')
+            continue
+        out = run_dir / 'plant_sim.rt.yaml'
+        rc, errors, report = _identify(bag, out)
+        if rc == 0:
+            assert report['link'] == 'serial' and report['command_lag_ms'] == 0.0, report
+            z = assert_within_cis(report, out)
+            print(f'within CIs on attempt {attempt}: {z}')
+            return
+        refusals.append(errors[0][:200])
+    raise AssertionError(f'no realtime flight with the commands held from their sample was '
+                         f'identified: {refusals}')

@@ -17,7 +17,7 @@ from quad_plant_sim import inputs
 from . import fit
 from .params_file import base_plant_file, load_plant_params, write_plant_file
 from .pipeline import IdentifyError, identify
-from .recording import RecordingError, read_recording
+from .recording import LINKS, RecordingError, read_recording
 
 
 def build_parser():
@@ -39,6 +39,10 @@ def build_parser():
                         'one sample period, or auto (the one that fits best, in steps of '
                         'integration.substep_s); default 0: the lockstep graph. A stand flown in '
                         'real time: auto (docs/your_stand.md)')
+    p.add_argument('--link', choices=LINKS, default='auto',
+                   help='how the commands reached the stand: serial (serial_bridge: whole '
+                        'microseconds), graph (plant_sim: as published); auto: serial when '
+                        'the bag holds /esc_applied (default)')
     p.add_argument('--quiet', action='store_true', help='no progress lines')
     return p
 
@@ -66,10 +70,13 @@ def run(args, command):
     if not 0.2 <= args.window_s <= 5.0:
         raise ValueError('--window-s must be within [0.2, 5] s.')
     say = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
-    rec = read_recording(args.bag)
+    rec = read_recording(args.bag, link=args.link)
     if say:
         say(f'{rec.source}: {rec.n} samples at {rec.rate_hz:.1f} Hz ({rec.n / rec.rate_hz:.1f} '
-            f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled')
+            f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled, '
+            f'commands as the {rec.link} link carried them'
+            + (' (no /esc_applied in the bag: give --link serial for a flight through '
+               'serial_bridge)' if args.link == 'auto' and rec.link == 'graph' else ''))
     delays = (0, 1) if args.delay == 'auto' else (int(args.delay),)
     lags = command_lags(args.command_lag_ms, base, rec.rate_hz)
     ident = identify(rec, base, free, args.window_s, delays, progress=say, lags=lags)

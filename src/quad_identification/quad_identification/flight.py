@@ -49,7 +49,8 @@ def random_stand(seed, base=None):
     return out
 
 
-def fly(scenario, plant_params, controller_params, variant='pid', noise=None, lags=None):
+def fly(scenario, plant_params, controller_params, variant='pid', noise=None, lags=None,
+        link='graph'):
     """
     Fly `scenario` once; return {t [K] s, r [K,3], y [K,3], rates [K,3], esc [K,4], true [K,3]}.
 
@@ -57,7 +58,9 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None, la
     the stand's true attitude at each sample time. `noise` (bool) overrides the scenario's.
     lags: the command lag [sub-steps], one value or one per sample (default 0): the command
     answering sample k reaches the motors that many sub-steps after it, the previous one runs
-    until then (a stand flown in real time; quad_identification.kernels).
+    until then (a stand flown in real time; quad_identification.kernels). link 'serial': the
+    stand gets each command in whole microseconds, as through serial_bridge (then `applied`
+    [K,4] holds them), 'graph' as published.
     """
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
@@ -75,17 +78,23 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None, la
     from .fit import sample_lags
     lags = sample_lags(0 if lags is None else lags, K)
     n_sub = stand.substeps_per_step
-    y, rates, esc, true = (np.empty((K, n)) for n in (3, 3, 4, 3))
+    if link not in ('graph', 'serial'):
+        raise ValueError(f"link must be 'graph' or 'serial', got {link!r}.")
+    y, rates, esc, applied, true = (np.empty((K, n)) for n in (3, 3, 4, 4, 3))
     for k in range(K):
         true[k] = stand.true_attitude()[0]
         att, w = stand.measure()
         y[k] = itf.quaternion_to_euler(*itf.euler_to_quaternion(*att[0]))
         rates[k] = w[0]
         esc[k] = law.step(R[k], y[k], rates[k])[0]
+        applied[k] = np.round(esc[k]) if link == 'serial' else esc[k]
         if lags[k] and k:
-            stand.advance(esc[k - 1], n_substeps=int(lags[k]))
-        stand.advance(esc[k], n_substeps=n_sub - int(lags[k]) if k else n_sub)
-    return {'t': t, 'r': R, 'y': y, 'rates': rates, 'esc': esc, 'true': true}
+            stand.advance(applied[k - 1], n_substeps=int(lags[k]))
+        stand.advance(applied[k], n_substeps=n_sub - int(lags[k]) if k else n_sub)
+    run = {'t': t, 'r': R, 'y': y, 'rates': rates, 'esc': esc, 'true': true}
+    if link == 'serial':
+        run['applied'] = applied
+    return run
 
 
 def _stamp(ns):
@@ -134,6 +143,12 @@ def to_bag(run, scenario, path):
             _imu(ns, run['y'][k], run['rates'][k]), itf.ATTITUDE_TYPE)))
         bag.records.append((esc, itf.ESC_TYPE, ns + 1, TYPESTORE.serialize_cdr(
             _esc(ns, run['esc'][k]), itf.ESC_TYPE)))
+    if 'applied' in run:       # a serial flight: serial_bridge's /esc_applied (pulses only)
+        applied = itf.absolute(itf.ESC_APPLIED_TOPIC)
+        for k in range(len(run['t'])):
+            ns = T0_NS + k * period
+            bag.records.append((applied, itf.ESC_TYPE, ns + 2, TYPESTORE.serialize_cdr(
+                _esc(ns, run['applied'][k]), itf.ESC_TYPE)))
     for t, r in scenario.setpoint_changes():
         ns = T0_NS + round(t * 1e9)
         bag.records.append((sp, itf.SETPOINT_TYPE, T0_NS - 1,
@@ -141,12 +156,14 @@ def to_bag(run, scenario, path):
     return bag.write(path)
 
 
-def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', lags=None):
+def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', lags=None,
+               link='graph'):
     """
     Fly `scenario` with a controller parameter file (name in config/controller or a path).
 
     Returns the run (see `fly`). plant_params: flat plant parameters (default
-    config/plant_sim.yaml); lags: the command lag (see `fly`).
+    config/plant_sim.yaml); lags, link: how the commands reach the stand (see `fly`; a serial
+    flight's bag holds /esc_applied too, as serial_bridge's).
     """
     from quad_scenarios.scenario import load_scenario
     from quad_tuning.batch_eval import default_plant_params
@@ -154,7 +171,7 @@ def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', l
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     variant, gains = controller_params(controller)
     run = fly(sc, default_plant_params() if plant_params is None else plant_params, gains,
-              variant, lags=lags)
+              variant, lags=lags, link=link)
     to_bag(run, sc, path)
     return run
 

@@ -7,6 +7,12 @@ Needs /attitude (sensor_msgs/Imu) and /esc_command (sensor_msgs/JointState, effo
 and the excitation); /controller/state (esc1..esc4 in position) fills commands the recorder
 missed. Samples are aligned by header stamp, so the order and timing of the bag's records do
 not matter.
+
+The link: a command reaches a stand through serial_bridge in whole microseconds (the serial
+protocol's uint16 pulse widths, rounded half to even as protocol.py does), through plant_sim as
+published. A bag holding serial_bridge's /esc_applied is a serial flight (`link='auto'`); the
+commands are then rounded as the link did (a realtime flight fitted with the unrounded ones
+passed the noise check at 1.97x with the truth up to 23 CIs away; rounded: 0.98x, within).
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +39,7 @@ class Recording:
     segments: list            # [(first, end)] sample ranges without a gap
     filled_esc: int = 0       # commands taken from /controller/state or held over a gap
     source: str = ''
+    link: str = 'graph'       # how the commands reached the stand: 'serial' (whole us), 'graph'
 
     @property
     def n(self):
@@ -52,20 +59,33 @@ def _contract_name(topic, wanted):
     return None
 
 
-def read_recording(path, max_missing=0.05):
-    """Return the Recording of a rosbag2 folder; RecordingError for a bag that cannot serve."""
+LINKS = ('auto', 'serial', 'graph')
+
+
+def read_recording(path, max_missing=0.05, link='auto'):
+    """
+    Return the Recording of a rosbag2 folder; RecordingError for a bag that cannot serve.
+
+    link: 'serial' (commands rounded to whole us), 'graph' (as recorded), or 'auto' (serial
+    when the bag holds /esc_applied).
+    """
+    if link not in LINKS:
+        raise ValueError(f"link must be one of {', '.join(LINKS)}, got {link!r}.")
     from rosbags.rosbag2 import Reader
     from quad_logging.bag import TYPESTORE
     path = Path(path)
     if not path.exists():
         raise RecordingError(f'{path} does not exist; give the folder `ros2 bag record` wrote.')
-    wanted = {itf.ATTITUDE_TOPIC, itf.ESC_TOPIC, itf.SETPOINT_TOPIC, itf.STATE_TOPIC}
+    wanted = {itf.ATTITUDE_TOPIC, itf.ESC_TOPIC, itf.SETPOINT_TOPIC, itf.STATE_TOPIC,
+              itf.ESC_APPLIED_TOPIC}
     topics = {name: [] for name in wanted}
     try:
         with Reader(path) as reader:
             # bags hold resolved names (/attitude, or /stand2/attitude under a namespace)
             names = {c.topic: _contract_name(c.topic, wanted) for c in reader.connections}
             conns = [c for c in reader.connections if names[c.topic]]
+            serial = any(names[c.topic] == itf.ESC_APPLIED_TOPIC for c in conns)
+            conns = [c for c in conns if names[c.topic] != itf.ESC_APPLIED_TOPIC]
             for conn, _, data in reader.messages(connections=conns):
                 topics[names[conn.topic]].append(
                     TYPESTORE.deserialize_cdr(data, conn.msgtype))
@@ -79,7 +99,11 @@ def read_recording(path, max_missing=0.05):
                                                   itf.SETPOINT_TOPIC))
             raise RecordingError(f'{path} has no {itf.absolute(topic)} messages; record {a} '
                                  f'and {e} (and {sp}).')
-    return _assemble(topics, str(path), max_missing)
+    rec = _assemble(topics, str(path), max_missing)
+    rec.link = ('serial' if serial else 'graph') if link == 'auto' else link
+    if rec.link == 'serial':
+        rec.esc = np.round(rec.esc)           # half to even, as protocol.py's round()
+    return rec
 
 
 def _attitude(msgs):

@@ -293,3 +293,29 @@ def test_commands_taking_effect_at_varying_times_are_refused_with_the_reason(tmp
         err = capsys.readouterr().err
         assert 'does not explain' in err and 'varying times' in err, err
         assert not out.exists()
+
+
+def test_commands_in_whole_microseconds_are_fitted_as_the_serial_link_carried_them(tmp_path):
+    # serial_bridge sends whole microseconds (protocol.py rounds half to even). A realtime
+    # flight fitted with the controller's unrounded commands passed the noise check (1.97x)
+    # with the truth up to 23 CIs away; here the batch flight of such a stand: fitted as
+    # published (--link graph) it exits 0 with the truth outside several CIs, read as the link
+    # carried the commands (auto: the bag holds serial_bridge's /esc_applied) within them
+    # (measured 2026-12-21, stand seed 5: |z| <= 1.1 against up to 8.4).
+    import json
+    from quad_plant_sim.params import resolve
+    truth = random_stand(5)
+    run = fly_to_bag(tmp_path / 'bag', 'identify', truth, 'pid', link='serial')
+    assert np.all(run['applied'] == np.round(run['esc'])) and np.any(run['applied'] != run['esc'])
+    assert read_recording(tmp_path / 'bag').link == 'serial'
+    t = resolve(truth)
+    z = {}
+    for link in ('graph', 'auto'):
+        out = tmp_path / f'{link}.yaml'
+        assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet', '--link', link]) == 0
+        report = json.loads(out.with_suffix('.report.json').read_text())
+        assert report['link'] == ('graph' if link == 'graph' else 'serial')
+        z[link] = {n: abs(p['value'] - t[n]) / (p['ci95'] / 1.96)
+                   for n, p in report['parameters'].items()}
+    assert sum(v > 1.96 for v in z['graph'].values()) >= 3, z['graph']
+    assert max(z['auto'].values()) < 1.96, z['auto']
