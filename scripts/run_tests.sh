@@ -27,11 +27,36 @@ xdist=() xdist_pkg=()
 began=$SECONDS
 phase() { printf '== %s (%d s since the start) ==\n' "$1" $((SECONDS - began)); }
 
-phase "colcon test (package tests, $pjobs pytest worker(s) per package)"
-rm -rf build/*/pytest.xml build/integration*
-colcon test --event-handlers console_direct- console_cohesion+ summary+ \
-  --pytest-args -p no:cacheprovider "${xdist_pkg[@]}" > log/colcon-test.log 2>&1
+# Package tests: one `colcon test --packages-select P` per package, PACKAGE_LANES at a time
+# (default: the cores), the longest first (LONGEST_FIRST, measured; others after them). A test
+# of a package does not wait for its dependencies' tests (one colcon run orders them by the
+# dependency graph: quad_attitude_control's 52 s, then quad_tuning's 148 s, then
+# quad_identification's, one after the other while the other core idled; 275 s in cc20).
+LONGEST_FIRST=(quad_tuning quad_identification quad_experiments quad_attitude_control
+               quad_serial_bridge ros2cli_lite quad_plant_sim quad_logging quad_scenarios)
+lanes=${PACKAGE_LANES:-$cores}
+package_test() {   # package_test PKG: its colcon test, its own log base; exit status of colcon
+  # shellcheck disable=SC2086  # PKG_XDIST: words of pytest arguments, split on purpose
+  colcon --log-base "log/colcon/$1" test --packages-select "$1" \
+    --event-handlers console_direct- console_cohesion+ summary+ \
+    --pytest-args -p no:cacheprovider $PKG_XDIST > "log/colcon/$1.log" 2>&1
+}
+export -f package_test
+export PKG_XDIST="${xdist_pkg[*]}"
+phase "colcon test (package tests, $lanes packages at a time, $pjobs pytest worker(s) each)"
+rm -rf build/*/pytest.xml build/integration* log/colcon log/colcon-test.log
+mkdir -p log/colcon
+mapfile -t all_packages < <(colcon list --names-only 2>/dev/null)
+ordered=()
+for p in "${LONGEST_FIRST[@]}" "${all_packages[@]}"; do
+  [[ " ${all_packages[*]} " == *" $p "* && " ${ordered[*]} " != *" $p "* ]] && ordered+=("$p")
+done
+# xargs hands the next package to whichever lane is free; its status is 123 if any run failed
+printf '%s\n' "${ordered[@]}" | xargs -P "$lanes" -I{} bash -c 'package_test "$1"; rc=$?; echo "package $1: rc=$rc"; exit $rc' _ {} \
+  > log/colcon-lanes.log 2>&1
 colcon_rc=$?
+for p in "${ordered[@]}"; do cat "log/colcon/$p.log"; done > log/colcon-test.log
+cat log/colcon-lanes.log
 grep -E '^(Starting|Finished|Failed|Summary)|failed|error' log/colcon-test.log | grep -v '^\s*$' | tail -30
 
 integration() {   # integration NAME PYTEST-ARGS...: one pass over test/, its own JUnit file
