@@ -49,20 +49,6 @@ def pytest_configure(config):
         'loads the cores itself; `make test` runs these one at a time after the parallel pass')
 
 
-# The parallel pass's longest tests (measured, docs/testing.md), started first: with `--dist
-# load --maxschedchunk 1` (scripts/run_tests.sh) each worker takes the next test in this order
-# as it frees up, so none of them is the last one left running. Mostly waiting tests (a demo
-# stopped on purpose, real-time flights); not the CPU-bound ones (the demos, cold start): all
-# at the start they made each other slower (test_demo_gains past its timeout, 2026-12-20).
-START_FIRST = ('test_starved_recorder.py', 'test_identify_realtime.py')
-
-
-def pytest_collection_modifyitems(session, config, items):
-    """Put START_FIRST's tests first, the rest in their order."""
-    rank = {name: i for i, name in enumerate(START_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable
-
-
 def executable(package, name):
     """Return the path of a colcon-installed executable, as `ros2 run` resolves it."""
     path = INSTALL / package / 'lib' / package / name
