@@ -2,10 +2,11 @@
 # `make test`: every package's tests under colcon, then the integration tests in test/, then one
 # table of totals. Exits non-zero on any failure or error, or if no test ran.
 #
-# Independent tests run at the same time: colcon tests two packages at a time (its default,
-# one per core); the integration tests not marked `serial` run on INTEGRATION_JOBS pytest-xdist
-# workers (default 2 x the cores, at least 4: they mostly wait on their node processes, about
-# 0.2 CPU-s per second of wall time), each worker on a ROS domain of its own (test/conftest.py).
+# Independent tests run at the same time: the package tests PACKAGE_LANES packages at a time
+# (default: the cores), the longest first; the integration tests not marked `serial` run on
+# INTEGRATION_JOBS pytest-xdist workers (default 2 x the cores, at least 4: they mostly wait on
+# their node processes, about 0.2 CPU-s per second of wall time), each worker on a ROS domain of
+# its own (test/conftest.py).
 # The integration tests marked `serial` (stop deadlines, latency bounds, real-time rates, or
 # processes that load the cores on purpose) run last, one at a time, with nothing else of the
 # suite running. PACKAGE_JOBS=N gives each package's pytest N xdist workers too (default 1:

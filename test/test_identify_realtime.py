@@ -32,6 +32,8 @@ import signal
 import subprocess
 import sys
 
+import pytest
+
 from conftest import executable, PYTHON, ROOT, spin_until
 from test_serial_e2e import _arm
 
@@ -170,6 +172,10 @@ def test_identify_a_realtime_flight_through_the_bridge(rclpy_node, start_process
     print(f'branch: within CIs (clean flight: {clean}): {z}')
 
 
+# In the serial pass: beside the parallel pass's demos (load 7) both of its flights disarmed on
+# the bridge's 100 ms telemetry fail-safe (clean clone cc25, 2026-12-21), and a flight that is
+# not clean cannot show the CIs.
+@pytest.mark.serial
 def test_identify_a_realtime_flight_whose_commands_hold_from_their_sample(
         rclpy_node, start_process, tmp_path):
     """
