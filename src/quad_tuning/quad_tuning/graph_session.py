@@ -33,6 +33,7 @@ RECORD_QUEUE_DEPTH = 20000
 # no sample arriving (nothing more is coming).
 REPAIR_WAIT_S = 60.0
 REPAIR_STALL_S = 5.0
+MIN_ANSWERED = 0.99      # an episode with fewer of its samples answered is flown again
 NEXT_STAMP = re.compile(r'next sample stamp (\d+) ns')
 
 
@@ -459,6 +460,15 @@ class GraphSession:
                              and self._state_sub.get_publisher_count(), 10.0)
             raise IncompleteEpisode('the recorder received nothing from the controller '
                                     '(/esc_command, /controller/state) in the episode.')
+        answered = in_episode(rec['signals'].keys() | rec['esc'].keys())
+        if not self.max_missing_fraction and answered < MIN_ANSWERED * scenario.n_samples:
+            # Repairs stopped with most answers missing: the controller's writers had not yet
+            # matched these readers when the episode began (volatile: what was published before
+            # is never sent; clean clone cc26 beside another test run, load 5-7: 80 of 3000
+            # answered, and the bag went out). The readers are matched now: fly again.
+            raise IncompleteEpisode(
+                f'the recorder received the controller\'s answer to {answered} of '
+                f'{scenario.n_samples} samples (repairs stopped).')
         rec = self._decode(rec)
         self._finish_bag(rec['bag'], t0)
         return self._assemble(rec, scenario, t0, end_ns)
