@@ -104,7 +104,7 @@ def run(args, command):
 def command_lags(text, base, rate_hz):
     """Return the candidate command lags [sub-steps] of --command-lag-ms (ValueError if bad)."""
     h = base['integration.substep_s']
-    n_sub = max(1, int(round(1.0 / (rate_hz * h))))
+    n_sub = fit.substeps_per_sample(rate_hz, base)
     if text == 'auto':
         return 'auto'          # identify's coarse-to-fine search over [0, n_sub)
     period_ms = 1e3 / rate_hz

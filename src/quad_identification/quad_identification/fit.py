@@ -61,6 +61,11 @@ class Windows:
     lags: np.ndarray = None      # [M, W] command lag of each sample [sub-steps]
 
 
+def substeps_per_sample(rate_hz, base):
+    """Return how many integration.substep_s steps of the resolved `base` make one sample."""
+    return max(1, int(round(1.0 / (rate_hz * float(base['integration.substep_s'])))))
+
+
 def sample_lags(lag, n):
     """Return the command lag of each of n samples [sub-steps] from one value or n values."""
     lags = np.broadcast_to(np.asarray(lag), (n,)).astype(np.int64)
@@ -121,7 +126,7 @@ class Problem:
         """
         self.rec, self.base, self.free = rec, dict(base), list(free)
         self.h = float(base['integration.substep_s'])
-        self.n_sub = max(1, int(round(1.0 / (rec.rate_hz * self.h))))
+        self.n_sub = substeps_per_sample(rec.rate_hz, base)
         self.lags = sample_lags(lag, rec.n)
         if self.lags.min() < 0 or self.lags.max() >= self.n_sub:
             raise ValueError(f'command lag {self.lags.max() * self.h * 1e3:g} ms: must be within '

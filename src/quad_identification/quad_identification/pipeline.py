@@ -202,7 +202,7 @@ def identify(rec, base, free=fit.FREE, window_s=4.0, delays=(0, 1), progress=Non
 
     if isinstance(lags, str) and lags == 'auto':
         # every LAG_STEP-th sub-step, then each one around the best (the cost is smooth in it)
-        n_sub = max(1, int(round(1.0 / (rec.rate_hz * base['integration.substep_s']))))
+        n_sub = fit.substeps_per_sample(rec.rate_hz, base)
         lags = tuple(range(n_sub))
         for d in delays:
             for i in range(0, n_sub, LAG_STEP):
