@@ -26,6 +26,11 @@ it (5.8x), and no recording carries each command's time. The same flight with th
 are too narrow for the truth (ixx -0.09 % +- 0.07 %); unit tests in quad_identification show
 both mechanisms on batch flights (a steady 5 ms lag: found and within the CIs; lags that vary
 per command: refused).
+
+A flight that is not clean is identified too: it must be refused (CI, 2026-12-21, parallel
+pass: both flights disarmed on the bridge's 100 ms telemetry fail-safe, the second at 48 s, and
+identify fitted the hold flown with the motors stopped, exit 0, the truth 2-118 CIs away; the
+recording now reads the board's armed flag from /esc_applied and refuses it).
 """
 import os
 import signal

@@ -65,6 +65,9 @@ ESC_TYPE = 'sensor_msgs/msg/JointState'
 STATE_TYPE = 'sensor_msgs/msg/JointState'
 
 ESC_NAMES = ('esc1', 'esc2', 'esc3', 'esc4')
+# /esc_applied's names: the pulses, then the board's flags in bit order (1.0: set)
+ESC_APPLIED_NAMES = ESC_NAMES + ('armed', 'imu_ok', 'link_timeout', 'wd_tripped', 'hw_reset',
+                                 'killed', 'esc_cal', 'imu_cal')
 AXES = ('roll', 'pitch', 'yaw')
 FRAME_ID = 'stand'
 

@@ -13,6 +13,14 @@ protocol's uint16 pulse widths, rounded half to even as protocol.py does), throu
 published. A bag holding serial_bridge's /esc_applied is a serial flight (`link='auto'`); the
 commands are then rounded as the link did (a realtime flight fitted with the unrounded ones
 passed the noise check at 1.97x with the truth up to 23 CIs away; rounded: 0.98x, within).
+
+The board's armed flag (/esc_applied's `armed`): the motors ran the commands only while it was
+set. Samples before the board was armed and after it was disarmed at the end of the recording
+are left out; a board disarmed before the hold was flown (the bridge's 100 ms telemetry
+fail-safe on a busy machine, a kill) or disarmed and armed again is refused. (CI, 2026-12-21:
+a realtime flight disarmed at 48 s, the hold flown with the motors stopped, was fitted with the
+controller's commands: residual 0.45 rad on the hold, so the noise check passed, and exit 0 with
+the truth 2-118 CIs away.)
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,6 +48,8 @@ class Recording:
     filled_esc: int = 0       # commands taken from /controller/state or held over a gap
     source: str = ''
     link: str = 'graph'       # how the commands reached the stand: 'serial' (whole us), 'graph'
+    t0_ns: int = 0            # stamp of the first sample [ns]
+    disarmed_cut: tuple = (0, 0)   # samples left out before the board armed, after it disarmed
 
     @property
     def n(self):
@@ -60,6 +70,7 @@ def _contract_name(topic, wanted):
 
 
 LINKS = ('auto', 'serial', 'graph')
+ARMED = itf.ESC_APPLIED_NAMES[4]          # the board's armed flag in /esc_applied
 
 
 def read_recording(path, max_missing=0.05, link='auto'):
@@ -85,7 +96,6 @@ def read_recording(path, max_missing=0.05, link='auto'):
             names = {c.topic: _contract_name(c.topic, wanted) for c in reader.connections}
             conns = [c for c in reader.connections if names[c.topic]]
             serial = any(names[c.topic] == itf.ESC_APPLIED_TOPIC for c in conns)
-            conns = [c for c in conns if names[c.topic] != itf.ESC_APPLIED_TOPIC]
             for conn, _, data in reader.messages(connections=conns):
                 topics[names[conn.topic]].append(
                     TYPESTORE.deserialize_cdr(data, conn.msgtype))
@@ -100,6 +110,7 @@ def read_recording(path, max_missing=0.05, link='auto'):
             raise RecordingError(f'{path} has no {itf.absolute(topic)} messages; record {a} '
                                  f'and {e} (and {sp}).')
     rec = _assemble(topics, str(path), max_missing)
+    rec = armed_span(rec, _armed(topics[itf.ESC_APPLIED_TOPIC], rec))
     rec.link = ('serial' if serial else 'graph') if link == 'auto' else link
     if rec.link == 'serial':
         rec.esc = np.round(rec.esc)           # half to even, as protocol.py's round()
@@ -173,7 +184,76 @@ def _assemble(topics, source, max_missing):
     _check_setpoints(setpoint, have, source)
     return Recording(t=np.arange(K) * period / 1e9, att=y, rates=w, esc=cmd,
                      setpoint=setpoint, rate_hz=1e9 / period, segments=_segments(have),
-                     filled_esc=filled, source=source)
+                     filled_esc=filled, source=source, t0_ns=int(stamps[0]))
+
+
+def _armed(applied_msgs, rec):
+    """Return the board's armed flag at each sample [K] bool (True where nothing says)."""
+    period = round(1e9 / rec.rate_hz)
+    armed = np.ones(rec.n, bool)
+    known = np.zeros(rec.n, bool)
+    for m in applied_msgs:
+        names = list(m.name)
+        if ARMED not in names:            # a batch flight's /esc_applied: pulses only
+            continue
+        k = int(round((_stamp(m) - rec.t0_ns) / period))
+        if 0 <= k < rec.n:
+            armed[k] = m.effort[names.index(ARMED)] > 0.5
+            known[k] = True
+    for k in range(1, rec.n):             # a sample the recorder missed: as the one before
+        if not known[k] and known[k - 1]:
+            armed[k], known[k] = armed[k - 1], True
+    return armed
+
+
+def armed_span(rec, armed, min_hold_s=4.0):
+    """
+    Return `rec` cut to the samples the board was armed for (RecordingError if it cannot serve).
+
+    Refused: a board never armed, disarmed and armed again, or disarmed before min_hold_s of
+    the hold (after its settling) were flown.
+    """
+    if armed.all():
+        return rec
+    on = np.flatnonzero(armed)
+    if not len(on):
+        raise RecordingError(f'{rec.source}: the board was never armed (the armed flag of '
+                             f'{itf.absolute(itf.ESC_APPLIED_TOPIC)}); arm the stand through '
+                             'serial_bridge and fly again.')
+    first, end = int(on[0]), int(on[-1]) + 1
+    if not armed[first:end].all():
+        off = first + int(np.argmin(armed[first:end]))
+        back = off + int(np.argmax(armed[off:end]))
+        raise RecordingError(
+            f'{rec.source}: the board was disarmed at {rec.t[off]:.1f} s and armed again at '
+            f'{rec.t[back]:.1f} s (the armed flag of {itf.absolute(itf.ESC_APPLIED_TOPIC)}): '
+            'the motors stopped in the middle of the flight; fly it again in one go.')
+    if end < rec.n:
+        hold = find_hold(rec)
+        flown = (end - hold[0]) / rec.rate_hz if hold else -1.0
+        if flown < min_hold_s:
+            when = ('with no hold in the recording' if not hold else
+                    f'before the hold (from {rec.t[hold[0]]:.1f} s)' if flown <= 0 else
+                    f'{flown:.1f} s into the hold (the fit needs {min_hold_s:g} s of it)')
+            raise RecordingError(
+                f'{rec.source}: the board was disarmed at {rec.t[end]:.1f} s of '
+                f'{rec.n / rec.rate_hz:.1f} s, {when}: the motors stopped with the flight '
+                'unfinished (serial_bridge disarms when the telemetry is older than 100 ms, '
+                'e.g. on a busy machine; see its log). Fly again.')
+    out = _slice(rec, first, end)
+    out.disarmed_cut = (first, rec.n - end)
+    return out
+
+
+def _slice(rec, first, end):
+    """Return samples [first, end) of a Recording (times from its new first sample)."""
+    segments = [(max(a, first) - first, min(b, end) - first) for a, b in rec.segments
+                if min(b, end) > max(a, first)]
+    return Recording(t=rec.t[first:end] - rec.t[first], att=rec.att[first:end],
+                     rates=rec.rates[first:end], esc=rec.esc[first:end],
+                     setpoint=rec.setpoint[first:end], rate_hz=rec.rate_hz, segments=segments,
+                     filled_esc=rec.filled_esc, source=rec.source, link=rec.link,
+                     t0_ns=rec.t0_ns + int(round(rec.t[first] * 1e9)))
 
 
 def _check_setpoints(setpoint, have, source, min_share=0.5):

@@ -319,3 +319,61 @@ def test_commands_in_whole_microseconds_are_fitted_as_the_serial_link_carried_th
                    for n, p in report['parameters'].items()}
     assert sum(v > 1.96 for v in z['graph'].values()) >= 3, z['graph']
     assert max(z['auto'].values()) < 1.96, z['auto']
+
+
+def _with_armed_flag(src, dst, armed):
+    """Rewrite a serial flight's bag with serial_bridge's /esc_applied: armed(k) at sample k."""
+    from rosbags.rosbag2 import Reader
+    from quad_attitude_control import interface as itf
+    from quad_logging.bag import BagBuffer, TYPESTORE
+    buf = BagBuffer()
+    k = 0
+    with Reader(src) as reader:
+        for conn, t, data in reader.messages():
+            if conn.topic == itf.absolute(itf.ESC_APPLIED_TOPIC):
+                m = TYPESTORE.deserialize_cdr(data, conn.msgtype)
+                m = type(m)(header=m.header, name=list(itf.ESC_APPLIED_NAMES),
+                            position=m.position, velocity=m.velocity,
+                            effort=np.r_[m.effort, float(armed(k)), np.zeros(7)])
+                data = TYPESTORE.serialize_cdr(m, conn.msgtype)
+                k += 1
+            buf.records.append((conn.topic, conn.msgtype, t, bytes(data)))
+    buf.write(dst)
+
+
+@pytest.fixture(scope='module')
+def serial_bag(tmp_path_factory):
+    """Return the bag of a serial flight (stand seed 5) of identify.yaml: the hold from 50 s."""
+    path = tmp_path_factory.mktemp('serial') / 'bag'
+    fly_to_bag(path, 'identify', random_stand(5), 'pid', link='serial')
+    return path
+
+
+@pytest.mark.parametrize('armed, match', [
+    # CI, 2026-12-21: a realtime flight disarmed at 48 s (the bridge's telemetry fail-safe);
+    # the hold flown with the motors stopped passed the noise check; the truth 2-118 CIs away
+    (lambda k: k < 2400, 'disarmed at 48.0 s of 60.0 s, before the hold (from 51.5 s)'),
+    (lambda k: k < 2700, 'disarmed at 54.0 s of 60.0 s, 2.5 s into the hold (the fit needs 4'),
+    (lambda k: not 1000 <= k < 1010, 'disarmed at 20.0 s and armed again at 20.2 s'),
+    (lambda k: False, 'the board was never armed'),
+])
+def test_a_flight_the_motors_stopped_in_is_refused_with_when(serial_bag, tmp_path, capsys,
+                                                             armed, match):
+    _with_armed_flag(serial_bag, tmp_path / 'bag', armed)
+    out = tmp_path / 'twin.yaml'
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out), '--quiet']) == 2
+    err = capsys.readouterr().err
+    assert err.startswith('error: ') and err.count('\n') == 1 and match in err, err
+    assert not out.exists()
+
+
+def test_samples_before_arming_and_after_a_disarm_past_the_hold_are_left_out(serial_bag,
+                                                                             tmp_path):
+    _with_armed_flag(serial_bag, tmp_path / 'bag', lambda k: 100 <= k < 2900)
+    full, rec = read_recording(serial_bag), read_recording(tmp_path / 'bag')
+    assert full.disarmed_cut == (0, 0) and full.n == 3000
+    assert rec.disarmed_cut == (100, 100) and rec.n == 2800 and rec.link == 'serial'
+    for name in ('att', 'rates', 'esc', 'setpoint'):
+        np.testing.assert_array_equal(getattr(rec, name), getattr(full, name)[100:2900])
+    assert rec.t[0] == 0.0 and rec.segments == [(0, 2800)]
+    assert find_hold(rec) == (find_hold(full)[0] - 100, 2800)

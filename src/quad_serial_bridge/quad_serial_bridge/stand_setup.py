@@ -30,8 +30,7 @@ from . import calibration as C
 from . import motor_test as M
 from . import protocol as P
 
-APPLIED_NAMES = list(itf.ESC_NAMES) + ['armed', 'imu_ok', 'link_timeout', 'wd_tripped',
-                                       'hw_reset', 'killed', 'esc_cal', 'imu_cal']
+APPLIED_NAMES = list(itf.ESC_APPLIED_NAMES)    # esc1..esc4, then the flags in bit order
 # name: (default, low, high, unit, description)
 SETUP_FLOATS = {
     'spinup_ramp_s': (1.0, P.RAMP_MIN_MS * 1e-3, P.RAMP_MAX_MS * 1e-3, 's',
