@@ -75,6 +75,8 @@ def run(args, command):
         say(f'{rec.source}: {rec.n} samples at {rec.rate_hz:.1f} Hz ({rec.n / rec.rate_hz:.1f} '
             f's), {len(rec.segments) - 1} gap(s), {rec.filled_esc} command(s) filled, '
             f'commands as the {rec.link} link carried them'
+            + (f', {rec.from_board} taken from the board\'s pulses (/esc_applied)'
+               if rec.from_board else '')
             + (f'; left out: {rec.disarmed_cut[0]} sample(s) before the board armed, '
                f'{rec.disarmed_cut[1]} after it disarmed' if any(rec.disarmed_cut) else '')
             + (' (no /esc_applied in the bag: give --link serial for a flight through '

@@ -50,7 +50,7 @@ def random_stand(seed, base=None):
 
 
 def fly(scenario, plant_params, controller_params, variant='pid', noise=None, lags=None,
-        link='graph'):
+        link='graph', board=None):
     """
     Fly `scenario` once; return {t [K] s, r [K,3], y [K,3], rates [K,3], esc [K,4], true [K,3]}.
 
@@ -60,7 +60,9 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None, la
     answering sample k reaches the motors that many sub-steps after it, the previous one runs
     until then (a stand flown in real time; quad_identification.kernels). link 'serial': the
     stand gets each command in whole microseconds, as through serial_bridge (then `applied`
-    [K,4] holds them), 'graph' as published.
+    [K,4] holds them), 'graph' as published. board {k: pulses}: what a serial stand ran after
+    sample k instead of its command (e.g. the controller's watchdog stop, which the recording
+    does not hold), in `applied` too.
     """
     from quad_attitude_control.law import AttitudeLaw
     from quad_plant_sim.stand import Stand
@@ -78,8 +80,8 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None, la
     from .fit import sample_lags
     lags = sample_lags(0 if lags is None else lags, K)
     n_sub = stand.substeps_per_step
-    if link not in ('graph', 'serial'):
-        raise ValueError(f"link must be 'graph' or 'serial', got {link!r}.")
+    if link not in ('graph', 'serial') or (board and link != 'serial'):
+        raise ValueError(f"link must be 'graph' or 'serial' (board: serial), got {link!r}.")
     y, rates, esc, applied, true = (np.empty((K, n)) for n in (3, 3, 4, 4, 3))
     for k in range(K):
         true[k] = stand.true_attitude()[0]
@@ -88,6 +90,8 @@ def fly(scenario, plant_params, controller_params, variant='pid', noise=None, la
         rates[k] = w[0]
         esc[k] = law.step(R[k], y[k], rates[k])[0]
         applied[k] = np.round(esc[k]) if link == 'serial' else esc[k]
+        if board and k in board:
+            applied[k] = board[k]
         if lags[k] and k:
             stand.advance(applied[k - 1], n_substeps=int(lags[k]))
         stand.advance(applied[k], n_substeps=n_sub - int(lags[k]) if k else n_sub)
@@ -144,11 +148,13 @@ def to_bag(run, scenario, path):
         bag.records.append((esc, itf.ESC_TYPE, ns + 1, TYPESTORE.serialize_cdr(
             _esc(ns, run['esc'][k]), itf.ESC_TYPE)))
     if 'applied' in run:       # a serial flight: serial_bridge's /esc_applied (pulses only)
+        # stamped as serial_bridge does: the pulses in force at the sample, i.e. the command
+        # answering the sample before
         applied = itf.absolute(itf.ESC_APPLIED_TOPIC)
-        for k in range(len(run['t'])):
+        for k in range(1, len(run['t'])):
             ns = T0_NS + k * period
             bag.records.append((applied, itf.ESC_TYPE, ns + 2, TYPESTORE.serialize_cdr(
-                _esc(ns, run['applied'][k]), itf.ESC_TYPE)))
+                _esc(ns, run['applied'][k - 1]), itf.ESC_TYPE)))
     for t, r in scenario.setpoint_changes():
         ns = T0_NS + round(t * 1e9)
         bag.records.append((sp, itf.SETPOINT_TYPE, T0_NS - 1,
@@ -157,13 +163,14 @@ def to_bag(run, scenario, path):
 
 
 def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', lags=None,
-               link='graph'):
+               link='graph', board=None):
     """
     Fly `scenario` with a controller parameter file (name in config/controller or a path).
 
     Returns the run (see `fly`). plant_params: flat plant parameters (default
-    config/plant_sim.yaml); lags, link: how the commands reach the stand (see `fly`; a serial
-    flight's bag holds /esc_applied too, as serial_bridge's).
+    config/plant_sim.yaml); lags, link, board: how the commands reach the stand (see `fly`; a
+    serial flight's bag holds /esc_applied too, as serial_bridge's: the pulses in force at each
+    sample).
     """
     from quad_scenarios.scenario import load_scenario
     from quad_tuning.batch_eval import default_plant_params
@@ -171,7 +178,7 @@ def fly_to_bag(path, scenario='identify', plant_params=None, controller='pid', l
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     variant, gains = controller_params(controller)
     run = fly(sc, default_plant_params() if plant_params is None else plant_params, gains,
-              variant, lags=lags, link=link)
+              variant, lags=lags, link=link, board=board)
     to_bag(run, sc, path)
     return run
 

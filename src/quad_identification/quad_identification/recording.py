@@ -49,6 +49,7 @@ class Recording:
     source: str = ''
     link: str = 'graph'       # how the commands reached the stand: 'serial' (whole us), 'graph'
     t0_ns: int = 0            # stamp of the first sample [ns]
+    from_board: int = 0       # commands taken from the board's pulses (/esc_applied)
     disarmed_cut: tuple = (0, 0)   # samples left out before the board armed, after it disarmed
 
     @property
@@ -110,11 +111,20 @@ def read_recording(path, max_missing=0.05, link='auto'):
             raise RecordingError(f'{path} has no {itf.absolute(topic)} messages; record {a} '
                                  f'and {e} (and {sp}).')
     rec = _assemble(topics, str(path), max_missing)
-    rec = armed_span(rec, _armed(topics[itf.ESC_APPLIED_TOPIC], rec))
+    armed, pulses = _applied(topics[itf.ESC_APPLIED_TOPIC], rec)
     rec.link = ('serial' if serial else 'graph') if link == 'auto' else link
     if rec.link == 'serial':
         rec.esc = np.round(rec.esc)           # half to even, as protocol.py's round()
-    return rec
+        rec.from_board = _board_commands(rec.esc, pulses, armed)
+        if rec.from_board > max_missing * rec.n:
+            raise RecordingError(
+                f'{rec.source}: at {rec.from_board} of {rec.n} samples the board ran other '
+                f'pulses than the command the bag holds for them (more than '
+                f'{max_missing:.0%}; {itf.absolute(itf.ESC_APPLIED_TOPIC)} against '
+                f'{itf.absolute(itf.ESC_TOPIC)}): the controller\'s watchdog stops (no '
+                '/attitude for 100 ms: a starved machine) or commands the recorder lost. Fly '
+                'again.')
+    return armed_span(rec, armed)
 
 
 def _attitude(msgs):
@@ -187,23 +197,55 @@ def _assemble(topics, source, max_missing):
                      filled_esc=filled, source=source, t0_ns=int(stamps[0]))
 
 
-def _armed(applied_msgs, rec):
-    """Return the board's armed flag at each sample [K] bool (True where nothing says)."""
+def _applied(applied_msgs, rec):
+    """
+    Return /esc_applied at each sample: the armed flag [K] bool, the pulses [K, 4] [us].
+
+    The board's pulses in force at the sample (NaN where not recorded); the armed flag of a
+    sample the recorder missed as the one before (before the first: the first), True where
+    nothing says (a batch flight's /esc_applied has pulses only).
+    """
     period = round(1e9 / rec.rate_hz)
     armed = np.ones(rec.n, bool)
     known = np.zeros(rec.n, bool)
+    pulses = np.full((rec.n, 4), np.nan)
     for m in applied_msgs:
-        names = list(m.name)
-        if ARMED not in names:            # a batch flight's /esc_applied: pulses only
-            continue
         k = int(round((_stamp(m) - rec.t0_ns) / period))
-        if 0 <= k < rec.n:
+        if not 0 <= k < rec.n:
+            continue
+        names = list(m.name) or list(itf.ESC_APPLIED_NAMES)
+        if all(n in names for n in itf.ESC_NAMES):
+            pulses[k] = [m.effort[names.index(n)] for n in itf.ESC_NAMES]
+        if ARMED in names:
             armed[k] = m.effort[names.index(ARMED)] > 0.5
             known[k] = True
-    for k in range(1, rec.n):             # a sample the recorder missed: as the one before
+    if known.any():            # before the first frame recorded: as that one
+        armed[:np.argmax(known)] = armed[np.argmax(known)]
+    for k in range(1, rec.n):
         if not known[k] and known[k - 1]:
             armed[k], known[k] = armed[k - 1], True
-    return armed
+    return armed, pulses
+
+
+def _board_commands(esc, pulses, armed):
+    """
+    Take the board's pulses where they say the motors ran another command; return how many.
+
+    The pulses in force at sample k + 1 are the command answering sample k (or, when it came
+    after that tick, the one before it). Anything else - the controller's watchdog stop
+    (stamped zero: it answers no sample, so it is not in the recording), a command the
+    recorder lost - is what the motors ran over that period: it replaces esc[k].
+    """
+    taken = 0
+    sent = esc.copy()
+    for k in range(1, len(esc) - 1):
+        board = pulses[k + 1]
+        if np.isnan(board[0]) or not armed[k + 1] or np.isnan(sent[k - 1, 0]):
+            continue
+        if not (np.array_equal(board, sent[k]) or np.array_equal(board, sent[k - 1])):
+            esc[k] = board
+            taken += 1
+    return taken
 
 
 def armed_span(rec, armed, min_hold_s=4.0):
@@ -253,7 +295,8 @@ def _slice(rec, first, end):
                      rates=rec.rates[first:end], esc=rec.esc[first:end],
                      setpoint=rec.setpoint[first:end], rate_hz=rec.rate_hz, segments=segments,
                      filled_esc=rec.filled_esc, source=rec.source, link=rec.link,
-                     t0_ns=rec.t0_ns + int(round(rec.t[first] * 1e9)))
+                     t0_ns=rec.t0_ns + int(round(rec.t[first] * 1e9)),
+                     from_board=rec.from_board)
 
 
 def _check_setpoints(setpoint, have, source, min_share=0.5):

@@ -34,6 +34,7 @@ def summary(ident, rec, command, seconds, command_lag_ms=0.0):
     return {
         'command': command, 'recording': rec.source, 'samples': rec.n, 'rate_hz': rec.rate_hz,
         'gaps': len(rec.segments) - 1, 'commands_filled': rec.filled_esc, 'link': rec.link,
+        'commands_from_board': rec.from_board,
         'disarmed_samples_left_out': list(rec.disarmed_cut),
         'windows': int(len(res.windows.starts)), 'window_samples': int(res.pred.shape[1]),
         'parameters': {n: {'value': float(ident.values[n]), 'ci95': float(ident.ci95[n]),

@@ -327,7 +327,7 @@ def _with_armed_flag(src, dst, armed):
     from quad_attitude_control import interface as itf
     from quad_logging.bag import BagBuffer, TYPESTORE
     buf = BagBuffer()
-    k = 0
+    k = 1                       # /esc_applied starts at sample 1 (the pulses before it)
     with Reader(src) as reader:
         for conn, t, data in reader.messages():
             if conn.topic == itf.absolute(itf.ESC_APPLIED_TOPIC):
@@ -377,3 +377,27 @@ def test_samples_before_arming_and_after_a_disarm_past_the_hold_are_left_out(ser
         np.testing.assert_array_equal(getattr(rec, name), getattr(full, name)[100:2900])
     assert rec.t[0] == 0.0 and rec.segments == [(0, 2800)]
     assert find_hold(rec) == (find_hold(full)[0] - 100, 2800)
+
+
+def test_pulses_the_board_ran_instead_of_the_commands_are_taken_from_it(tmp_path, capsys):
+    # The controller's watchdog stop (no /attitude for 100 ms) is stamped zero: it answers no
+    # sample, so the bag's /esc_command does not hold it, but the board ran it (/esc_applied
+    # shows the stop pulse). Here 100 ms of stop pulses in the pitch excitation: fitted with
+    # the bag's commands, refused (2.5x the hold's noise, measured 2026-12-21); with the
+    # board's pulses, within the CIs.
+    import json
+    from quad_plant_sim.params import resolve
+    truth = random_stand(5)
+    stops = {k: [1000.0] * 4 for k in range(1500, 1505)}
+    run = fly_to_bag(tmp_path / 'bag', 'identify', truth, 'pid', link='serial', board=stops)
+    rec = read_recording(tmp_path / 'bag')
+    assert rec.from_board == 5 and np.all(rec.esc[1500:1505] == 1000.0)
+    np.testing.assert_array_equal(rec.esc, run['applied'])
+    t = resolve(truth)
+    out = tmp_path / 'twin.yaml'
+    assert cli.main([str(tmp_path / 'bag'), '--out', str(out)]) == 0
+    assert '5 taken from the board' in capsys.readouterr().err
+    report = json.loads(out.with_suffix('.report.json').read_text())
+    assert report['commands_from_board'] == 5
+    z = {n: abs(p['value'] - t[n]) / (p['ci95'] / 1.96) for n, p in report['parameters'].items()}
+    assert max(z.values()) < 4.0 and sum(v > 1.96 for v in z.values()) <= 2, z
