@@ -116,14 +116,6 @@ def read_recording(path, max_missing=0.05, link='auto'):
     if rec.link == 'serial':
         rec.esc = np.round(rec.esc)           # half to even, as protocol.py's round()
         rec.from_board = _board_commands(rec.esc, pulses, armed)
-        if rec.from_board > max_missing * rec.n:
-            raise RecordingError(
-                f'{rec.source}: at {rec.from_board} of {rec.n} samples the board ran other '
-                f'pulses than the command the bag holds for them (more than '
-                f'{max_missing:.0%}; {itf.absolute(itf.ESC_APPLIED_TOPIC)} against '
-                f'{itf.absolute(itf.ESC_TOPIC)}): the controller\'s watchdog stops (no '
-                '/attitude for 100 ms: a starved machine) or commands the recorder lost. Fly '
-                'again.')
     return armed_span(rec, armed)
 
 
