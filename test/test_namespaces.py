@@ -109,10 +109,20 @@ def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_proce
     """
     import re
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Imu
 
     node = rclpy_node
     att = {'stand1': [], 'stand2': []}
+    # Each graph's time now: its /<ns>/clock, keep last 1 (the attitude streams are backlogs:
+    # in cc29's serial pass, load 0.6, the probe's newest stand2 sample was 92 s of stand2's time
+    # behind the player's start, 135.6 against 33.8, and the check below failed on the probe)
+    clock = {}
+    for ns in att:
+        node.create_subscription(
+            Clock, f'/{ns}/clock',
+            lambda m, ns=ns: clock.__setitem__(ns, m.clock.sec + m.clock.nanosec * 1e-9),
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
     for ns in att:
         node.create_subscription(
             Imu, f'/{ns}/attitude',
@@ -138,9 +148,9 @@ def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_proce
     played = re.compile(r"playing scenario 'pulse' \(30 s\) from t = ([0-9.]+) s")
     assert spin_until(node, lambda: played.search(graphs['stand2'].log()), timeout=90.0), \
         graphs['stand2'].log()[-3000:]
-    stand1_then = att['stand1'][-1][0]
+    stand1_then = clock.get('stand1', 0.0)
     spin_until(node, lambda: False, 0.5)
-    stand2_after = att['stand2'][-1][0] if att['stand2'] else 0.0
+    stand2_after = clock.get('stand2', 0.0)
     t_start = float(played.search(graphs['stand2'].log()).group(1))
 
     for ns, other in (('stand1', 'stand2'), ('stand2', 'stand1')):
@@ -150,8 +160,8 @@ def test_two_lockstep_graphs_each_run_on_their_own_clock(rclpy_node, start_proce
         assert not any(n.startswith(f'/{other}/') for n in subs), subs
     pubs, subs = _clock_nodes(node, '/clock')
     assert not pubs and not subs, (pubs, subs)
-    # X - 10 s is the player's clock when it started: a time stand2 had reached by then (the
-    # probe's newest stand2 sample half a second later is at or past it), not stand1's.
+    # X - 10 s is the player's clock when it started: a time stand2 had reached by then
+    # (stand2's clock half a second later is at or past it), not stand1's.
     assert t_start - 10.0 <= stand2_after, (t_start, stand2_after, stand1_then)
     # The pulse steps roll to 15 deg 2 s after the start: stand2 flies it on its own timeline.
     assert spin_until(node, lambda: att['stand2'][-1][0] > t_start + 6.0, timeout=120.0)

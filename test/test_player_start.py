@@ -69,11 +69,13 @@ def test_the_controller_gets_the_schedule_when_a_recorder_matched_first(
 def test_a_player_whose_controller_never_comes_says_what_it_waited_for(start_node, rclpy_node):
     recorded = []
     rclpy_node.create_subscription(Vector3Stamped, SETPOINT, recorded.append, RECORDER_QOS)
+    # 10 s: the player's discovery of the probe's reader took more than 3 s in the parallel
+    # pass of clean clone cc29 (2026-12-21: "readers now: 0 matched" when it gave up at 3 s)
     player = start_node('quad_scenarios', 'setpoint_player', '--ros-args',
-                        '-p', 'scenario:=pulse', '-p', 'wait_timeout_s:=3.0')
-    assert spin_until(rclpy_node, lambda: not player.alive(), 30.0), player.log()
+                        '-p', 'scenario:=pulse', '-p', 'wait_timeout_s:=10.0')
+    assert spin_until(rclpy_node, lambda: not player.alive(), 40.0), player.log()
     log = player.log()
     assert player.proc.returncode == 4, log
-    assert 'gave up after 3 s' in log and '/attitude_controller' in log, log
+    assert 'gave up after 10 s' in log and '/attitude_controller' in log, log
     assert rclpy_node.get_name() in log, log          # the reader it did see
     assert not recorded                               # nothing was played
