@@ -10,9 +10,11 @@ every message with that advertised schema (mcap-ros2-support, not the server's l
 replays a bag with its recorded log times and the bag's clock.
 """
 import math
+import re
 import socket
 import subprocess
 import sys
+import time
 
 import pytest
 from conftest import ROOT
@@ -70,8 +72,8 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
     # The player waits for the controller's reader (wait_for_nodes) and 2 readers in all: the
     # live view too, so the schedule goes out while the view is subscribed (it would get the
     # transient-local history later too, docs/logging.md)
-    start_node('quad_scenarios', 'setpoint_player', '--ros-args', '-p', 'scenario:=pulse',
-               '-p', 'wait_for_subscribers:=2')
+    player = start_node('quad_scenarios', 'setpoint_player', '--ros-args',
+                        '-p', 'scenario:=pulse', '-p', 'wait_for_subscribers:=2')
     view = start_node('quad_logging', 'live_view', '--ros-args', '-p', f'port:={port}',
                       '-p', 'discovery_period_s:=0.5')
     client = FoxgloveClient(f'ws://127.0.0.1:{port}')
@@ -91,6 +93,13 @@ def test_live_view_serves_the_graph_to_a_websocket_client(start_node, tmp_path):
         topics = client.topics()
         assert client.subscribe(None) == len(topics)
         client.pump(2.0)                             # subscriptions settle
+        # the window starts once the schedule is in effect: before its first breakpoint the
+        # view has no setpoint and leaves the *_setpoint fields out (clean clone cc30,
+        # 2026-12-21: a late player start gave samples without them, KeyError 'roll_setpoint')
+        played = re.compile(r'playing scenario .* from t = ([0-9.]+) s')
+        assert client.pump(40, until=lambda: played.search(player.log())), player.log()
+        start_s = float(played.search(player.log()).group(1))
+        client.pump(max(0.0, start_s + 0.2 - time.time()))
         client.messages.clear()
         client.pump(4.0)
         attitude = [(t, client.decode(itf.absolute(itf.ATTITUDE_TOPIC), p))
