@@ -22,7 +22,7 @@ a realtime flight disarmed at 48 s, the hold flown with the motors stopped, was 
 controller's commands: residual 0.45 rad on the hold, so the noise check passed, and exit 0 with
 the truth 2-118 CIs away.)
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -283,12 +283,10 @@ def _slice(rec, first, end):
     """Return samples [first, end) of a Recording (times from its new first sample)."""
     segments = [(max(a, first) - first, min(b, end) - first) for a, b in rec.segments
                 if min(b, end) > max(a, first)]
-    return Recording(t=rec.t[first:end] - rec.t[first], att=rec.att[first:end],
-                     rates=rec.rates[first:end], esc=rec.esc[first:end],
-                     setpoint=rec.setpoint[first:end], rate_hz=rec.rate_hz, segments=segments,
-                     filled_esc=rec.filled_esc, source=rec.source, link=rec.link,
-                     t0_ns=rec.t0_ns + int(round(rec.t[first] * 1e9)),
-                     from_board=rec.from_board)
+    return replace(rec, t=rec.t[first:end] - rec.t[first], att=rec.att[first:end],
+                   rates=rec.rates[first:end], esc=rec.esc[first:end],
+                   setpoint=rec.setpoint[first:end], segments=segments,
+                   t0_ns=rec.t0_ns + int(round(rec.t[first] * 1e9)))
 
 
 def _check_setpoints(setpoint, have, source, min_share=0.5):
