@@ -251,9 +251,10 @@ def armed_span(rec, armed, min_hold_s=4.0):
         return rec
     on = np.flatnonzero(armed)
     if not len(on):
-        raise RecordingError(f'{rec.source}: the board was never armed (the armed flag of '
-                             f'{itf.absolute(itf.ESC_APPLIED_TOPIC)}); arm the stand through '
-                             'serial_bridge and fly again.')
+        raise RecordingError(f'{rec.source}: the board was never armed in the recording (the '
+                             f'armed flag of {itf.absolute(itf.ESC_APPLIED_TOPIC)}): not armed, '
+                             'or disarmed before the recording began (serial_bridge\'s log says '
+                             'why); arm the stand through serial_bridge and fly again.')
     first, end = int(on[0]), int(on[-1]) + 1
     if not armed[first:end].all():
         off = first + int(np.argmin(armed[first:end]))
